@@ -1,0 +1,198 @@
+"""One episode: a controller's trajectory played in the simulation and scored.
+
+Every method ends in a :class:`RunResult`: what the controller commanded (a
+:class:`~hexagait.trajectory.Trajectory`), what the simulation measured (a
+:class:`~hexagait.sim.Recording`), the reward terms per iteration and r_GP over the final
+five MCs. ``log_columns`` turns it into the per-iteration CSV and ``write_run`` writes the
+CSV and the JSON sidecar.
+"""
+
+from __future__ import annotations
+
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import logs
+from ._pybullet import pybullet
+from .legs import N_LEGS
+from .primitives import JointMapping
+from .reward import RewardWeights, r_gp, reward_terms, total_reward, weighted_terms
+from .rhythm import ITERATIONS_PER_MC
+from .robot import Morphology
+from .sim import Recording, SimConfig, Simulation, roll_pitch, yaw
+from .trajectory import Trajectory
+
+SCORE_CYCLES = 5
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything about the world and the scoring that is not the method itself."""
+
+    sim: SimConfig = field(default_factory=SimConfig)
+    morphology: Morphology = field(default_factory=Morphology)
+    mapping: JointMapping = field(default_factory=JointMapping)
+    weights: RewardWeights = field(default_factory=RewardWeights)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "sim": self.sim.as_dict(),
+            "morphology": self.morphology.as_dict(),
+            "morphology_digest": self.morphology.digest(),
+            "joint_mapping": self.mapping.as_dict(),
+            "reward": self.weights.as_dict(),
+            "iterations_per_mc": ITERATIONS_PER_MC,
+        }
+
+
+_SIMS: dict[tuple, Simulation] = {}
+
+
+def simulation(setup: Setup) -> Simulation:
+    """The process's simulation for this setup: one PyBullet client per process, reused."""
+    key = (setup.sim, setup.morphology)
+    sim = _SIMS.get(key)
+    if sim is None:
+        for old in _SIMS.values():
+            old.close()
+        _SIMS.clear()
+        sim = _SIMS[key] = Simulation(setup.sim, setup.morphology)
+    return sim
+
+
+@dataclass
+class RunResult:
+    """A scored episode."""
+
+    trajectory: Trajectory
+    recording: Recording
+    terms: np.ndarray  # (n, 5) raw reward terms
+    weights: RewardWeights
+    r_gp: float | None  # None when the run failed (tipped over, blew up, too short)
+    extra_columns: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        return self.recording.status
+
+    @property
+    def n(self) -> int:
+        return self.recording.n
+
+    @property
+    def weighted(self) -> np.ndarray:
+        return weighted_terms(self.terms, self.weights)
+
+    @property
+    def reward(self) -> np.ndarray:
+        return total_reward(self.weighted)
+
+
+def play(trajectory: Trajectory, setup: Setup) -> Recording:
+    """Run a precomputed trajectory in a fresh world of this process's simulation."""
+    sim = simulation(setup)
+    rec = sim.reset(trajectory.targets[0])
+    return sim.run(rec, trajectory.targets)
+
+
+def score(
+    trajectory: Trajectory,
+    recording: Recording,
+    setup: Setup,
+    extra_columns: dict[str, np.ndarray] | None = None,
+) -> RunResult:
+    """Reward terms over the whole run and r_GP over its final five MCs."""
+    n = recording.n
+    functional = ~trajectory.amputated[:n]
+    terms = reward_terms(recording, functional)
+    result = RunResult(trajectory, recording, terms, setup.weights, None, extra_columns or {})
+    complete = recording.status == "ok" and n == trajectory.n
+    if complete and n >= SCORE_CYCLES * ITERATIONS_PER_MC:
+        result.r_gp = r_gp(result.reward, ITERATIONS_PER_MC, SCORE_CYCLES)
+    return result
+
+
+def window_start(n: int) -> int:
+    return max(0, n - SCORE_CYCLES * ITERATIONS_PER_MC)
+
+
+def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
+    """The per-iteration CSV columns (see docs/architecture.md for their meaning)."""
+    tr, rec = result.trajectory, result.recording
+    n = rec.n
+    k = np.arange(n)
+    cols: dict[str, np.ndarray] = {
+        "iteration": k,
+        "time": (k + 1) * control_dt,
+        "mc": k // ITERATIONS_PER_MC,
+        "phi_mc": tr.phi_mc[:n],
+    }
+    phases = np.where(tr.amputated[:n], np.nan, tr.phases[:n])
+    for leg in range(N_LEGS):
+        cols[f"phi{leg}"] = phases[:, leg]
+    cols["swing"] = tr.swing[:n]
+    for leg in range(N_LEGS):
+        cols[f"sw{leg}"] = tr.s_sw[:n, leg]
+    for leg in range(N_LEGS):
+        cols[f"amp{leg}"] = tr.amputated[:n, leg]
+    pos = rec.position[1:]
+    quat = rec.quaternion[1:]
+    roll, pitch = roll_pitch(quat)
+    cols.update(x=pos[:, 0], y=pos[:, 1], z=pos[:, 2], yaw=yaw(quat), roll=roll, pitch=pitch)
+    for leg in range(N_LEGS):
+        cols[f"contact{leg}"] = rec.contacts[:, leg]
+    for leg in range(N_LEGS):
+        cols[f"tau_cf{leg}"] = rec.cf_torque[:, leg]
+    cols["body_contact"] = rec.body_contact
+    weighted = result.weighted
+    for j in range(5):
+        cols[f"r{j + 1}"] = result.terms[:, j]
+    for j in range(5):
+        cols[f"w{j + 1}"] = weighted[:, j]
+    reward = total_reward(weighted)
+    cols["r"] = reward
+    start = window_start(n)
+    cum = np.full(n, np.nan)
+    cum[start:] = np.cumsum(reward[start:])
+    cols["r_cum"] = cum
+    cols.update({name: np.asarray(v)[:n] for name, v in result.extra_columns.items()})
+    return cols
+
+
+def phases_json(phases: np.ndarray, amputated: np.ndarray) -> list[float | None]:
+    return [None if amputated[i] else float(phases[i]) for i in range(N_LEGS)]
+
+
+def environment() -> dict[str, str]:
+    return {
+        "hexagait": logs.package_version(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pybullet_api": str(pybullet.getAPIVersion()),
+    }
+
+
+def write_run(
+    out: Path,
+    name: str,
+    result: RunResult,
+    summary: dict[str, Any],
+    config: dict[str, Any],
+    setup: Setup,
+) -> dict[str, Path]:
+    """Write ``<name>.csv`` and ``<name>.json`` into ``out``; returns their paths."""
+    out = logs.ensure_dir(out)
+    csv_path = logs.write_columns(out / f"{name}.csv", log_columns(result, setup.sim.control_dt))
+    sidecar = {
+        "summary": summary,
+        "config": config,
+        "setup": setup.as_dict(),
+        "environment": environment(),
+        "log": csv_path.name,
+    }
+    json_path = logs.write_json(out / f"{name}.json", sidecar)
+    return {"csv": csv_path, "json": json_path}

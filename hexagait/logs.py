@@ -1,0 +1,121 @@
+"""Run logs: the per-iteration CSV, the JSON sidecar, and atomic file writing.
+
+Every file is written to a temporary name in its final directory and renamed into place, so
+a crash or a bad input never leaves a half-written file behind. Floats are written with 17
+significant digits, so a CSV read back gives the very same numbers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+class OutputError(OSError):
+    """An output location that cannot be written."""
+
+
+def package_version() -> str:
+    try:
+        return metadata.version("hexagait")
+    except metadata.PackageNotFoundError:  # running from a source tree
+        from . import __version__
+
+        return __version__
+
+
+def ensure_dir(path: Path) -> Path:
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot create output directory {path}: {e.strerror or e}") from None
+    if not os.access(path, os.W_OK):
+        raise OutputError(f"output directory {path} is not writable")
+    return path
+
+
+@contextlib.contextmanager
+def atomic_open(path: Path, mode: str = "w") -> Iterator[io.TextIOBase]:
+    """Open a temporary file beside ``path``; rename it over ``path`` only on success."""
+    path = Path(path)
+    ensure_dir(path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as f:
+            yield f
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_text(path: Path, text: str) -> Path:
+    with atomic_open(path) as f:
+        f.write(text)
+    return Path(path)
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def to_json(data: Mapping[str, Any], indent: int | None = 2) -> str:
+    return json.dumps(data, indent=indent, default=_json_default, allow_nan=False)
+
+
+def write_json(path: Path, data: Mapping[str, Any]) -> Path:
+    return write_text(path, to_json(data) + "\n")
+
+
+def write_columns(path: Path, columns: Mapping[str, np.ndarray]) -> Path:
+    """Write equal-length 1-D columns as CSV with a header (exact float round trip)."""
+    names = list(columns)
+    arrays = [np.asarray(columns[n]) for n in names]
+    n = {len(a) for a in arrays}
+    if len(n) > 1:
+        raise ValueError(f"columns differ in length: {sorted(n)}")
+    with atomic_open(path) as f:
+        f.write(",".join(names) + "\n")
+        if arrays and len(arrays[0]):
+            table = np.column_stack([a.astype(float) for a in arrays])
+            np.savetxt(f, table, delimiter=",", fmt="%.17g")
+    return Path(path)
+
+
+def read_columns(path: Path) -> dict[str, np.ndarray]:
+    """Read a CSV written by ``write_columns`` (or any numeric CSV with a header)."""
+    path = Path(path)
+    try:
+        with open(path, newline="") as f:
+            reader = csv.reader(f)
+            header = next(reader)
+            rows = list(reader)
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except StopIteration:
+        raise ValueError(f"{path}: empty file, expected a CSV header") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise ValueError(f"{path}: not a readable CSV ({e})") from None
+    try:
+        data = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    except ValueError:
+        raise ValueError(f"{path}: malformed CSV (non-numeric values or ragged rows)") from None
+    return {name: data[:, i] for i, name in enumerate(header)}

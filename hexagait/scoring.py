@@ -1,0 +1,92 @@
+"""Scoring a fixed gait rhythm: the yardstick every method is measured with (``score``).
+
+A fixed rhythm is walked from MC phase 0 for ``cycles`` MCs with the given legs amputated
+from the start; r_GP is taken over the final five MCs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score
+from .legs import damage_vector
+from .rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
+from .rules import check_walkable
+from .trajectory import fixed_rhythm
+
+
+def score_rhythm(
+    rhythm: GaitRhythm,
+    amputated: Iterable[int] = (),
+    cycles: int = SCORE_CYCLES,
+    setup: Setup | None = None,
+) -> RunResult:
+    """Walk ``rhythm`` for ``cycles`` MCs and score it."""
+    if cycles < SCORE_CYCLES:
+        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    setup = setup or Setup()
+    amp = damage_vector(check_walkable(amputated))
+    tr = fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, amp, setup.mapping)
+    return score(tr, play(tr, setup), setup)
+
+
+def summary(
+    result: RunResult, amputated: Iterable[int], cycles: int, seed: int | None
+) -> dict[str, Any]:
+    """The SPEC 10 JSON fields shared by ``score``, ``adapt`` and ``miguel``."""
+    amp = damage_vector(amputated)
+    tr = result.trajectory
+    last = min(result.n, tr.n) - 1
+    rec = result.recording
+    dist = rec.position[-1] - rec.position[0]
+    return {
+        "r_gp": result.r_gp,
+        "phases": phases_json(tr.phases[last], amp),
+        "swing": float(tr.swing[last]),
+        "amputated": sorted(int(i) for i in np.flatnonzero(amp)),
+        "cycles": cycles,
+        "seed": seed,
+        "status": result.status,
+        "failed_at_iteration": rec.failed_at,
+        "distance_m": [float(dist[0]), float(dist[1])],
+    }
+
+
+def parse_phases(text: str, amputated: Iterable[int] = ()) -> tuple[float, ...]:
+    """Six comma-separated swing starts in radians; '-' (or any value) for amputated legs."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 6:
+        raise ValueError(f"--phases needs six comma-separated values, got {len(parts)}")
+    amp = set(amputated)
+    out = []
+    for leg, part in enumerate(parts):
+        if part in ("-", "") and leg in amp:
+            out.append(0.0)
+            continue
+        try:
+            value = float(part)
+        except ValueError:
+            hint = " (only an amputated leg may be '-')" if part in ("-", "") else ""
+            raise ValueError(f"--phases: leg {leg} value {part!r} is not a number{hint}") from None
+        if not math.isfinite(value):
+            raise ValueError(f"--phases: leg {leg} value {part!r} is not finite")
+        out.append(0.0 if leg in amp else value % P)
+    return tuple(out)
+
+
+def rhythm_from_options(
+    gait: str | None, phases: str | None, swing: float | None, amputated: Iterable[int]
+) -> GaitRhythm:
+    if gait and phases:
+        raise ValueError("give either --gait or --phases/--swing, not both")
+    if gait:
+        if swing is not None:
+            raise ValueError("--swing goes with --phases; a reference gait has its own")
+        return REFERENCE_GAITS[gait]
+    if phases is None or swing is None:
+        raise ValueError("give --gait tripod|ripple|wave, or both --phases and --swing")
+    return GaitRhythm(parse_phases(phases, amputated), swing)

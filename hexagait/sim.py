@@ -1,0 +1,319 @@
+"""PyBullet simulation of the hexapod: one DIRECT client per process, a fresh world per episode.
+
+The per-iteration loop is the hot path. It only talks to PyBullet with array calls and
+appends raw readings to lists; everything derived (heading, velocities, reward) is computed
+afterwards with NumPy over whole arrays.
+
+PyBullet traps handled here (see ../shared/PYBULLET-NOTES.md): gravity is set explicitly,
+motor force limits are passed on every command (PyBullet ignores URDF limits), servo speed
+is enforced by rate-limiting the targets, the world is rebuilt for every episode because
+``resetSimulation`` + reload is deterministic while restoring states is not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ._pybullet import pybullet
+from .legs import N_LEGS
+from .rhythm import ITERATIONS_PER_MC
+from .robot import Morphology, urdf_path
+
+N_JOINTS = 3 * N_LEGS
+CF_JOINTS = tuple(3 * leg + 1 for leg in range(N_LEGS))
+TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Engine and world settings; recorded in every run's sidecar."""
+
+    mc_seconds: float = 1.11  # simulated seconds per motion cycle
+    substeps: int = 1  # physics steps per control iteration
+    solver_iterations: int = 50
+    gravity: float = 9.81
+    ground_friction: float = 1.0  # lateral friction of plane and feet (Bullet multiplies them)
+    #: Compliant feet (rubber tips). Soft contacts make the normal forces unique, which removes
+    #: most of the left/right bias of Bullet's sequential solver (docs/deviations.md).
+    foot_stiffness: float = 1e4  # N/m
+    foot_damping: float = 100.0  # N s/m
+    start_height: float = 0.16  # body centre at spawn, feet slightly above the plane
+    settle_seconds: float = 0.4  # standing still before the first logged iteration
+    tip_over_cos: float = 0.5  # body up-axis z below cos 60 deg counts as tipped over
+    blow_up_speed: float = 20.0  # m/s; faster means the integration exploded
+
+    @property
+    def control_dt(self) -> float:
+        return self.mc_seconds / ITERATIONS_PER_MC
+
+    @property
+    def physics_dt(self) -> float:
+        return self.control_dt / self.substeps
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["control_dt"] = self.control_dt
+        d["physics_dt"] = self.physics_dt
+        return d
+
+
+@dataclass
+class Recording:
+    """Raw per-iteration readings of one episode (index k = after control iteration k)."""
+
+    position: np.ndarray  # (n+1, 3) body position; row 0 is the state before iteration 0
+    quaternion: np.ndarray  # (n+1, 4) body orientation (x, y, z, w)
+    cf_torque: np.ndarray  # (n, 6) applied CF motor torque, N m
+    contacts: np.ndarray  # (n, 6) bool, foot touching the ground
+    body_contact: np.ndarray  # (n,) bool, any non-foot link touching the ground
+    targets: np.ndarray  # (n, 18) joint targets actually commanded (after rate limiting)
+    status: str = "ok"  # "ok", "tipped_over" or "blew_up"
+    failed_at: int | None = None  # first iteration at which the failure was detected
+
+    @property
+    def n(self) -> int:
+        return len(self.cf_torque)
+
+    def slice(self, start: int, stop: int) -> Recording:
+        return Recording(
+            position=self.position[start : stop + 1],
+            quaternion=self.quaternion[start : stop + 1],
+            cf_torque=self.cf_torque[start:stop],
+            contacts=self.contacts[start:stop],
+            body_contact=self.body_contact[start:stop],
+            targets=self.targets[start:stop],
+            status=self.status,
+            failed_at=self.failed_at,
+        )
+
+
+def _empty_buffers() -> dict[str, list]:
+    return {"pos": [], "orn": [], "tau": [], "contact": [], "body": [], "targets": []}
+
+
+@dataclass
+class Simulation:
+    """Owns one PyBullet DIRECT client; ``reset`` builds a fresh, deterministic world."""
+
+    config: SimConfig = field(default_factory=SimConfig)
+    morphology: Morphology = field(default_factory=Morphology)
+    client: int = -1
+
+    def __post_init__(self) -> None:
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self._urdf = str(urdf_path(self.morphology))
+        self._joints = list(range(N_JOINTS))
+        s = self.morphology.servo
+        self._forces = [s.stall_torque] * N_JOINTS
+        self._kp = [s.position_gain] * N_JOINTS
+        self._kd = [s.velocity_gain] * N_JOINTS
+        self._max_step = s.max_speed * self.config.control_dt
+        self.robot = -1
+        self.plane = -1
+        self._last_target: np.ndarray | None = None
+
+    def close(self) -> None:
+        if self.client >= 0 and pybullet.isConnected(self.client):
+            pybullet.disconnect(self.client)
+        self.client = -1
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- world -------------------------------------------------------------------------
+    def reset(self, start_targets: np.ndarray) -> Recording:
+        """Fresh world, robot spawned in ``start_targets`` pose, settled; returns an empty log."""
+        c, cfg = self.client, self.config
+        pybullet.resetSimulation(physicsClientId=c)
+        pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
+        pybullet.setPhysicsEngineParameter(
+            fixedTimeStep=cfg.physics_dt,
+            numSolverIterations=cfg.solver_iterations,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
+        plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
+        self.plane = pybullet.createMultiBody(0, plane_shape, physicsClientId=c)
+        pybullet.changeDynamics(
+            self.plane,
+            -1,
+            lateralFriction=cfg.ground_friction,
+            restitution=0.0,
+            physicsClientId=c,
+        )
+        self.robot = pybullet.loadURDF(
+            self._urdf,
+            basePosition=[0, 0, cfg.start_height],
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=c,
+        )
+        for link in TIBIA_LINKS:
+            pybullet.changeDynamics(
+                self.robot,
+                link,
+                lateralFriction=cfg.ground_friction,
+                restitution=0.0,
+                contactStiffness=cfg.foot_stiffness,
+                contactDamping=cfg.foot_damping,
+                physicsClientId=c,
+            )
+        start = np.asarray(start_targets, dtype=float)
+        for j in self._joints:
+            pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
+        self._last_target = start.copy()
+        settle = [start.tolist()] * max(1, round(cfg.settle_seconds / cfg.control_dt))
+        self._drive(settle, _empty_buffers())
+        pos, orn = pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+        return Recording(
+            position=np.array([pos]),
+            quaternion=np.array([orn]),
+            cf_torque=np.zeros((0, N_LEGS)),
+            contacts=np.zeros((0, N_LEGS), bool),
+            body_contact=np.zeros(0, bool),
+            targets=np.zeros((0, N_JOINTS)),
+        )
+
+    # -- stepping ----------------------------------------------------------------------
+    def rate_limit(self, targets: np.ndarray) -> np.ndarray:
+        """Servo speed limit: targets move at most max_speed * control_dt per iteration."""
+        out = np.empty_like(targets, dtype=float)
+        last = self._last_target
+        lim = self._max_step
+        for k, row in enumerate(targets):
+            last = last + np.clip(row - last, -lim, lim)
+            out[k] = last
+        self._last_target = last
+        return out
+
+    def _drive(self, rows: list[list[float]], buf: dict[str, list]) -> None:
+        """The hot loop: command, step, sense. ``rows`` are already rate-limited targets."""
+        c, robot, plane = self.client, self.robot, self.plane
+        joints, forces, kp, kd = self._joints, self._forces, self._kp, self._kd
+        substeps = self.config.substeps
+        control = pybullet.setJointMotorControlArray
+        step = pybullet.stepSimulation
+        states = pybullet.getJointStates
+        base = pybullet.getBasePositionAndOrientation
+        contacts = pybullet.getContactPoints
+        mode = pybullet.POSITION_CONTROL
+        cf = list(CF_JOINTS)
+        # link index -> foot slot; -1 (body) and other links map to the body-contact flag
+        foot_of = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
+        pos_l, orn_l, tau_l, con_l, body_l = (
+            buf["pos"],
+            buf["orn"],
+            buf["tau"],
+            buf["contact"],
+            buf["body"],
+        )
+        for row in rows:
+            control(
+                robot,
+                joints,
+                mode,
+                targetPositions=row,
+                forces=forces,
+                positionGains=kp,
+                velocityGains=kd,
+                physicsClientId=c,
+            )
+            for _ in range(substeps):
+                step(physicsClientId=c)
+            js = states(robot, cf, physicsClientId=c)
+            p, o = base(robot, physicsClientId=c)
+            feet = [False] * N_LEGS
+            body = False
+            for pt in contacts(robot, plane, physicsClientId=c):
+                leg = foot_of.get(pt[3])
+                if leg is None:
+                    body = True
+                else:
+                    feet[leg] = True
+            tau_l.append([s[3] for s in js])
+            pos_l.append(p)
+            orn_l.append(o)
+            con_l.append(feet)
+            body_l.append(body)
+
+    def run(
+        self, rec: Recording, targets: np.ndarray, check_every: int = ITERATIONS_PER_MC
+    ) -> Recording:
+        """Play ``targets`` (n, 18) and append the readings to ``rec``.
+
+        Stops early (and marks the recording) when the robot tips over or the integration blows
+        up; checks happen every ``check_every`` iterations, which is cheap and early enough.
+        """
+        if rec.status != "ok":
+            return rec
+        limited = self.rate_limit(np.asarray(targets, dtype=float))
+        buf = _empty_buffers()
+        done = 0
+        n = len(limited)
+        rows = limited.tolist()
+        status, failed_at = "ok", None
+        while done < n:
+            chunk = rows[done : done + check_every]
+            start_len = len(buf["pos"])
+            self._drive(chunk, buf)
+            status, at = self._check(buf, start_len)
+            done += len(chunk)
+            if status != "ok":
+                failed_at = rec.n + (at if at is not None else done - 1)
+                break
+        m = len(buf["pos"])
+        return Recording(
+            position=np.concatenate([rec.position, np.asarray(buf["pos"]).reshape(m, 3)]),
+            quaternion=np.concatenate([rec.quaternion, np.asarray(buf["orn"]).reshape(m, 4)]),
+            cf_torque=np.concatenate([rec.cf_torque, np.asarray(buf["tau"]).reshape(m, 6)]),
+            contacts=np.concatenate([rec.contacts, np.asarray(buf["contact"], bool).reshape(m, 6)]),
+            body_contact=np.concatenate([rec.body_contact, np.asarray(buf["body"], bool)]),
+            targets=np.concatenate([rec.targets, limited[:m]]),
+            status=status,
+            failed_at=failed_at,
+        )
+
+    def _check(self, buf: dict[str, list], start: int) -> tuple[str, int | None]:
+        """Detect blow-up (non-finite or absurd speed) and tip-over in the new readings."""
+        pos = np.asarray(buf["pos"][start:])
+        orn = np.asarray(buf["orn"][start:])
+        if len(pos) == 0:
+            return "ok", None
+        bad = ~np.isfinite(pos).all(axis=1) | ~np.isfinite(orn).all(axis=1)
+        prev = np.asarray(buf["pos"][start - 1 : start]) if start > 0 else pos[:1]
+        speed = np.linalg.norm(np.diff(np.concatenate([prev, pos]), axis=0), axis=1)
+        bad |= speed > self.config.blow_up_speed * self.config.control_dt
+        if bad.any():
+            return "blew_up", start + int(np.argmax(bad))
+        up_z = 1.0 - 2.0 * (orn[:, 0] ** 2 + orn[:, 1] ** 2)
+        tipped = up_z < self.config.tip_over_cos
+        if tipped.any():
+            return "tipped_over", start + int(np.argmax(tipped))
+        return "ok", None
+
+
+def heading(quaternion: np.ndarray) -> np.ndarray:
+    """Unit forward vector of the body projected on the ground plane, shape (n, 2)."""
+    x, y, z, w = (quaternion[:, i] for i in range(4))
+    fx = 1.0 - 2.0 * (y * y + z * z)
+    fy = 2.0 * (x * y + w * z)
+    norm = np.hypot(fx, fy)
+    norm = np.where(norm > 1e-12, norm, 1.0)
+    return np.stack([fx / norm, fy / norm], axis=1)
+
+
+def yaw(quaternion: np.ndarray) -> np.ndarray:
+    h = heading(quaternion)
+    return np.arctan2(h[:, 1], h[:, 0])
+
+
+def roll_pitch(quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    x, y, z, w = (quaternion[:, i] for i in range(4))
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch

@@ -1,0 +1,96 @@
+import hashlib
+import math
+import multiprocessing as mp
+
+import numpy as np
+import pytest
+
+from hexagait.episode import Setup, simulation
+from hexagait.legs import MIRROR
+from hexagait.rhythm import ITERATIONS_PER_MC, WAVE
+from hexagait.robot import REPO_URDF, Morphology
+from hexagait.scoring import score_rhythm
+from hexagait.sim import SimConfig, heading
+
+
+def test_committed_urdf_is_the_generator_output():
+    assert REPO_URDF.read_text() == Morphology().to_urdf()
+
+
+def test_model_is_phantomx_scale():
+    m = Morphology()
+    assert 1.8 <= m.total_mass <= 2.3
+    assert (m.coxa, m.femur, m.tibia) == (0.052, 0.066, 0.133)
+    assert m.servo.stall_torque == 1.5 and m.servo.max_speed == pytest.approx(6.18)
+    # mirror-image pivots
+    for leg in range(6):
+        x, y, yaw = m.pivot(leg)
+        xm, ym, yawm = m.pivot(MIRROR[leg])
+        assert (x, y, yaw) == pytest.approx((xm, -ym, -yawm))
+
+
+def test_tripod_walks_forward_and_straight(scored):
+    run = scored("tripod")
+    p = run.recording.position
+    per_mc = (p[-1, 0] - p[0, 0]) / 5
+    assert per_mc >= 0.05  # at least 5 cm per MC
+    assert abs(p[-1, 1] - p[0, 1]) < 0.1 * (p[-1, 0] - p[0, 0])  # drift < 10 %
+    assert run.status == "ok" and not run.recording.body_contact.any()
+
+
+def test_servo_speed_limit_is_respected(scored):
+    run = scored("wave")  # the fastest swings
+    step = np.abs(np.diff(run.recording.targets, axis=0)).max()
+    assert step <= 6.18 * SimConfig().control_dt + 1e-12
+
+
+def test_amputated_leg_is_held_clear_of_the_ground(scored):
+    run = scored("wave", (4,))
+    assert not run.recording.contacts[:, 4].any()
+    assert run.recording.contacts[:, [0, 1, 2, 3, 5]].mean() > 0.5
+
+
+def _trajectory_hash(_=None) -> str:
+    run = score_rhythm(WAVE, (0,), 5, Setup())
+    h = hashlib.sha256()
+    for a in (run.recording.position, run.recording.quaternion, run.recording.cf_torque):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def test_same_inputs_give_identical_trajectories_in_this_and_a_spawned_process():
+    here = [_trajectory_hash(), _trajectory_hash()]
+    with mp.get_context("spawn").Pool(1) as pool:
+        there = pool.map(_trajectory_hash, [0])
+    assert here[0] == here[1] == there[0]
+
+
+@pytest.mark.parametrize("leg", [0, 4, 2])
+def test_left_right_consistency_of_scores(leg):
+    """Losing a right leg and walking the mirrored rhythm scores like the left case.
+
+    Bullet's sequential solver handles left legs before right ones, which leaves a small
+    systematic bias (docs/deviations.md); the stable wave gait shows it at a few percent.
+    """
+    left = score_rhythm(WAVE, (leg,)).r_gp
+    right = score_rhythm(WAVE.mirrored(), (MIRROR[leg],)).r_gp
+    assert left > 0 and right > 0
+    assert abs(right - left) / left < 0.08
+
+
+def test_tip_over_and_blow_up_are_detected_and_not_scored():
+    tipped = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(tip_over_cos=1.1)))
+    assert tipped.status == "tipped_over" and tipped.r_gp is None
+    assert tipped.recording.n < 5 * ITERATIONS_PER_MC  # stopped early
+    blown = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(blow_up_speed=0.0)))
+    assert blown.status == "blew_up" and blown.r_gp is None
+
+
+def test_heading_of_a_yawed_body():
+    yaw = np.array([0.0, math.pi / 2, -math.pi / 4])
+    q = np.stack([0 * yaw, 0 * yaw, np.sin(yaw / 2), np.cos(yaw / 2)], 1)
+    np.testing.assert_allclose(heading(q), np.stack([np.cos(yaw), np.sin(yaw)], 1), atol=1e-12)
+
+
+def test_one_client_per_process_is_reused(setup):
+    assert simulation(setup) is simulation(setup)
