@@ -1,0 +1,126 @@
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from hexagait.cli import main
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def one_error_line(result):
+    assert result.exit_code == 2
+    assert result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("hexagait: error: ")
+    assert "Traceback" not in result.stderr
+    return lines[0]
+
+
+def test_rules_json_contract():
+    r = run("rules", "--leg", "0", "--json")
+    assert r.exit_code == 0
+    data = json.loads(r.stdout)
+    assert data["amputated"] == [0]
+    assert set(data["contralateral"]) == set(data["consecutive"]) == {"1", "2", "3", "4", "5"}
+    assert data["contralateral"]["4"] == 1 and data["contralateral"]["5"] is None
+
+
+def test_rules_human_output_and_intact_robot():
+    r = run("rules")
+    assert r.exit_code == 0 and "front-left" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (("rules", "--leg", "0", "--leg", "4"), "left side"),
+        (("rules", "--leg", "9"), "does not exist"),
+        (("rules", "--leg", "x"), "--leg"),
+        (("score", "--phases", "1,2,3", "--swing", "2"), "six"),
+        (("score", "--phases", "0,1,2,3,4,x", "--swing", "2"), "not a number"),
+        (("score", "--phases", "-,1,2,3,4,5", "--swing", "2"), "amputated"),
+        (("score", "--phases", "0,1,2,3,4,5", "--swing", "0.2"), "P/6, P/2"),
+        (("score", "--gait", "tripod", "--swing", "2"), "--swing"),
+        (("score",), "--gait"),
+        (("score", "--gait", "gallop"), "gallop"),
+        (("score", "--gait", "wave", "--cycles", "3"), "at least 5"),
+        (("score", "--gait", "wave", "--weights", "nonexistent.json"), "weights"),
+        (("nonsense",), "nonsense"),
+    ],
+)
+def test_bad_input_gets_one_clear_line(args, needle):
+    line = one_error_line(run(*args))
+    assert needle in line
+
+
+def test_unwritable_output_is_refused_cleanly(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    line = one_error_line(run("score", "--gait", "wave", "--out", str(blocker / "sub")))
+    assert "output directory" in line
+
+
+def test_score_json_and_files(tmp_path):
+    out = tmp_path / "run"
+    r = run("score", "--gait", "wave", "--leg", "4", "--json", "--out", str(out))
+    assert r.exit_code == 0, r.stderr
+    data = json.loads(r.stdout)  # exactly one JSON object
+    for key in ("r_gp", "phases", "swing", "amputated", "cycles", "seed"):
+        assert key in data
+    assert data["phases"][4] is None and len(data["phases"]) == 6
+    assert data["amputated"] == [4] and data["r_gp"] > 0
+    assert sorted(p.name for p in out.iterdir()) == ["log.csv", "log.json"]
+    header = (out / "log.csv").read_text().splitlines()[0].split(",")
+    for col in ("time", "mc", "phi_mc", "phi0", "swing", "sw0", "x", "y", "yaw", "r1", "w5", "r"):
+        assert col in header
+    sidecar = json.loads((out / "log.json").read_text())
+    assert sidecar["config"]["amputated"] == [4]
+    assert sidecar["setup"]["sim"]["mc_seconds"] > 0
+    assert "hexagait" in sidecar["environment"]
+
+
+def test_two_runs_write_identical_logs(tmp_path):
+    for name in ("a", "b"):
+        assert (
+            run("score", "--gait", "ripple", "--leg", "0", "--out", str(tmp_path / name)).exit_code
+            == 0
+        )
+    for f in ("log.csv", "log.json"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes()
+
+
+def test_explicit_phases_with_amputated_dash(tmp_path):
+    r = run(
+        "score",
+        "--phases",
+        "-,1.0,2.0,3.0,4.0,5.0",
+        "--swing",
+        "2.0944",
+        "--leg",
+        "0",
+        "--json",
+        "--out",
+        str(tmp_path),
+    )
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["phases"][0] is None
+
+
+def test_bench_reports_rates_and_overhead():
+    r = run("bench", "--json", "--repeats", "1")
+    assert r.exit_code == 0
+    data = json.loads(r.stdout)
+    assert data["physics_steps_per_s"] > 0 and data["loop_steps_per_s"] > 0
+    assert data["overhead"] == pytest.approx(data["physics_steps_per_s"] / data["loop_steps_per_s"])
+
+
+def test_calibrate_writes_the_weights_file(tmp_path):
+    out = tmp_path / "cal.json"
+    r = run("calibrate", "--out", str(out), "--json")
+    assert r.exit_code == 0
+    data = json.loads(r.stdout)
+    assert data["matches_shipped_default"] is True
+    assert json.loads(out.read_text())["beta"] == data["beta"]
