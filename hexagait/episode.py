@@ -95,8 +95,9 @@ class RunResult:
 def play(trajectory: Trajectory, setup: Setup) -> Recording:
     """Run a precomputed trajectory in a fresh world of this process's simulation."""
     sim = simulation(setup)
-    rec = sim.reset(trajectory.targets[0])
-    return sim.run(rec, trajectory.targets)
+    sim.reset(trajectory.targets[0])
+    sim.advance(trajectory.targets)
+    return sim.recording()
 
 
 def score(

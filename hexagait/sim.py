@@ -126,8 +126,11 @@ class Simulation:
         self.close()
 
     # -- world -------------------------------------------------------------------------
-    def reset(self, start_targets: np.ndarray) -> Recording:
-        """Fresh world, robot spawned in ``start_targets`` pose, settled; returns an empty log."""
+    def reset(self, start_targets: np.ndarray) -> None:
+        """Fresh world with the robot spawned in the ``start_targets`` pose and settled.
+
+        Starts a new recording; ``advance`` appends to it and ``recording`` returns it.
+        """
         c, cfg = self.client, self.config
         pybullet.resetSimulation(physicsClientId=c)
         pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
@@ -170,14 +173,17 @@ class Simulation:
         settle = [start.tolist()] * max(1, round(cfg.settle_seconds / cfg.control_dt))
         self._drive(settle, _empty_buffers())
         pos, orn = pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=c)
-        return Recording(
-            position=np.array([pos]),
-            quaternion=np.array([orn]),
-            cf_torque=np.zeros((0, N_LEGS)),
-            contacts=np.zeros((0, N_LEGS), bool),
-            body_contact=np.zeros(0, bool),
-            targets=np.zeros((0, N_JOINTS)),
-        )
+        self._buf = _empty_buffers()
+        self._buf["pos"].append(pos)
+        self._buf["orn"].append(orn)
+        self._targets: list[np.ndarray] = []
+        self.status = "ok"
+        self.failed_at: int | None = None
+
+    @property
+    def n(self) -> int:
+        """Control iterations recorded since the last ``reset``."""
+        return len(self._buf["tau"])
 
     # -- stepping ----------------------------------------------------------------------
     def rate_limit(self, targets: np.ndarray) -> np.ndarray:
@@ -191,6 +197,52 @@ class Simulation:
         self._last_target = last
         return out
 
+    def advance(self, targets: np.ndarray, check_every: int = ITERATIONS_PER_MC) -> str:
+        """Play joint targets, shape (k, 18), and record; returns the status afterwards.
+
+        Stops early when the robot tips over or the integration blows up. Checks run on every
+        call and every ``check_every`` iterations within it: cheap, and early enough.
+        """
+        if self.status != "ok":
+            return self.status
+        limited = self.rate_limit(np.asarray(targets, dtype=float).reshape(-1, N_JOINTS))
+        rows = limited.tolist()
+        done = 0
+        while done < len(rows):
+            chunk = rows[done : done + check_every]
+            first = self.n
+            self._drive(chunk, self._buf)
+            status, at = self._check(first)
+            done += len(chunk)
+            if status != "ok":
+                self.status, self.failed_at = status, at
+                break
+        self._targets.append(limited[:done])
+        return self.status
+
+    def cf_torque_tail(self, m: int = 1) -> np.ndarray:
+        """The last ``m`` CF torque readings, shape (m, 6) (zeros before the first one)."""
+        tail = self._buf["tau"][-m:]
+        out = np.zeros((m, N_LEGS))
+        if tail:
+            out[m - len(tail) :] = tail
+        return out
+
+    def recording(self) -> Recording:
+        """Everything recorded since the last ``reset``, as arrays."""
+        b, n = self._buf, self.n
+        targets = np.concatenate(self._targets) if self._targets else np.zeros((0, N_JOINTS))
+        return Recording(
+            position=np.asarray(b["pos"], dtype=float).reshape(n + 1, 3),
+            quaternion=np.asarray(b["orn"], dtype=float).reshape(n + 1, 4),
+            cf_torque=np.asarray(b["tau"], dtype=float).reshape(n, N_LEGS),
+            contacts=np.asarray(b["contact"], dtype=bool).reshape(n, N_LEGS),
+            body_contact=np.asarray(b["body"], dtype=bool).reshape(n),
+            targets=targets[:n],
+            status=self.status,
+            failed_at=self.failed_at,
+        )
+
     def _drive(self, rows: list[list[float]], buf: dict[str, list]) -> None:
         """The hot loop: command, step, sense. ``rows`` are already rate-limited targets."""
         c, robot, plane = self.client, self.robot, self.plane
@@ -203,15 +255,10 @@ class Simulation:
         contacts = pybullet.getContactPoints
         mode = pybullet.POSITION_CONTROL
         cf = list(CF_JOINTS)
-        # link index -> foot slot; -1 (body) and other links map to the body-contact flag
+        # link index -> foot slot; the body (-1) and every other link count as body contact
         foot_of = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
-        pos_l, orn_l, tau_l, con_l, body_l = (
-            buf["pos"],
-            buf["orn"],
-            buf["tau"],
-            buf["contact"],
-            buf["body"],
-        )
+        pos_l, orn_l, tau_l = buf["pos"], buf["orn"], buf["tau"]
+        con_l, body_l = buf["contact"], buf["body"]
         for row in rows:
             control(
                 robot,
@@ -241,59 +288,22 @@ class Simulation:
             con_l.append(feet)
             body_l.append(body)
 
-    def run(
-        self, rec: Recording, targets: np.ndarray, check_every: int = ITERATIONS_PER_MC
-    ) -> Recording:
-        """Play ``targets`` (n, 18) and append the readings to ``rec``.
-
-        Stops early (and marks the recording) when the robot tips over or the integration blows
-        up; checks happen every ``check_every`` iterations, which is cheap and early enough.
-        """
-        if rec.status != "ok":
-            return rec
-        limited = self.rate_limit(np.asarray(targets, dtype=float))
-        buf = _empty_buffers()
-        done = 0
-        n = len(limited)
-        rows = limited.tolist()
-        status, failed_at = "ok", None
-        while done < n:
-            chunk = rows[done : done + check_every]
-            start_len = len(buf["pos"])
-            self._drive(chunk, buf)
-            status, at = self._check(buf, start_len)
-            done += len(chunk)
-            if status != "ok":
-                failed_at = rec.n + (at if at is not None else done - 1)
-                break
-        m = len(buf["pos"])
-        return Recording(
-            position=np.concatenate([rec.position, np.asarray(buf["pos"]).reshape(m, 3)]),
-            quaternion=np.concatenate([rec.quaternion, np.asarray(buf["orn"]).reshape(m, 4)]),
-            cf_torque=np.concatenate([rec.cf_torque, np.asarray(buf["tau"]).reshape(m, 6)]),
-            contacts=np.concatenate([rec.contacts, np.asarray(buf["contact"], bool).reshape(m, 6)]),
-            body_contact=np.concatenate([rec.body_contact, np.asarray(buf["body"], bool)]),
-            targets=np.concatenate([rec.targets, limited[:m]]),
-            status=status,
-            failed_at=failed_at,
-        )
-
-    def _check(self, buf: dict[str, list], start: int) -> tuple[str, int | None]:
-        """Detect blow-up (non-finite or absurd speed) and tip-over in the new readings."""
-        pos = np.asarray(buf["pos"][start:])
-        orn = np.asarray(buf["orn"][start:])
-        if len(pos) == 0:
+    def _check(self, first: int) -> tuple[str, int | None]:
+        """Detect blow-up (non-finite or absurd speed) and tip-over from iteration ``first`` on."""
+        # positions/orientations hold one more row than iterations (the pre-start state)
+        pos = np.asarray(self._buf["pos"][first:], dtype=float)
+        orn = np.asarray(self._buf["orn"][first + 1 :], dtype=float)
+        if len(orn) == 0:
             return "ok", None
-        bad = ~np.isfinite(pos).all(axis=1) | ~np.isfinite(orn).all(axis=1)
-        prev = np.asarray(buf["pos"][start - 1 : start]) if start > 0 else pos[:1]
-        speed = np.linalg.norm(np.diff(np.concatenate([prev, pos]), axis=0), axis=1)
-        bad |= speed > self.config.blow_up_speed * self.config.control_dt
+        bad = ~np.isfinite(pos[1:]).all(axis=1) | ~np.isfinite(orn).all(axis=1)
+        speed = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+        bad |= ~(speed <= self.config.blow_up_speed * self.config.control_dt)
         if bad.any():
-            return "blew_up", start + int(np.argmax(bad))
+            return "blew_up", first + int(np.argmax(bad))
         up_z = 1.0 - 2.0 * (orn[:, 0] ** 2 + orn[:, 1] ** 2)
         tipped = up_z < self.config.tip_over_cos
         if tipped.any():
-            return "tipped_over", start + int(np.argmax(tipped))
+            return "tipped_over", first + int(np.argmax(tipped))
         return "ok", None
 
 

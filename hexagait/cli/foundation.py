@@ -1,122 +1,28 @@
-"""The ``hexagait`` command line: a thin layer over the library.
-
-Every command validates its input, calls one library function, prints a short report (or
-exactly one JSON object with ``--json``) and writes its files atomically. Bad input ends
-with one line on stderr and exit status 2; a failed run (robot tipped over, simulation blew
-up) is reported in the summary and exits with status 3.
-"""
+"""Commands of the foundation: ``rules``, ``score``, ``calibrate``, ``bench``."""
 
 from __future__ import annotations
 
-import functools
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import click
 
-from . import logs
-
-EXIT_BAD_INPUT = 2
-EXIT_RUN_FAILED = 3
-
-LEG_HELP = "Amputated leg label 0..5 (repeat for several): 0 FL, 1 FR, 2 HL, 3 HR, 4 ML, 5 MR."
-
-
-class UserError(Exception):
-    """Bad input: reported as one line, no traceback."""
-
-
-def _fail(message: str) -> None:
-    click.echo(f"hexagait: error: {message}", err=True)
-    sys.exit(EXIT_BAD_INPUT)
-
-
-def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn the library's input errors into one clean line on stderr."""
-
-    @functools.wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return fn(*args, **kwargs)
-        except (UserError, ValueError, logs.OutputError) as e:
-            _fail(str(e))
-
-    return wrapper
-
-
-def emit(data: dict[str, Any], as_json: bool, human: Callable[[], None]) -> None:
-    if as_json:
-        click.echo(logs.to_json(data, indent=None))
-    else:
-        human()
-
-
-def _legs(values: tuple[int, ...]) -> tuple[int, ...]:
-    from .rules import check_walkable
-
-    return check_walkable(values)
-
-
-def _leg_tag(amputated: tuple[int, ...]) -> str:
-    return "intact" if not amputated else "leg" + "-".join(map(str, amputated))
-
-
-def _fmt_phases(phases: list[float | None]) -> str:
-    return ", ".join("  -  " if p is None else f"{p:5.3f}" for p in phases)
-
-
-class _Group(click.Group):
-    """Click's usage errors, reduced to one line as every other input error."""
-
-    def main(self, *args: Any, **kwargs: Any) -> Any:
-        kwargs["standalone_mode"] = False
-        try:
-            return super().main(*args, **kwargs)
-        except click.exceptions.Exit as e:
-            sys.exit(e.exit_code)
-        except click.exceptions.Abort:
-            click.echo("hexagait: aborted", err=True)
-            sys.exit(130)
-        except click.ClickException as e:
-            _fail(e.format_message().replace("\n", " "))
-
-
-leg_option = click.option("--leg", "legs", type=int, multiple=True, help=LEG_HELP, metavar="J")
-json_option = click.option(
-    "--json", "as_json", is_flag=True, help="Print exactly one JSON object on stdout."
+from .. import logs
+from .base import (
+    EXIT_RUN_FAILED,
+    emit,
+    fmt_phases,
+    json_option,
+    leg_option,
+    leg_tag,
+    main,
+    out_option,
+    setup_from,
+    user_errors,
+    walkable_legs,
+    weights_option,
 )
-out_option = click.option(
-    "--out",
-    type=click.Path(file_okay=False, path_type=Path),
-    default=None,
-    help="Output directory (default: under runs/).",
-)
-weights_option = click.option(
-    "--weights",
-    default="calibrated",
-    show_default=True,
-    metavar="NAME|FILE",
-    help="Reward normalisers: 'calibrated', 'thesis', or a JSON file from `calibrate`.",
-)
-
-
-def _setup(weights: str):
-    from .episode import Setup
-    from .reward import load_weights
-
-    return Setup(weights=load_weights(weights))
-
-
-@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(package_name="hexagait")
-def main() -> None:
-    """Gait-rhythm adaptation of a hexapod robot after leg amputation.
-
-    Legs: 0 front-left, 1 front-right, 2 hind-left, 3 hind-right, 4 middle-left,
-    5 middle-right. Phases are swing starts in radians within the motion cycle (MC, 2*pi).
-    """
 
 
 # -- rules -----------------------------------------------------------------------------------
@@ -126,8 +32,8 @@ def main() -> None:
 @user_errors
 def rules(legs: tuple[int, ...], as_json: bool) -> None:
     """Leg relations after amputation (coordination rules + CCARs)."""
-    from .legs import LEG_NAMES
-    from .rules import relations
+    from ..legs import LEG_NAMES
+    from ..rules import relations
 
     rel = relations(legs)
     data = rel.as_json()
@@ -181,12 +87,12 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @user_errors
 def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights) -> None:
     """Score one fixed gait rhythm with the reward function."""
-    from .scoring import rhythm_from_options, score_rhythm, summary
+    from ..scoring import rhythm_from_options, score_rhythm, summary
 
-    amputated = _legs(legs)
+    amputated = walkable_legs(legs)
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
-    setup = _setup(weights)
-    out = out or Path("runs") / "score" / f"{gait or 'custom'}-{_leg_tag(amputated)}"
+    setup = setup_from(weights)
+    out = out or Path("runs") / "score" / f"{gait or 'custom'}-{leg_tag(amputated)}"
     logs.ensure_dir(out)
     result = score_rhythm(rhythm, amputated, cycles, setup)
     data = summary(result, amputated, cycles, seed)
@@ -210,7 +116,7 @@ def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights) -> Non
 
 
 def _write(out, name, result, data, config, setup):
-    from .episode import write_run
+    from ..episode import write_run
 
     paths = write_run(out, name, result, data, config, setup)
     data["log"] = str(paths["csv"])
@@ -220,7 +126,7 @@ def _write(out, name, result, data, config, setup):
 def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
     r = data["r_gp"]
     click.echo(f"r_GP      {r:.2f}" if r is not None else f"r_GP      none (run {data['status']})")
-    click.echo(f"phases    {_fmt_phases(data['phases'])}")
+    click.echo(f"phases    {fmt_phases(data['phases'])}")
     click.echo(f"swing     {data['swing']:.3f}")
     click.echo(f"amputated {data['amputated'] or 'none'}")
     click.echo(
@@ -247,8 +153,8 @@ def _exit_for(status: str) -> None:
 @user_errors
 def calibrate(out: Path | None, as_json: bool) -> None:
     """Derive the reward normalisers beta from the intact reference gaits."""
-    from .calibration import calibrate as run
-    from .reward import CALIBRATED_BETA
+    from ..calibration import calibrate as run
+    from ..reward import CALIBRATED_BETA
 
     out = out or Path("runs") / "calibration.json"
     logs.ensure_dir(out.parent)
@@ -274,7 +180,7 @@ def calibrate(out: Path | None, as_json: bool) -> None:
 @user_errors
 def bench(repeats: int, as_json: bool) -> None:
     """Bare physics rate vs. the full scoring loop (overhead = loop time / bare time)."""
-    from .bench import run_bench
+    from ..bench import run_bench
 
     data = run_bench(repeats=repeats)
 
@@ -288,7 +194,3 @@ def bench(repeats: int, as_json: bool) -> None:
         )
 
     emit(data, as_json, human)
-
-
-if __name__ == "__main__":
-    main()

@@ -1,0 +1,14 @@
+"""The ``hexagait`` command line: a thin layer over the library.
+
+Every command validates its input, calls library functions, prints a short report (or
+exactly one JSON object with ``--json``) and writes its files atomically. Bad input ends with
+one line on stderr and exit status 2; a failed run (robot tipped over, simulation blew up) is
+reported in the summary and exits with status 3.
+
+``base`` holds the group and the shared options; each other module adds its commands to it.
+"""
+
+from . import foundation  # noqa: F401
+from .base import main
+
+__all__ = ["main"]

@@ -1,0 +1,119 @@
+"""Shared pieces of the ``hexagait`` command line: the group, options, error handling.
+
+Every command validates its input, calls one library function, prints a short report (or
+exactly one JSON object with ``--json``) and writes its files atomically. Bad input ends
+with one line on stderr and exit status 2; a failed run (robot tipped over, simulation blew
+up) is reported in the summary and exits with status 3.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from .. import logs
+
+EXIT_BAD_INPUT = 2
+EXIT_RUN_FAILED = 3
+
+LEG_HELP = "Amputated leg label 0..5 (repeat for several): 0 FL, 1 FR, 2 HL, 3 HR, 4 ML, 5 MR."
+
+
+class UserError(Exception):
+    """Bad input: reported as one line, no traceback."""
+
+
+def _fail(message: str) -> None:
+    click.echo(f"hexagait: error: {message}", err=True)
+    sys.exit(EXIT_BAD_INPUT)
+
+
+def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn the library's input errors into one clean line on stderr."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except (UserError, ValueError, logs.OutputError) as e:
+            _fail(str(e))
+
+    return wrapper
+
+
+def emit(data: dict[str, Any], as_json: bool, human: Callable[[], None]) -> None:
+    if as_json:
+        click.echo(logs.to_json(data, indent=None))
+    else:
+        human()
+
+
+def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
+    from ..rules import check_walkable
+
+    return check_walkable(values)
+
+
+def leg_tag(amputated: tuple[int, ...]) -> str:
+    return "intact" if not amputated else "leg" + "-".join(map(str, amputated))
+
+
+def fmt_phases(phases: list[float | None]) -> str:
+    return ", ".join("  -  " if p is None else f"{p:5.3f}" for p in phases)
+
+
+class _Group(click.Group):
+    """Click's usage errors, reduced to one line as every other input error."""
+
+    def main(self, *args: Any, **kwargs: Any) -> Any:
+        kwargs["standalone_mode"] = False
+        try:
+            return super().main(*args, **kwargs)
+        except click.exceptions.Exit as e:
+            sys.exit(e.exit_code)
+        except click.exceptions.Abort:
+            click.echo("hexagait: aborted", err=True)
+            sys.exit(130)
+        except click.ClickException as e:
+            _fail(e.format_message().replace("\n", " "))
+
+
+leg_option = click.option("--leg", "legs", type=int, multiple=True, help=LEG_HELP, metavar="J")
+json_option = click.option(
+    "--json", "as_json", is_flag=True, help="Print exactly one JSON object on stdout."
+)
+out_option = click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Output directory (default: under runs/).",
+)
+weights_option = click.option(
+    "--weights",
+    default="calibrated",
+    show_default=True,
+    metavar="NAME|FILE",
+    help="Reward normalisers: 'calibrated', 'thesis', or a JSON file from `calibrate`.",
+)
+
+
+def setup_from(weights: str):
+    from ..episode import Setup
+    from ..reward import load_weights
+
+    return Setup(weights=load_weights(weights))
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="hexagait")
+def main() -> None:
+    """Gait-rhythm adaptation of a hexapod robot after leg amputation.
+
+    Legs: 0 front-left, 1 front-right, 2 hind-left, 3 hind-right, 4 middle-left,
+    5 middle-right. Phases are swing starts in radians within the motion cycle (MC, 2*pi).
+    """
