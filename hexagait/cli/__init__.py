@@ -8,7 +8,10 @@ reported in the summary and exits with status 3.
 ``base`` holds the group and the shared options; each other module adds its commands to it.
 """
 
-from . import foundation  # noqa: F401
+from . import (
+    evolve,  # noqa: F401
+    foundation,  # noqa: F401
+)
 from .base import main
 
 __all__ = ["main"]

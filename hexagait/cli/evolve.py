@@ -1,0 +1,209 @@
+"""``hexagait evolve``: the evolution-algorithm upper bound (thesis 5.3)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+
+from .base import (
+    EXIT_RUN_FAILED,
+    emit,
+    fmt_phases,
+    json_option,
+    leg_option,
+    main,
+    out_option,
+    setup_from,
+    user_errors,
+    walkable_legs,
+    weights_option,
+)
+
+#: The thesis's scenarios (5.5): the right side mirrors them.
+THESIS_LEGS = (0, 4, 2)
+
+_D = dict(show_default=True)
+
+
+@main.command()
+@leg_option
+@click.option("--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **_D)
+@click.option("--generations", type=int, default=50, help="g_count.", **_D)
+@click.option("--population", type=int, default=200, help="Size of generation 1 (n).", **_D)
+@click.option("--min-population", type=int, default=20, help="n_min.", **_D)
+@click.option("--shrink", type=float, default=1.3, help="n_i = floor(n_{i-1} / this).", **_D)
+@click.option("--elite-fraction", type=float, default=0.15, help="b: ceil(b n) elites.", **_D)
+@click.option("--alpha", type=float, default=1 / 16, help="Crossover range enlargement.", **_D)
+@click.option("--epsilon", type=float, default=1 / 16, help="Parent-weight offset.", **_D)
+@click.option("--sigma", type=float, default=8.8, help="Mutation std = this / generation.", **_D)
+@click.option(
+    "--swing", type=float, default=None, help="Fixed swing duration [default: P/3 = 2.0944]."
+)
+@click.option(
+    "--workers",
+    type=int,
+    default=None,
+    help="Local worker processes [default: the machine's cores].",
+)
+@click.option(
+    "--executor",
+    type=click.Choice(["local", "dask"]),
+    default="local",
+    help="Where the simulations run.",
+    **_D,
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Dask scheduler address, e.g. tcp://HOST:8786 (with --executor dask).",
+)
+@click.option(
+    "--batch-size",
+    type=int,
+    default=None,
+    help="Simulations per task [default: about 4 tasks per worker and generation].",
+)
+@click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
+@out_option
+@json_option
+@weights_option
+@user_errors
+def evolve(
+    legs,
+    seed,
+    generations,
+    population,
+    min_population,
+    shrink,
+    elite_fraction,
+    alpha,
+    epsilon,
+    sigma,
+    swing,
+    workers,
+    executor,
+    scheduler,
+    batch_size,
+    resume,
+    out,
+    as_json,
+    weights,
+) -> None:
+    """Evolve the free swing starts against r_GP (thesis Algs. 1-2).
+
+    With --leg J: one scenario. Without --leg: the thesis's three scenarios, legs 0, 4 and 2,
+    in turn, each in its own subdirectory of --out. Checkpoints after every generation;
+    --resume continues an interrupted run with the same result as an uninterrupted one.
+    """
+    from ..evolution import EvolutionConfig
+    from ..evolution_run import EvolutionRun, init_worker
+    from ..parallel import make_executor
+    from ..rhythm import P
+
+    config = EvolutionConfig(
+        generations=generations,
+        population=population,
+        min_population=min_population,
+        shrink=shrink,
+        elite_fraction=elite_fraction,
+        alpha=alpha,
+        epsilon=epsilon,
+        sigma=sigma,
+        swing=P / 3 if swing is None else swing,
+    )
+    if batch_size is not None and batch_size < 1:
+        raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
+    setup = setup_from(weights)
+    if legs:
+        scenarios = [walkable_legs(legs)]
+        base = out or Path("runs") / "evolve" / f"leg{'-'.join(map(str, scenarios[0]))}-seed{seed}"
+        dirs = [base]
+    else:
+        scenarios = [(leg,) for leg in THESIS_LEGS]
+        base = out or Path("runs") / "evolve" / f"thesis-seed{seed}"
+        dirs = [base / f"leg{leg}" for leg in THESIS_LEGS]
+    # check every scenario's directory before the first simulation
+    runs = [
+        EvolutionRun(config, amp, seed, setup, d) for amp, d in zip(scenarios, dirs, strict=True)
+    ]
+    for run in runs:
+        run.open(resume)
+
+    pool = make_executor(executor, workers, scheduler, init_worker, (setup,))
+    show = not as_json and sys.stderr.isatty()
+    summaries: list[dict[str, Any]] = []
+    try:
+        for run in runs:
+            t0 = time.perf_counter()
+            summaries.append(_run_one(run, pool, batch_size, show))
+            if not as_json:
+                _report(summaries[-1], run, time.perf_counter() - t0)
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
+        sys.exit(130)
+    pool.shutdown()
+
+    for s, d in zip(summaries, dirs, strict=True):
+        s["out"] = str(d)
+    data = summaries[0] if legs else {"scenarios": summaries}
+    if as_json:
+        emit(data, True, lambda: None)
+    if any(s["best"] is None for s in summaries):
+        click.echo("hexagait: run failed: no individual walked without failing", err=True)
+        sys.exit(EXIT_RUN_FAILED)
+
+
+def _run_one(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    per_gen = run.config.evaluations()
+    done = sum(per_gen[: run.state.generation])
+    leg = ",".join(map(str, run.amputated))
+    bar = tqdm(
+        total=sum(per_gen),
+        initial=done,
+        unit="eval",
+        desc=f"leg {leg} gen {run.state.generation}/{run.config.generations}",
+        disable=not show,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def on_generation(p: dict[str, Any]) -> None:
+        bar.set_description(f"leg {leg} gen {p['generation']}/{run.config.generations}")
+        best, mean = p["best_so_far"], p["mean"]
+        bar.set_postfix_str(
+            f"best {best:.1f} mean {mean:.1f}" if best is not None and mean is not None else ""
+        )
+
+    try:
+        return run.run(pool, batch_size, bar.update, on_generation)
+    finally:
+        bar.close()
+
+
+def _report(s: dict[str, Any], run, seconds: float) -> None:
+    amp = ", ".join(map(str, s["amputated"]))
+    click.echo(f"amputated     {amp}   (leg {s['fixed_leg']} fixed at 0, swing {s['swing']:.4f})")
+    if run.resumed_from:
+        click.echo(f"resumed from  generation {run.resumed_from}")
+    best = s["best"]
+    if best is None:
+        click.echo("best r_GP     none (every simulated individual failed)")
+    else:
+        click.echo(
+            f"best r_GP     {best['r_gp']:.2f}  (generation {best['generation']}, "
+            f"index {best['index']})"
+        )
+        click.echo(f"phases        {fmt_phases(best['phases'])}")
+    click.echo(
+        f"generations   {s['generations']}, {s['evaluations']} simulations "
+        f"({s['failed_evaluations']} failed), {s['physics_steps']} physics steps, {seconds:.1f} s"
+    )
+    click.echo(f"output        {run.out}")

@@ -1,0 +1,192 @@
+"""Running many independent simulations: on local processes or on a Dask cluster.
+
+Everything goes through a ``concurrent.futures.Executor``:
+
+* ``make_executor("local", workers=N, initializer=f, initargs=a)``: a process pool with the
+  *spawn* start method (a PyBullet client cannot be forked or pickled, and every worker must
+  hold its own); ``initializer`` runs once per worker, e.g. to create its client.
+* ``make_executor("dask", scheduler="tcp://host:8786")``: a Dask distributed cluster through
+  its own ``concurrent.futures`` facade (``Client.get_executor``). The initializer is not
+  run there; a task creates what it needs on first use (``episode.simulation`` caches one
+  client per process). Start workers with ``--nthreads 1``: a process's PyBullet client is
+  used by one task at a time (``exclusive`` serialises them), so extra threads add nothing.
+* ``make_executor("inline")``: runs every task in the calling process (tests, profiling).
+
+``map_batches(executor, fn, items, batch_size)`` splits ``items`` into consecutive batches,
+runs ``fn(batch)`` (a picklable top-level callable, e.g. a ``functools.partial`` of one,
+that returns one result per item) as one task per batch, and returns the results in the
+order of ``items`` whatever the order of completion. Batching keeps the per-task messaging
+small against the work; the order-preserving merge makes the results independent of the
+number of workers.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import multiprocessing
+import os
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+KINDS = ("local", "dask", "inline")
+
+#: Held while a task uses this process's simulation: Dask may run tasks in threads.
+exclusive = threading.Lock()
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class InlineExecutor(cf.Executor):
+    """Runs each task at submission, in the calling process."""
+
+    workers = 1
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> cf.Future[R]:
+        future: cf.Future[R] = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as e:  # delivered through the future, as a pool would
+            future.set_exception(e)
+        return future
+
+
+class LocalExecutor(cf.ProcessPoolExecutor):
+    """A spawn-context process pool that knows its size."""
+
+    def __init__(
+        self,
+        workers: int,
+        initializer: Callable[..., Any] | None = None,
+        initargs: tuple = (),
+    ) -> None:
+        super().__init__(
+            max_workers=workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=initializer,
+            initargs=initargs,
+        )
+        self.workers = workers
+
+
+class DaskExecutor(cf.Executor):
+    """``distributed.Client(...).get_executor()`` that also closes its client."""
+
+    def __init__(self, scheduler: str, timeout: float = 10.0) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError(
+                "--executor dask needs the optional extra: pip install 'hexagait[dask]'"
+            ) from None
+        try:
+            self.client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError, ValueError) as e:
+            msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise ValueError(f"cannot reach the Dask scheduler at {scheduler}: {msg}") from None
+        # pure=False: never merge two submissions into one task by hashing their arguments
+        self._inner = self.client.get_executor(pure=False)
+
+    @property
+    def workers(self) -> int:
+        """Worker threads on the cluster now (at least 1; workers may come and go)."""
+        return max(1, sum(self.client.nthreads().values()))
+
+    def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> cf.Future[R]:
+        return self._inner.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._inner.shutdown(wait=wait and not cancel_futures)
+        self.client.close()
+
+
+def make_executor(
+    kind: str = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    initializer: Callable[..., Any] | None = None,
+    initargs: tuple = (),
+) -> cf.Executor:
+    """An executor of the given kind; see the module docstring. Raises ValueError on bad
+    input (a message for the user)."""
+    if kind not in KINDS:
+        raise ValueError(f"--executor must be one of {', '.join(KINDS)}, got {kind!r}")
+    if kind == "dask":
+        if not scheduler:
+            raise ValueError("--executor dask needs --scheduler ADDRESS (e.g. tcp://host:8786)")
+        if workers is not None:
+            raise ValueError("--workers is for --executor local; a Dask cluster has its own")
+        return DaskExecutor(scheduler)
+    if scheduler:
+        raise ValueError("--scheduler goes with --executor dask")
+    if kind == "inline":
+        if initializer is not None:
+            initializer(*initargs)
+        return InlineExecutor()
+    workers = default_workers() if workers is None else workers
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {workers}")
+    return LocalExecutor(workers, initializer, initargs)
+
+
+def capacity(executor: cf.Executor) -> int:
+    """How many tasks the executor runs at once (1 when it does not say)."""
+    return int(getattr(executor, "workers", 1))
+
+
+def auto_batch_size(n_items: int, workers: int, per_worker: int = 4) -> int:
+    """About ``per_worker`` batches per worker: few enough messages, and small enough that
+    the last batches do not leave workers idle for long."""
+    return max(1, math.ceil(n_items / (max(1, workers) * per_worker)))
+
+
+def batches(items: Sequence[T], batch_size: int) -> Iterator[list[T]]:
+    if batch_size < 1:
+        raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
+    for start in range(0, len(items), batch_size):
+        yield list(items[start : start + batch_size])
+
+
+def map_batches(
+    executor: cf.Executor,
+    fn: Callable[[list[T]], Sequence[R]],
+    items: Sequence[T],
+    batch_size: int | None = None,
+    on_batch: Callable[[int], None] | None = None,
+) -> list[R]:
+    """``[r for batch in batches(items) for r in fn(batch)]``, one task per batch.
+
+    ``on_batch(k)`` is called in the calling thread as each batch of k items completes. The
+    first task that raises cancels the rest and its exception propagates.
+    """
+    if batch_size is None:
+        batch_size = auto_batch_size(len(items), capacity(executor))
+    chunks = list(batches(items, batch_size))
+    futures = {executor.submit(fn, chunk): i for i, chunk in enumerate(chunks)}
+    results: list[Sequence[R] | None] = [None] * len(chunks)
+    try:
+        for future in cf.as_completed(futures):
+            i = futures[future]
+            out = future.result()
+            if len(out) != len(chunks[i]):
+                raise RuntimeError(
+                    f"task returned {len(out)} results for a batch of {len(chunks[i])}"
+                )
+            results[i] = out
+            if on_batch is not None:
+                on_batch(len(out))
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise
+    return [r for chunk in results for r in chunk]  # type: ignore[union-attr]
