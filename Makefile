@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 install: $(STAMP)
 
 # Re-install only when the project metadata changes (idempotent).
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev,dask]'
 	touch $(STAMP)
@@ -21,10 +21,7 @@ test-slow: install
 	$(BIN)/python -m pytest -q -m slow
 
 demo: install
-	@for g in tripod ripple wave; do \
-	  $(BIN)/hexagait score --gait $$g --out runs/demo/$$g-intact && \
-	  $(BIN)/hexagait score --gait $$g --leg 0 --out runs/demo/$$g-leg0 || exit 1; \
-	done
+	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/demo
 
 bench: install
 	$(BIN)/hexagait bench

@@ -108,6 +108,18 @@ def swing_from_phase(phi_mc: float, phases: np.ndarray, swing: float) -> np.ndar
     return leg_phase(phi_mc + RBF_WINDOW, phases) < swing
 
 
+def reference_leg(amputated) -> int:
+    """The leg whose swing start is fixed at 0 to remove the phase-shift symmetry (thesis
+    5.3.1): the hind-right leg 3, or its mirror, the hind-left leg 2, when 3 is lost."""
+    return 2 if 3 in set(amputated) else 3
+
+
+def aligned(phases: np.ndarray, amputated=()) -> np.ndarray:
+    """Swing starts shifted so that the reference leg starts at 0 (comparable across methods)."""
+    phases = np.asarray(phases, dtype=float)
+    return np.mod(phases - phases[reference_leg(amputated)], P)
+
+
 @dataclass(frozen=True)
 class GaitRhythm:
     """Six swing starts (radians, swing-start phase within the MC) and one swing duration."""

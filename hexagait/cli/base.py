@@ -117,3 +117,10 @@ def main() -> None:
     Legs: 0 front-left, 1 front-right, 2 hind-left, 3 hind-right, 4 middle-left,
     5 middle-right. Phases are swing starts in radians within the motion cycle (MC, 2*pi).
     """
+
+
+def exit_for_status(status: str) -> None:
+    """A run that tipped over or blew up is reported and ends with EXIT_RUN_FAILED."""
+    if status != "ok":
+        click.echo(f"hexagait: run failed: {status}", err=True)
+        sys.exit(EXIT_RUN_FAILED)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -10,8 +9,8 @@ import click
 
 from .. import logs
 from .base import (
-    EXIT_RUN_FAILED,
     emit,
+    exit_for_status,
     fmt_phases,
     json_option,
     leg_option,
@@ -112,7 +111,7 @@ def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights) -> Non
         _report(data, paths)
 
     emit(data, as_json, human)
-    _exit_for(result.status)
+    exit_for_status(result.status)
 
 
 def _write(out, name, result, data, config, setup):
@@ -133,12 +132,6 @@ def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
         f"distance  {data['distance_m'][0]:.3f} m forward, {data['distance_m'][1]:+.3f} m left"
     )
     click.echo(f"log       {paths['csv']}")
-
-
-def _exit_for(status: str) -> None:
-    if status != "ok":
-        click.echo(f"hexagait: run failed: {status}", err=True)
-        sys.exit(EXIT_RUN_FAILED)
 
 
 # -- calibrate -------------------------------------------------------------------------------

@@ -1,0 +1,108 @@
+"""``hexagait adapt``: the coordination-rule method under the thesis protocol."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .. import logs
+from .base import (
+    emit,
+    exit_for_status,
+    fmt_phases,
+    json_option,
+    leg_option,
+    leg_tag,
+    main,
+    out_option,
+    setup_from,
+    user_errors,
+    weights_option,
+)
+
+
+@main.command()
+@leg_option
+@click.option(
+    "--seed",
+    type=int,
+    default=0,
+    show_default=True,
+    help="Seeds the amputation instant within MC 3.",
+)
+@click.option(
+    "--max-cycles",
+    type=int,
+    default=50,
+    show_default=True,
+    help="Stop adapting after this many MCs even if not settled.",
+)
+@click.option(
+    "--settle-tolerance",
+    type=float,
+    default=1e-3,
+    show_default=True,
+    help="Largest change (rad) of any swing start over one MC that counts as unchanged.",
+)
+@out_option
+@json_option
+@weights_option
+@click.option(
+    "--plot/--no-plot",
+    default=True,
+    show_default=True,
+    help="Also draw the adaptation figure (PNG) next to the log.",
+)
+@user_errors
+def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, plot) -> None:
+    """Adapt the rhythm online after losing legs (coordination rules + CCARs).
+
+    Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
+    (drawn from --seed), the rhythm adapts until no swing start changes for five consecutive
+    MCs or --max-cycles end, and r_GP is scored over the final five MCs.
+    """
+    from ..adapt import AdaptParams, run_adapt, validate
+    from ..episode import write_run
+
+    params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
+    amputated = validate(legs, params)
+    setup = setup_from(weights)
+    out = out or Path("runs") / "adapt" / f"{leg_tag(amputated)}-seed{seed}"
+    logs.ensure_dir(out)
+    result, data = run_adapt(amputated, seed, setup, params)
+    config = {
+        "command": "adapt",
+        "amputated": list(amputated),
+        "seed": seed,
+        "params": params.as_dict(),
+    }
+    paths = write_run(out, "log", result, data, config, setup)
+    data["log"] = str(paths["csv"])
+    if plot:
+        from ..plots import plot_run
+
+        data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
+
+    def human() -> None:
+        r = data["r_gp"]
+        click.echo(
+            f"r_GP        {r:.2f}" if r is not None else f"r_GP        none ({data['status']})"
+        )
+        click.echo(
+            f"settled     {'yes' if data['settled'] else 'no'} after {data['cycles']} MCs "
+            f"(adaptation {data['adaptation_cycles']} MCs)"
+        )
+        click.echo(f"amputation  at MC phase {data['amputation_phase']:.3f} of MC 3")
+        click.echo(f"swing       {data['swing']:.3f}  ({data['swing'] / 3.141592653589793:.3f} pi)")
+        click.echo(f"phases      {fmt_phases(data['phases'])}")
+        click.echo(
+            f"  (leg {3 if 3 not in amputated else 2} at 0) {fmt_phases(data['phases_aligned'])}"
+        )
+        click.echo(f"violations  {data['violation_fraction'] * 100:.1f} % of the final 5 MCs")
+        click.echo(f"log         {paths['csv']}")
+        for f in data.get("figures", []):
+            click.echo(f"figure      {f}")
+
+    emit(data, as_json, human)
+    exit_for_status(result.status)
