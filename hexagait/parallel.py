@@ -23,7 +23,6 @@ number of workers.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import math
 import multiprocessing
 import os
 import threading
@@ -144,17 +143,31 @@ def capacity(executor: cf.Executor) -> int:
     return int(getattr(executor, "workers", 1))
 
 
-def auto_batch_size(n_items: int, workers: int, per_worker: int = 4) -> int:
+def auto_batch_count(n_items: int, workers: int, per_worker: int = 4) -> int:
     """About ``per_worker`` batches per worker: few enough messages, and small enough that
     the last batches do not leave workers idle for long."""
-    return max(1, math.ceil(n_items / (max(1, workers) * per_worker)))
+    return max(1, min(n_items, max(1, workers) * per_worker))
 
 
 def batches(items: Sequence[T], batch_size: int) -> Iterator[list[T]]:
+    """Consecutive batches of ``batch_size`` items (the last one may be shorter)."""
     if batch_size < 1:
         raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
     for start in range(0, len(items), batch_size):
         yield list(items[start : start + batch_size])
+
+
+def even_batches(items: Sequence[T], count: int) -> Iterator[list[T]]:
+    """``count`` consecutive batches whose sizes differ by at most one: with equal work per
+    item, fixed-size batches would leave one worker a whole batch behind (13 items in
+    batches of 2 on 2 workers: 8 against 5)."""
+    count = max(1, min(count, len(items)))
+    q, r = divmod(len(items), count)
+    start = 0
+    for i in range(count if items else 0):
+        stop = start + q + (1 if i < r else 0)
+        yield list(items[start:stop])
+        start = stop
 
 
 def map_batches(
@@ -166,12 +179,15 @@ def map_batches(
 ) -> list[R]:
     """``[r for batch in batches(items) for r in fn(batch)]``, one task per batch.
 
-    ``on_batch(k)`` is called in the calling thread as each batch of k items completes. The
-    first task that raises cancels the rest and its exception propagates.
+    Without ``batch_size`` the items are split evenly into about four batches per worker of
+    the executor (``auto_batch_count``). ``on_batch(k)`` is called in the calling thread as
+    each batch of k items completes. The first task that raises cancels the rest and its
+    exception propagates.
     """
     if batch_size is None:
-        batch_size = auto_batch_size(len(items), capacity(executor))
-    chunks = list(batches(items, batch_size))
+        chunks = list(even_batches(items, auto_batch_count(len(items), capacity(executor))))
+    else:
+        chunks = list(batches(items, batch_size))
     futures = {executor.submit(fn, chunk): i for i, chunk in enumerate(chunks)}
     results: list[Sequence[R] | None] = [None] * len(chunks)
     try:

@@ -10,9 +10,10 @@ import pytest
 
 from hexagait.parallel import (
     InlineExecutor,
-    auto_batch_size,
+    auto_batch_count,
     batches,
     capacity,
+    even_batches,
     make_executor,
     map_batches,
 )
@@ -40,8 +41,12 @@ def test_batches_and_auto_size():
     assert list(batches([], 3)) == []
     with pytest.raises(ValueError, match="--batch-size"):
         list(batches([1], 0))
-    assert auto_batch_size(200, 2) == 25 and auto_batch_size(17, 2) == 3
-    assert auto_batch_size(1, 8) == 1 and auto_batch_size(0, 2) == 1
+    assert [len(b) for b in even_batches(list(range(13)), 8)] == [2, 2, 2, 2, 2, 1, 1, 1]
+    assert sum(even_batches(list(range(13)), 8), []) == list(range(13))
+    assert list(even_batches(list(range(3)), 8)) == [[0], [1], [2]]
+    assert list(even_batches([], 8)) == []
+    assert auto_batch_count(200, 2) == 8 and auto_batch_count(5, 2) == 5
+    assert auto_batch_count(0, 2) == 1
 
 
 def test_inline_map_calls_back_per_batch_and_propagates_errors():
@@ -49,6 +54,10 @@ def test_inline_map_calls_back_per_batch_and_propagates_errors():
     out = map_batches(InlineExecutor(), square_all, list(range(10)), 4, seen.append)
     assert [r[0] for r in out] == [x * x for x in range(10)]
     assert sorted(seen) == [2, 4, 4]
+    seen.clear()
+    out = map_batches(InlineExecutor(), square_all, list(range(10)), None, seen.append)
+    assert [r[0] for r in out] == [x * x for x in range(10)]
+    assert sorted(seen) == [2, 2, 3, 3]  # one worker: four even batches
     with pytest.raises(ArithmeticError, match="three"):
         map_batches(InlineExecutor(), fails_on_three, list(range(6)), 2)
     assert capacity(InlineExecutor()) == 1

@@ -66,7 +66,7 @@ _D = dict(show_default=True)
     "--batch-size",
     type=int,
     default=None,
-    help="Simulations per task [default: about 4 tasks per worker and generation].",
+    help="Simulations per task [default: each generation split evenly, 4 tasks per worker].",
 )
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
 @out_option
