@@ -18,7 +18,7 @@ import numpy as np
 
 from . import logs
 from ._pybullet import pybullet
-from .legs import N_LEGS
+from .legs import JOINTS, N_LEGS
 from .primitives import JointMapping
 from .reward import RewardWeights, r_gp, reward_terms, total_reward, weighted_terms
 from .rhythm import ITERATIONS_PER_MC
@@ -27,6 +27,8 @@ from .sim import Recording, SimConfig, Simulation, roll_pitch, yaw
 from .trajectory import Trajectory
 
 SCORE_CYCLES = 5
+#: Measured joint angles in the log, in URDF joint order: q0_bc, q0_cf, q0_ft, q1_bc, ...
+JOINT_COLUMNS = tuple(f"q{leg}_{j}" for leg in range(N_LEGS) for j in JOINTS)
 
 
 @dataclass(frozen=True)
@@ -149,6 +151,9 @@ def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
     for leg in range(N_LEGS):
         cols[f"tau_cf{leg}"] = rec.cf_torque[:, leg]
     cols["body_contact"] = rec.body_contact
+    if rec.joint_positions is not None:
+        for j, name in enumerate(JOINT_COLUMNS):
+            cols[name] = rec.joint_positions[:, j]
     weighted = result.weighted
     for j in range(5):
         cols[f"r{j + 1}"] = result.terms[:, j]

@@ -21,6 +21,15 @@ from typing import Any
 import numpy as np
 
 
+def _current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _current_umask()
+
+
 class OutputError(OSError):
     """An output location that cannot be written."""
 
@@ -51,6 +60,7 @@ def atomic_open(path: Path, mode: str = "w") -> Iterator[io.TextIOBase]:
     path = Path(path)
     ensure_dir(path.parent)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600 files; give the usual permissions
     try:
         with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as f:
             yield f

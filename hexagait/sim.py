@@ -71,6 +71,7 @@ class Recording:
     targets: np.ndarray  # (n, 18) joint targets actually commanded (after rate limiting)
     status: str = "ok"  # "ok", "tipped_over" or "blew_up"
     failed_at: int | None = None  # first iteration at which the failure was detected
+    joint_positions: np.ndarray | None = None  # (n, 18) measured joint angles
 
     @property
     def n(self) -> int:
@@ -86,11 +87,14 @@ class Recording:
             targets=self.targets[start:stop],
             status=self.status,
             failed_at=self.failed_at,
+            joint_positions=None
+            if self.joint_positions is None
+            else self.joint_positions[start:stop],
         )
 
 
 def _empty_buffers() -> dict[str, list]:
-    return {"pos": [], "orn": [], "tau": [], "contact": [], "body": [], "targets": []}
+    return {"pos": [], "orn": [], "tau": [], "q": [], "contact": [], "body": []}
 
 
 @dataclass
@@ -241,6 +245,7 @@ class Simulation:
             targets=targets[:n],
             status=self.status,
             failed_at=self.failed_at,
+            joint_positions=np.asarray(b["q"], dtype=float).reshape(n, N_JOINTS),
         )
 
     def _drive(self, rows: list[list[float]], buf: dict[str, list]) -> None:
@@ -257,7 +262,7 @@ class Simulation:
         cf = list(CF_JOINTS)
         # link index -> foot slot; the body (-1) and every other link count as body contact
         foot_of = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
-        pos_l, orn_l, tau_l = buf["pos"], buf["orn"], buf["tau"]
+        pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
         con_l, body_l = buf["contact"], buf["body"]
         for row in rows:
             control(
@@ -272,7 +277,7 @@ class Simulation:
             )
             for _ in range(substeps):
                 step(physicsClientId=c)
-            js = states(robot, cf, physicsClientId=c)
+            js = states(robot, joints, physicsClientId=c)
             p, o = base(robot, physicsClientId=c)
             feet = [False] * N_LEGS
             body = False
@@ -282,7 +287,8 @@ class Simulation:
                     body = True
                 else:
                     feet[leg] = True
-            tau_l.append([s[3] for s in js])
+            tau_l.append([js[j][3] for j in cf])
+            q_l.append([s[0] for s in js])
             pos_l.append(p)
             orn_l.append(o)
             con_l.append(feet)

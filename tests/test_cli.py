@@ -1,4 +1,5 @@
 import json
+import os
 
 import pytest
 from click.testing import CliRunner
@@ -76,6 +77,9 @@ def test_score_json_and_files(tmp_path):
     header = (out / "log.csv").read_text().splitlines()[0].split(",")
     for col in ("time", "mc", "phi_mc", "phi0", "swing", "sw0", "x", "y", "yaw", "r1", "w5", "r"):
         assert col in header
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (out / "log.csv").stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's 0600
     sidecar = json.loads((out / "log.json").read_text())
     assert sidecar["config"]["amputated"] == [4]
     assert sidecar["setup"]["sim"]["mc_seconds"] > 0

@@ -1,0 +1,48 @@
+"""``hexagait render``: a logged walk as an animated GIF (headless software renderer)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .base import main, user_errors
+
+
+@main.command()
+@click.argument("log", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="GIF to write (default: next to the log, <log>.gif).",
+)
+@click.option(
+    "--start",
+    "start_mc",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="First MC to render (0 = the beginning).",
+)
+@click.option("--end", "end_mc", type=float, default=None, help="Stop before this MC.")
+@click.option(
+    "--speed",
+    type=click.FloatRange(min=0.05),
+    default=2.0,
+    show_default=True,
+    help="Simulated seconds per second of GIF.",
+)
+@click.option("--fps", type=click.FloatRange(1, 50), default=15.0, show_default=True)
+@click.option("--size", type=(int, int), default=(480, 360), show_default=True, metavar="W H")
+@click.option("--max-frames", type=click.IntRange(1), default=600, show_default=True)
+@user_errors
+def render(log, out, start_mc, end_mc, speed, fps, size, max_frames) -> None:
+    """Render a run's CSV log (from score, adapt, miguel) to an animated GIF."""
+    from ..render import render_log
+
+    if not log.is_file():
+        raise ValueError(f"{log}: no such file")
+    out = out or log.with_suffix(".gif")
+    path = render_log(log, out, start_mc, end_mc, speed, fps, tuple(size), max_frames)
+    click.echo(f"gif       {path}")
