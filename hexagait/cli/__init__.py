@@ -9,8 +9,10 @@ reported in the summary and exits with status 3.
 """
 
 from . import (
+    adapt,  # noqa: F401
     evolve,  # noqa: F401
     foundation,  # noqa: F401
+    render,  # noqa: F401
 )
 from .base import main
 
