@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
@@ -77,7 +78,11 @@ def settle_iterations(cfg: SimConfig) -> int:
 
 
 def init_worker(setup: Setup) -> None:
-    """Pool initializer: create this process's PyBullet client once, before the first task."""
+    """Pool initializer: create this process's PyBullet client once, before the first task.
+
+    Ctrl-C is left to the parent, which cancels the pending tasks and reports once; without
+    this every worker would print its own traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     simulation(setup)
 
 

@@ -306,6 +306,7 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("evolve") / "ref"
     r = cli("evolve", "--leg", "0", *SMALL, "--workers", "1", "--out", str(out), "--json")
     assert r.exit_code == 0, r.stderr
+    assert r.stderr == ""  # no progress bar under --json or without a terminal
     return out, json.loads(r.stdout)
 
 

@@ -163,20 +163,24 @@ def _run_one(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
     from tqdm import tqdm
 
     per_gen = run.config.evaluations()
-    done = sum(per_gen[: run.state.generation])
+    total = run.config.generations
     leg = ",".join(map(str, run.amputated))
+
+    def desc(finished: int) -> str:  # the generation being simulated
+        return f"leg {leg} gen {min(finished + 1, total)}/{total}"
+
     bar = tqdm(
         total=sum(per_gen),
-        initial=done,
+        initial=sum(per_gen[: run.state.generation]),
         unit="eval",
-        desc=f"leg {leg} gen {run.state.generation}/{run.config.generations}",
+        desc=desc(run.state.generation),
         disable=not show,
         file=sys.stderr,
         dynamic_ncols=True,
     )
 
     def on_generation(p: dict[str, Any]) -> None:
-        bar.set_description(f"leg {leg} gen {p['generation']}/{run.config.generations}")
+        bar.set_description(desc(p["generation"]))
         best, mean = p["best_so_far"], p["mean"]
         bar.set_postfix_str(
             f"best {best:.1f} mean {mean:.1f}" if best is not None and mean is not None else ""
