@@ -1,0 +1,591 @@
+"""The sensory-feedback competitor: Miguel-Blanco & Manoonpong (2020), as adapted in thesis 5.2.
+
+Every functional leg has its own two-neuron SO(2) oscillator. The oscillators are not coupled
+to each other: legs interact only through the body and the ground, via a load signal fed back
+into each leg's own oscillator (Tegotae-style phase modulation). A forward model predicts the
+load from an efference copy of the oscillator, and the prediction error drives a fast and a
+slow learner whose sum is the leg's feedback weight alpha. SPEC section 11 gives the
+equations; the constants are in :class:`MiguelParams`.
+
+One CPG step, per leg (``t`` counts CPG steps, not control iterations)::
+
+    F_m(t)  = gain * max(0, -tau_CF)                     measured load (torque pressing down)
+    F~(t)   = 4 * (1.5 * mean(F_m(t), F_m(t-1), F_m(t-2)) - 0.5)      zeros before the start
+    N(t)    = (F~(t) + 1) / 2
+    a1(t+1) = w11 o1 + w12 o2 + B1 - alpha(t) N(t) cos(a1(t))
+    a2(t+1) = w22 o2 + w21 o1 + B2 - alpha(t) N(t) sin(a2(t)),          o = tanh(a)
+    G       = 1 if sin(o2(t+1)) >= sin(o2(t)) else 0
+    fwd     = 0.5 G + 0.5 fwd                            expected contact
+    e       = clip(F~(t), 0, 1) - fwd                    signed error
+    slow    = A_s slow + B_s e,   fast = A_f fast + B_f e,   alpha(t+1) = slow + fast
+
+The thesis's changes: the command is the mean of two consecutive outputs,
+o^(t) = (o(t) + o(t-1)) / 2, with o1 -> BC and o2 -> CF as relative amplitudes through the
+common :class:`~hexagait.primitives.JointMapping` (BC +1 forward, CF +1 lifted); the load is
+the CF torque times 3, averaged over three samples; and the commands are linearly interpolated
+between CPG steps. We run one CPG step every ``steps_per_cpg = 5`` control iterations and
+set MI = 0.101, which makes the free oscillator's period 44.40 CPG steps = 222.0 iterations,
+one MC. This keeps the original's per-step dynamics (MI = 0.1 gives about 45 steps per
+period, for which the learners' and filters' constants were made) instead of speeding the
+oscillator up to the thesis's 18 iterations per step (docs/deviations.md).
+
+**Timing of an episode.** The robot is settled in the pose of o(0). Each CPG step reads the
+CF torque of the last played iteration (there is none before the first step, which therefore
+sees zero load), updates every functional leg, and the next ``steps_per_cpg`` iterations move
+the commands linearly from the previous o^ to the new one, reaching it on the block's last
+iteration. An amputated leg's controller is removed: its state stays frozen and its log
+columns are empty. Each CSV row carries the values of the CPG step its block heads towards.
+
+**The effective rhythm.** The method has no swing starts, so we derive them from the feet.
+A leg is *lifted* while its foot is off the ground (the recording's measured contacts, with
+lifts and touches shorter than ``min_run`` iterations dropped as bounces and scuffs); that
+mask is the trajectory's swing indicator ``s_sw`` (amputated legs count as swinging). Over a
+window of MCs the time base is the oscillators' own: a leg's period is the window length over
+the turns its oscillator made, the stepping period T the mean over the functional legs. A
+leg's swing start is the circular mean of its lift-off times as phases 2 pi t / T (each
+lift-off weighted by the length of its lift, so a brief passive lift counts little), shifted
+so that leg 3 (leg 2 when leg 3 is amputated) is at 0, the convention of the evolution; the
+resultant length (``locking``, 1 = every lift-off at the same phase) says how regular the
+rhythm is. A leg's swing duration is its lifted fraction over whole periods of the window
+times 2 pi; the shared ``swing`` is the mean over the functional legs. The trajectory's
+``phases``/``swing`` carry, for the rows of MC m, the rhythm derived from the (up to) five
+MCs ending with MC m, so the final row holds the rhythm of the scored window.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .episode import SCORE_CYCLES, RunResult, Setup, score, simulation
+from .legs import N_LEGS, damage_vector
+from .rhythm import ITERATIONS_PER_MC, P
+from .rules import check_walkable
+from .trajectory import Trajectory, mc_phases
+
+DEFAULT_CYCLES = 25
+
+
+@dataclass(frozen=True)
+class MiguelParams:
+    """Every constant of the method; recorded in the sidecar."""
+
+    # SO(2) oscillator (SPEC 11)
+    w_self: float = 1.4  # w11 = w22
+    w_cross: float = 0.18  # w12 = w_cross + mi, w21 = -(w_cross + mi)
+    #: Frequency parameter, chosen with ``steps_per_cpg`` so that the free period is one MC.
+    mi: float = 0.101
+    bias: float = 0.01  # B1 = B2
+    #: Control iterations per CPG step (the interpolation factor: 4 interpolated commands
+    #: between two computed ones). 44.40 steps x 5 = 222.0 iterations per period.
+    steps_per_cpg: int = 5
+    init_low: float = -1.0  # initial activations a ~ U[init_low, init_high]
+    init_high: float = 1.0
+    # load signal (thesis 5.2, eq. 29, and the original's rescaling)
+    load_gain: float = 3.0  # CF torque -> load, "a scaling factor of 3"
+    load_window: int = 3  # samples (CPG steps) averaged
+    load_slope: float = 1.5  # F~ = load_scale * (load_slope * F - load_offset)
+    load_offset: float = 0.5
+    load_scale: float = 4.0
+    # forward model
+    fwd_decay: float = 0.5  # fwd = (1 - decay) G + decay fwd
+    # dual-rate learner
+    a_fast: float = 0.59
+    b_fast: float = 0.005
+    a_slow: float = 0.9972
+    b_slow: float = 0.0005
+    #: Ablation, as the original's switch that stops the learners from setting the weight:
+    #: alpha held at this value (the learners still run and are logged). None = learn.
+    fixed_alpha: float | None = None
+    # derived rhythm (analysis only, does not act on the controller)
+    min_run: int = 5  # iterations: shorter lifts/touches are bounces and scuffs
+    rhythm_cycles: int = SCORE_CYCLES  # MCs the derived rhythm is measured over
+
+    def __post_init__(self) -> None:
+        if self.steps_per_cpg < 1:
+            raise ValueError("steps_per_cpg must be at least 1")
+        if self.load_window < 1:
+            raise ValueError("load_window must be at least 1")
+        if self.min_run < 1 or self.rhythm_cycles < 1:
+            raise ValueError("min_run and rhythm_cycles must be at least 1")
+
+    @property
+    def weights(self) -> np.ndarray:
+        """The oscillator's 2x2 weight matrix W, a(t+1) = W o(t) + ..."""
+        c = self.w_cross + self.mi
+        return np.array([[self.w_self, c], [-c, self.w_self]])
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+# -- state and pure updates ---------------------------------------------------------------------
+@dataclass
+class MiguelState:
+    """The controller's state after a CPG step; arrays have one row per leg."""
+
+    a: np.ndarray  # (6, 2) activations
+    o: np.ndarray  # (6, 2) outputs tanh(a)
+    o_prev: np.ndarray  # (6, 2) outputs one CPG step earlier
+    loads: np.ndarray  # (load_window, 6) last measured loads F_m, oldest first
+    fwd: np.ndarray  # (6,) forward model: expected contact
+    slow: np.ndarray  # (6,)
+    fast: np.ndarray  # (6,)
+    alpha: np.ndarray  # (6,) feedback weight = slow + fast (of the previous step)
+
+    @property
+    def command(self) -> np.ndarray:
+        """o^ = (o(t) + o(t-1)) / 2, shape (6, 2): column 0 -> BC, column 1 -> CF."""
+        return 0.5 * (self.o + self.o_prev)
+
+
+@dataclass(frozen=True)
+class Signals:
+    """What one CPG step computed besides the new state (logged per iteration)."""
+
+    load: np.ndarray  # F~, the filtered, rescaled load signal
+    expected: np.ndarray  # fwd after the step
+    error: np.ndarray
+
+
+def initial_state(a0: np.ndarray, params: MiguelParams) -> MiguelState:
+    """State before the first step: activations ``a0`` (6, 2), learners at 0, no load yet."""
+    a0 = np.asarray(a0, dtype=float).reshape(N_LEGS, 2)
+    o0 = np.tanh(a0)
+    zeros = np.zeros(N_LEGS)
+    return MiguelState(
+        a=a0.copy(),
+        o=o0,
+        o_prev=o0.copy(),  # no earlier output: the first command is o(0) itself
+        loads=np.zeros((params.load_window, N_LEGS)),  # "zeros before the start" (eq. 29)
+        fwd=zeros.copy(),
+        slow=zeros.copy(),
+        fast=zeros.copy(),
+        alpha=zeros + (params.fixed_alpha or 0.0),
+    )
+
+
+def random_state(rng: np.random.Generator, params: MiguelParams) -> MiguelState:
+    """Activations uniformly random in [init_low, init_high], drawn for all six legs.
+
+    Drawn for every leg whether or not it is amputated, so a seed gives the functional legs
+    the same start in every scenario.
+    """
+    return initial_state(rng.uniform(params.init_low, params.init_high, (N_LEGS, 2)), params)
+
+
+def measured_load(cf_torque: np.ndarray, params: MiguelParams) -> np.ndarray:
+    """Load-sensor emulation: CF torque pressing the foot down, times the gain, never < 0.
+
+    A positive CF angle lifts the foot, so a leg carrying weight pushes with negative torque.
+    """
+    return params.load_gain * np.maximum(0.0, -np.asarray(cf_torque, dtype=float))
+
+
+def load_signal(loads: np.ndarray, params: MiguelParams) -> np.ndarray:
+    """F~ from the last samples: the mean (eq. 29), then the original's affine rescaling."""
+    mean = np.mean(loads, axis=0)
+    return params.load_scale * (params.load_slope * mean - params.load_offset)
+
+
+def feedback_inputs(alpha: np.ndarray, load: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Tegotae-style inputs I = -alpha N (cos a1, sin a2), N = (F~ + 1)/2; shape (6, 2)."""
+    gain = -(np.asarray(alpha) * (np.asarray(load) + 1.0) * 0.5)
+    return gain[:, None] * np.stack([np.cos(a[:, 0]), np.sin(a[:, 1])], axis=1)
+
+
+def oscillator_step(
+    o: np.ndarray, inputs: np.ndarray, params: MiguelParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """a(t+1) = W o(t) + B + I(t), o(t+1) = tanh a(t+1); arrays (legs, 2)."""
+    a = o @ params.weights.T + params.bias + inputs
+    return a, np.tanh(a)
+
+
+def forward_model(
+    fwd: np.ndarray, o2_new: np.ndarray, o2_old: np.ndarray, params: MiguelParams
+) -> np.ndarray:
+    """Expected contact: a leaky memory of whether the CF output is rising (G = 1)."""
+    g = (np.sin(o2_new) >= np.sin(o2_old)).astype(float)
+    return (1.0 - params.fwd_decay) * g + params.fwd_decay * fwd
+
+
+def prediction_error(load: np.ndarray, expected: np.ndarray) -> np.ndarray:
+    """e = clip(F~, 0, 1) - fwd."""
+    return np.clip(load, 0.0, 1.0) - expected
+
+
+def learner_step(
+    slow: np.ndarray, fast: np.ndarray, error: np.ndarray, params: MiguelParams
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dual-rate learner: returns (slow, fast, alpha = slow + fast)."""
+    slow = params.a_slow * slow + params.b_slow * error
+    fast = params.a_fast * fast + params.b_fast * error
+    return slow, fast, slow + fast
+
+
+def step(
+    state: MiguelState,
+    load_sample: np.ndarray,
+    functional: np.ndarray,
+    params: MiguelParams,
+) -> tuple[MiguelState, Signals]:
+    """One CPG step for all legs; an amputated leg's controller is frozen (it is removed)."""
+    loads = np.vstack([state.loads[1:], load_sample[None, :]])
+    load = load_signal(loads, params)
+    inputs = feedback_inputs(state.alpha, load, state.a)
+    a, o = oscillator_step(state.o, inputs, params)
+    fwd = forward_model(state.fwd, o[:, 1], state.o[:, 1], params)
+    error = prediction_error(load, fwd)
+    slow, fast, alpha = learner_step(state.slow, state.fast, error, params)
+    if params.fixed_alpha is not None:
+        alpha = np.full(N_LEGS, float(params.fixed_alpha))
+    keep = np.asarray(functional, dtype=bool)
+    k2 = keep[:, None]
+    new = MiguelState(
+        a=np.where(k2, a, state.a),
+        o=np.where(k2, o, state.o),
+        o_prev=np.where(k2, state.o, state.o_prev),
+        loads=np.where(keep[None, :], loads, state.loads),
+        fwd=np.where(keep, fwd, state.fwd),
+        slow=np.where(keep, slow, state.slow),
+        fast=np.where(keep, fast, state.fast),
+        alpha=np.where(keep, alpha, state.alpha),
+    )
+    return new, Signals(load, fwd, error)
+
+
+def interpolate(start: np.ndarray, stop: np.ndarray, k: int) -> np.ndarray:
+    """k commands moving linearly from ``start`` (excluded) to ``stop`` (included)."""
+    f = (np.arange(1, k + 1) / k).reshape(k, *([1] * np.ndim(start)))
+    return start + f * (stop - start)
+
+
+def oscillator_period(params: MiguelParams, steps: int = 4000) -> float | None:
+    """Period of the free oscillator (alpha = 0) in CPG steps; None if it does not oscillate.
+
+    Measured from the upward zero crossings of o1 after a transient, interpolated between
+    steps. A period longer than a quarter of ``steps`` counts as not oscillating.
+    """
+    o = np.tanh(np.array([[0.5, -0.5]]))
+    no_input = np.zeros((1, 2))
+    trace = np.empty(steps)
+    for t in range(steps):
+        _, o = oscillator_step(o, no_input, params)
+        trace[t] = o[0, 0]
+    x = trace[steps // 4 :]
+    up = np.flatnonzero((x[:-1] < 0.0) & (x[1:] >= 0.0))
+    if len(up) < 3 or np.ptp(x) < 1e-3:
+        return None
+    crossings = up + x[up] / (x[up] - x[up + 1])
+    period = float(np.mean(np.diff(crossings)))
+    return period if period < steps / 4 else None
+
+
+# -- derived rhythm -----------------------------------------------------------------------------
+def _runs(column: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run-length encoding of a 1-D bool array: (starts, lengths, values)."""
+    n = len(column)
+    if n == 0:
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0, bool)
+    change = np.flatnonzero(column[1:] != column[:-1]) + 1
+    starts = np.concatenate([[0], change])
+    lengths = np.diff(np.concatenate([starts, [n]]))
+    return starts, lengths, column[starts]
+
+
+def debounce(mask: np.ndarray, min_run: int) -> np.ndarray:
+    """Drop lifts shorter than ``min_run`` (bounces), then touches shorter than it (scuffs).
+
+    Runs at the ends of the record are kept: they may be cut by the record, not short.
+    """
+    out = np.array(mask, dtype=bool, copy=True)
+    for value in (True, False):
+        for leg in range(out.shape[1]):
+            starts, lengths, values = _runs(out[:, leg])
+            inner = np.ones(len(starts), bool)
+            inner[[0, -1]] = False
+            for s, length in zip(
+                starts[inner & (values == value) & (lengths < min_run)],
+                lengths[inner & (values == value) & (lengths < min_run)],
+                strict=True,
+            ):
+                out[s : s + length, leg] = not value
+    return out
+
+
+@dataclass(frozen=True)
+class DerivedRhythm:
+    """The gait rhythm a run expressed, measured from its feet (see the module docstring)."""
+
+    phases: np.ndarray  # (6,) swing starts in [0, P), reference leg at 0; NaN if unknown
+    durations: np.ndarray  # (6,) lifted fraction over whole cycles of the window, times P
+    period: float  # stepping period in control iterations (mean oscillator period)
+    periods: np.ndarray  # (6,) each leg's oscillator period in iterations (NaN: stalled)
+    locking: np.ndarray  # (6,) resultant length of the lift-off phases: 1 = perfectly regular
+    reference: int  # the leg whose swing start is 0
+
+    @property
+    def swing(self) -> float:
+        d = self.durations[np.isfinite(self.durations)]
+        return float(np.mean(d)) if len(d) else math.nan
+
+
+def reference_leg(amputated: np.ndarray) -> int:
+    """Leg 3, or its mirror leg 2 when leg 3 is amputated (the evolution's convention)."""
+    return 2 if amputated[3] else 3
+
+
+def oscillator_phase(o: np.ndarray) -> np.ndarray:
+    """Unwrapped oscillator phase, increasing with time: -atan2(o2, o1) (W turns clockwise).
+
+    ``o`` is (n, legs, 2); the result (n, legs).
+    """
+    return np.unwrap(-np.arctan2(o[..., 1], o[..., 0]), axis=0)
+
+
+def derive_rhythm(
+    lifted: np.ndarray, phase: np.ndarray, amputated: np.ndarray, start: int, stop: int
+) -> DerivedRhythm:
+    """Rhythm expressed over iterations [start, stop) by a debounced lifted-foot mask (n, 6).
+
+    ``phase`` (n, 6) is the unwrapped oscillator phase, which gives the time base: a leg's
+    period is the window length over the cycles its oscillator made in it. Lift-offs are
+    weighted by the length of the lift they start, so a brief passive lift (the body rolling
+    off a foot) counts for little next to a real swing.
+    """
+    amputated = np.asarray(amputated, dtype=bool)
+    ref = reference_leg(amputated)
+    nan6 = np.full(N_LEGS, np.nan)
+    phases, durations, periods, locking = (nan6.copy() for _ in range(4))
+    length = stop - start
+    if length < 2:
+        return DerivedRhythm(phases, durations, math.nan, periods, locking, ref)
+    turns = (phase[stop - 1] - phase[start]) / P
+    for leg in range(N_LEGS):
+        if not amputated[leg] and turns[leg] > 0.5:
+            periods[leg] = (length - 1) / turns[leg]
+    ok = np.isfinite(periods)
+    period = float(np.mean(periods[ok])) if ok.any() else math.nan
+    if not math.isfinite(period):
+        return DerivedRhythm(phases, durations, period, periods, locking, ref)
+    for leg in range(N_LEGS):
+        if amputated[leg]:
+            continue
+        # a leg whose oscillator stalled still has feet to measure, on the common time base
+        own = periods[leg] if math.isfinite(periods[leg]) else period
+        # lifted fraction over whole cycles only, so the window's edges cause no bias
+        if length >= own:
+            span = int(round(own * math.floor(length / own)))
+            durations[leg] = P * float(np.mean(lifted[stop - span : stop, leg]))
+        starts, runs, values = _runs(lifted[:, leg])
+        # a lift-off needs the stance before it on record and must lie in the window
+        pick = values & (starts > 0) & (starts >= start) & (starts < stop)
+        if not pick.any():
+            continue
+        weights = runs[pick].astype(float)
+        z = np.sum(weights * np.exp(1j * P * starts[pick] / period)) / np.sum(weights)
+        phases[leg] = np.angle(z)
+        locking[leg] = abs(z)
+    if math.isfinite(phases[ref]):
+        phases = np.mod(phases - phases[ref], P)
+    else:  # the reference leg never lifted: no common origin
+        phases[:] = np.nan
+    return DerivedRhythm(phases, durations, period, periods, locking, ref)
+
+
+def rhythm_per_mc(
+    lifted: np.ndarray, phase: np.ndarray, amputated: np.ndarray, cycles: int
+) -> tuple[np.ndarray, np.ndarray, DerivedRhythm]:
+    """Per-iteration phases (n, 6) and swing (n,): MC m's rows carry the rhythm of the window
+    of up to ``cycles`` MCs ending with MC m. Also returns the rhythm of the final window."""
+    n = len(lifted)
+    phases = np.full((n, N_LEGS), np.nan)
+    swing = np.full(n, np.nan)
+    window = cycles * ITERATIONS_PER_MC
+    last = derive_rhythm(lifted, phase, amputated, max(0, n - window), n)
+    for m in range(-(-n // ITERATIONS_PER_MC)):
+        stop = min(n, (m + 1) * ITERATIONS_PER_MC)
+        start = max(0, stop - window)
+        r = last if stop == n else derive_rhythm(lifted, phase, amputated, start, stop)
+        rows = slice(m * ITERATIONS_PER_MC, stop)
+        phases[rows] = r.phases
+        swing[rows] = r.swing
+    return phases, swing, last
+
+
+# -- an episode ---------------------------------------------------------------------------------
+@dataclass
+class _Log:
+    """Per-CPG-step values, expanded to iterations at the end."""
+
+    rows: list[int] = field(default_factory=list)  # iterations in the block
+    o: list[np.ndarray] = field(default_factory=list)
+    load: list[np.ndarray] = field(default_factory=list)
+    expected: list[np.ndarray] = field(default_factory=list)
+    error: list[np.ndarray] = field(default_factory=list)
+    slow: list[np.ndarray] = field(default_factory=list)
+    fast: list[np.ndarray] = field(default_factory=list)
+    alpha: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, k: int, state: MiguelState, sig: Signals) -> None:
+        self.rows.append(k)
+        self.o.append(state.o)
+        self.load.append(sig.load)
+        self.expected.append(sig.expected)
+        self.error.append(sig.error)
+        self.slow.append(state.slow)
+        self.fast.append(state.fast)
+        self.alpha.append(state.alpha)
+
+    def per_iteration(self, name: str) -> np.ndarray:
+        return np.repeat(np.asarray(getattr(self, name)), self.rows, axis=0)
+
+
+def run_miguel(
+    amputated: Iterable[int] = (),
+    seed: int = 0,
+    cycles: int = DEFAULT_CYCLES,
+    setup: Setup | None = None,
+    params: MiguelParams | None = None,
+) -> tuple[RunResult, dict[str, Any]]:
+    """Walk ``cycles`` MCs with the competitor, legs already amputated; score the last five.
+
+    Returns the scored run and its summary: the SPEC 10 fields of ``score`` (phases and swing
+    are the derived rhythm of the final five MCs), the per-leg final alpha, the per-leg swing
+    durations, the stepping period and the forward speed over the scored window.
+    """
+    from .scoring import summary as common_summary
+
+    if cycles < SCORE_CYCLES:
+        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    setup = setup or Setup()
+    params = params or MiguelParams()
+    legs = check_walkable(amputated)
+    amp = damage_vector(legs)
+    functional = ~amp
+    n = cycles * ITERATIONS_PER_MC
+    k_per = params.steps_per_cpg
+
+    state = random_state(np.random.default_rng(seed), params)
+    mapping = setup.mapping
+    sim = simulation(setup)
+    command = state.command
+    sim.reset(mapping.joint_targets(command[:, 0], command[:, 1], amp))
+
+    commands = np.empty((n, N_LEGS, 2))
+    log = _Log()
+    done = 0
+    while done < n:
+        # the load at the last played iteration (zeros before the first: eq. 29)
+        sample = measured_load(sim.cf_torque_tail(1)[0], params)
+        state, sig = step(state, sample, functional, params)
+        k = min(k_per, n - done)
+        block = interpolate(command, state.command, k_per)[:k]
+        command = state.command
+        commands[done : done + k] = block
+        log.add(k, state, sig)
+        status = sim.advance(mapping.joint_targets(block[..., 0], block[..., 1], amp))
+        done += k
+        if status != "ok":
+            break
+    commands = commands[:done]
+    recording = sim.recording()
+
+    lifted = debounce(~recording.contacts, params.min_run)
+    played = recording.n
+    s_sw = np.zeros((done, N_LEGS), bool)
+    s_sw[:played] = lifted
+    s_sw |= amp
+    phase = oscillator_phase(log.per_iteration("o")[:played])
+    phases, swing, rhythm = rhythm_per_mc(lifted, phase, amp, params.rhythm_cycles)
+    full_phases = np.full((done, N_LEGS), np.nan)
+    full_swing = np.full(done, np.nan)
+    full_phases[:played], full_swing[:played] = phases, swing
+    trajectory = Trajectory(
+        phi_mc=mc_phases(done),
+        phases=full_phases,
+        swing=full_swing,
+        s_sw=s_sw,
+        amputated=np.broadcast_to(amp, (done, N_LEGS)).copy(),
+        bc=commands[..., 0],
+        cf=commands[..., 1],
+        targets=mapping.joint_targets(commands[..., 0], commands[..., 1], amp),
+    )
+    result = score(trajectory, recording, setup, _extra_columns(log, commands, amp))
+    data = common_summary(result, legs, cycles, seed)
+    data.update(_method_summary(result, rhythm, state, amp))
+    return result, data
+
+
+def _leg_values(values: np.ndarray, amp: np.ndarray) -> list[float | None]:
+    return [None if amp[i] or not math.isfinite(v) else float(v) for i, v in enumerate(values)]
+
+
+def _method_summary(
+    result: RunResult, rhythm: DerivedRhythm, state: MiguelState, amp: np.ndarray
+) -> dict[str, Any]:
+    n = result.n
+    window = slice(max(0, n - SCORE_CYCLES * ITERATIONS_PER_MC), n)
+    window_mcs = (window.stop - window.start) / ITERATIONS_PER_MC
+    return {
+        # the derived rhythm of the final window replaces what ``summary`` read from row -1
+        "phases": _leg_values(rhythm.phases, amp),
+        "swing": None if not math.isfinite(rhythm.swing) else rhythm.swing,
+        "swing_durations": _leg_values(rhythm.durations, amp),
+        "phase_locking": _leg_values(rhythm.locking, amp),
+        "period_iterations": None if not math.isfinite(rhythm.period) else rhythm.period,
+        "oscillator_periods": _leg_values(rhythm.periods, amp),
+        "phase_reference_leg": rhythm.reference,
+        "alpha": _leg_values(state.alpha, amp),
+        # like r_GP, a failed run gets no speed
+        "speed_m_per_mc": (
+            float(result.terms[window, 0].sum() / window_mcs) if result.status == "ok" else None
+        ),
+    }
+
+
+def _extra_columns(log: _Log, commands: np.ndarray, amp: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-iteration method columns; amputated legs' columns are empty (NaN)."""
+    o = log.per_iteration("o")
+    series = {
+        "o1_": o[..., 0],
+        "o2_": o[..., 1],
+        "bc": commands[..., 0],
+        "cf": commands[..., 1],
+        "load": log.per_iteration("load"),
+        "fwd": log.per_iteration("expected"),
+        "err": log.per_iteration("error"),
+        "fast": log.per_iteration("fast"),
+        "slow": log.per_iteration("slow"),
+        "alpha": log.per_iteration("alpha"),
+    }
+    cols: dict[str, np.ndarray] = {}
+    for prefix, values in series.items():
+        values = np.where(amp[None, :], np.nan, values)
+        for leg in range(N_LEGS):
+            cols[f"{prefix}{leg}"] = values[:, leg]
+    return cols
+
+
+def config(params: MiguelParams, amputated: Iterable[int], seed: int, cycles: int) -> dict:
+    """The sidecar's configuration block: every constant plus the chosen timing."""
+    period = oscillator_period(params)
+    return {
+        "command": "miguel",
+        "amputated": sorted(int(i) for i in amputated),
+        "seed": seed,
+        "cycles": cycles,
+        "params": params.as_dict(),
+        "free_period_cpg_steps": period,
+        "free_period_iterations": None if period is None else period * params.steps_per_cpg,
+        "timing_choice": (
+            "MI and steps_per_cpg are chosen together so that the free oscillator's period is "
+            "one MC of 222 iterations while keeping the original's ~45 CPG steps per period, "
+            "for which its learner and filter constants were made"
+        ),
+    }
