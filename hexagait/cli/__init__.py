@@ -12,6 +12,7 @@ from . import (
     adapt,  # noqa: F401
     evolve,  # noqa: F401
     foundation,  # noqa: F401
+    miguel,  # noqa: F401
     render,  # noqa: F401
 )
 from .base import main
