@@ -17,13 +17,15 @@ Readings of the printed equations (docs/deviations.md, tests/test_adapt.py):
   swing duration changes while a neuron's potential is below -0.8 * theta, i.e. during the
   refractory dip right after firing ("the rapid drop drives the change");
 * "c_v ~ 0" is |c_v| < 0.05;
-* swing starts are updated one leg after another in label order within a step, each leg seeing
-  the already-updated starts of lower labels, which breaks the in-phase tie of new
-  contralateral partners deterministically.
+* swing starts are updated one leg after another within a step, each leg seeing the
+  already-updated starts of the legs before it (``update_order``: label order for a left-side
+  loss, its mirror image for a right-side loss), which breaks the in-phase tie of new
+  contralateral partners deterministically and keeps mirrored losses mirror images.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, replace
@@ -32,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score
-from .legs import N_LEGS, damage_vector
+from .legs import N_LEGS, SIDE, damage_vector
 from .primitives import JointMapping, PrimitiveState
 from .rhythm import (
     DT,
@@ -114,6 +116,19 @@ def dead_zone(x: np.ndarray | float, eps: float) -> np.ndarray:
     return np.where(np.abs(x) >= eps, x, 0.0)
 
 
+@functools.cache
+def update_order(amputated: tuple[int, ...]) -> tuple[int, ...]:
+    """Order in which the swing starts are updated within one iteration.
+
+    Row by row (front, hind, middle: the label order of the thesis), and within a row the leg
+    on the damaged side first: the side of the lowest-labelled amputated leg. For a left-side
+    loss this is the label order 0..5; for the mirror-image loss it is the mirror-image order,
+    so mirrored amputations adapt as mirror images.
+    """
+    side = SIDE[min(amputated)] if amputated else 1
+    return tuple(sorted(range(N_LEGS), key=lambda leg: (leg // 2, 0 if SIDE[leg] == side else 1)))
+
+
 def _lif(c: float, drive: float, params: AdaptParams) -> tuple[float, bool]:
     """One Euler step of a leaky integrate-and-fire neuron (eqs. 20-21): fire at 1, reset."""
     if c >= 1.0:
@@ -156,7 +171,7 @@ def step(
 
     phases = state.phases.copy()
     push = dead_zone(state.v_s - state.v_e, params.eps1)
-    for leg in range(N_LEGS):  # sequential: a leg sees its lower-labelled partner's new start
+    for leg in update_order(rel.amputated):  # sequential: later legs see earlier legs' new starts
         if amputated[leg]:
             continue
         partner = rel.contralateral[leg]

@@ -43,9 +43,14 @@ def oplus(a, b):
 
 
 def ominus(a, b):
-    """Shortest signed phase difference a - b in [-P/2, P/2] (eq. 19)."""
+    """Shortest signed phase difference a - b, in (-P/2, P/2] (eq. 19).
+
+    Eq. 19 keeps an exact half-cycle difference as it comes, so its sign would depend on where
+    the cycle is cut (0 - pi vs. pi - 0). Mapping it to +P/2 always keeps the dynamics the same
+    under a shift of every phase, which mirrored amputations rely on (docs/deviations.md).
+    """
     d = np.subtract(a, b)
-    return d - P * np.round(d / P)
+    return d - P * np.ceil(d / P - 0.5)
 
 
 def cpg_state(phi_mc: np.ndarray | float) -> np.ndarray:

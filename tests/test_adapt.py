@@ -237,3 +237,29 @@ def test_adapt_cli_json_and_identical_logs(tmp_path):
 def test_adapt_cli_refuses_bad_input():
     r = CliRunner().invoke(main, ["adapt"])
     assert r.exit_code == 2 and "at least one" in r.stderr and r.stdout == ""
+
+
+@pytest.mark.parametrize("leg", [4, 0])
+def test_mirrored_amputations_adapt_as_mirror_images(leg):
+    """Losing the right leg instead of the left one gives the mirror-image rhythm.
+
+    The tripod's mirror image is the tripod half a cycle later, so the mirrored run loses its
+    leg 111 iterations later in the cycle.
+    """
+    from hexagait.legs import MIRROR
+
+    k = 2 * N + 61
+    left = simulate_rhythm([leg], k, PARAMS)
+    right = simulate_rhythm([MIRROR[leg]], k + N // 2, PARAMS)
+    assert left.settled and right.settled
+    pl, sl = left.final_rhythm()
+    pr, sr = right.final_rhythm()
+    assert sr == pytest.approx(sl, abs=1e-9)
+    for i in range(6):
+        if i != leg:
+            assert ominus(pr[MIRROR[i]], pl[i] + math.pi) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_half_cycle_differences_wrap_the_same_way_wherever_the_cycle_is_cut():
+    assert ominus(0.0, math.pi) == ominus(math.pi, 0.0) == pytest.approx(math.pi)
+    assert ominus(1.0, 1.0 + math.pi) == pytest.approx(math.pi)
