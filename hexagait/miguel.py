@@ -23,11 +23,11 @@ The thesis's changes: the command is the mean of two consecutive outputs,
 o^(t) = (o(t) + o(t-1)) / 2, with o1 -> BC and o2 -> CF as relative amplitudes through the
 common :class:`~hexagait.primitives.JointMapping` (BC +1 forward, CF +1 lifted); the load is
 the CF torque times 3, averaged over three samples; and the commands are linearly interpolated
-between CPG steps. We run one CPG step every ``steps_per_cpg = 5`` control iterations and
-set MI = 0.101, which makes the free oscillator's period 44.40 CPG steps = 222.0 iterations,
-one MC. This keeps the original's per-step dynamics (MI = 0.1 gives about 45 steps per
-period, for which the learners' and filters' constants were made) instead of speeding the
-oscillator up to the thesis's 18 iterations per step (docs/deviations.md).
+between CPG steps. As in the thesis, 17 commands are interpolated between two computed ones, so
+one CPG step spans ``steps_per_cpg = 18`` control iterations, and MI = 0.6482 makes the free
+oscillator's period 12.334 CPG steps = 222.0 iterations, one MC. (Keeping the original's
+MI = 0.1 with 5 iterations per step instead left the intact robot without a regular rhythm:
+docs/deviations.md.)
 
 **Timing of an episode.** The robot is settled in the pose of o(0). Each CPG step reads the
 CF torque of the last played iteration (there is none before the first step, which therefore
@@ -78,11 +78,11 @@ class MiguelParams:
     w_self: float = 1.4  # w11 = w22
     w_cross: float = 0.18  # w12 = w_cross + mi, w21 = -(w_cross + mi)
     #: Frequency parameter, chosen with ``steps_per_cpg`` so that the free period is one MC.
-    mi: float = 0.101
+    mi: float = 0.6482
     bias: float = 0.01  # B1 = B2
-    #: Control iterations per CPG step (the interpolation factor: 4 interpolated commands
-    #: between two computed ones). 44.40 steps x 5 = 222.0 iterations per period.
-    steps_per_cpg: int = 5
+    #: Control iterations per CPG step (the interpolation factor: 17 interpolated commands
+    #: between two computed ones, as in the thesis). 12.334 steps x 18 = 222.0 iterations.
+    steps_per_cpg: int = 18
     init_low: float = -1.0  # initial activations a ~ U[init_low, init_high]
     init_high: float = 1.0
     # load signal (thesis 5.2, eq. 29, and the original's rescaling)

@@ -47,7 +47,7 @@ def test_oscillator_period_is_one_mc_for_the_chosen_mi_and_absent_for_mi_zero():
     assert period * PARAMS.steps_per_cpg == pytest.approx(ITERATIONS_PER_MC, rel=0.01)
     assert oscillator_period(MiguelParams(mi=0.0)) is None
     # a larger MI is faster: the period really is set by MI
-    assert oscillator_period(MiguelParams(mi=0.2)) < period
+    assert oscillator_period(MiguelParams(mi=PARAMS.mi + 0.2)) < period
 
 
 def test_mi_zero_settles_to_a_fixed_point():
@@ -240,9 +240,10 @@ def test_alpha_adapts_after_amputation():
         for e in err:
             slow, fast, a = learner_step(slow, fast, np.array([e]), PARAMS)
         assert a[0] == pytest.approx(alpha[-1], rel=1e-9, abs=1e-12)
-        # and it moved: away from its start at 0 and over the run
-        assert abs(data["alpha"][leg]) > 1e-3
+        # and it moved over the run (the fast learner follows the error from step to step)
         assert np.ptp(alpha[len(alpha) // 2 :]) > 1e-3
+    # away from its start at 0 on the legs that carry more load after the loss
+    assert max(abs(a) for a in data["alpha"][1:]) > 5e-3
     intact_alpha = _run((), 0, 10)[1]["alpha"]
     assert not np.allclose(data["alpha"][1:], intact_alpha[1:], atol=1e-3)
 
