@@ -95,8 +95,11 @@ def write_json(path: Path, data: Mapping[str, Any]) -> Path:
     return write_text(path, to_json(data) + "\n")
 
 
-def write_columns(path: Path, columns: Mapping[str, np.ndarray]) -> Path:
-    """Write equal-length 1-D columns as CSV with a header (exact float round trip)."""
+def write_columns(path: Path, columns: Mapping[str, np.ndarray], fmt: str = "%.17g") -> Path:
+    """Write equal-length 1-D columns as CSV with a header.
+
+    The default format gives an exact float round trip; plotting-only files may pass a shorter
+    one."""
     names = list(columns)
     arrays = [np.asarray(columns[n]) for n in names]
     n = {len(a) for a in arrays}
@@ -106,7 +109,7 @@ def write_columns(path: Path, columns: Mapping[str, np.ndarray]) -> Path:
         f.write(",".join(names) + "\n")
         if arrays and len(arrays[0]):
             table = np.column_stack([a.astype(float) for a in arrays])
-            np.savetxt(f, table, delimiter=",", fmt="%.17g")
+            np.savetxt(f, table, delimiter=",", fmt=fmt)
     return Path(path)
 
 

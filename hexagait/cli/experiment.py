@@ -1,0 +1,164 @@
+"""``hexagait experiment``: the thesis's study, every method on every scenario, in parallel."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from .base import emit, json_option, main, setup_from, user_errors, weights_option
+
+_D = dict(show_default=True)
+
+
+def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
+    """'0,4,2' -> ((0,), (4,), (2,)); '0+3' is one scenario losing legs 0 and 3."""
+    from ..legs import parse_legs
+
+    out = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            raise ValueError(f"--legs {text!r}: empty scenario (use e.g. 0,4,2 or 0+3)")
+        out.append(parse_legs(part.split("+")))
+    return tuple(out)
+
+
+@main.command()
+@click.option(
+    "--legs",
+    default="0,4,2",
+    metavar="L,L,...",
+    **_D,
+    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once.",
+)
+@click.option(
+    "--runs", type=int, default=30, help="Seeded runs per online method and scenario.", **_D
+)
+@click.option(
+    "--methods",
+    default="adapt,miguel,evolve",
+    metavar="M,M,...",
+    **_D,
+    help="Any of adapt, miguel, evolve.",
+)
+@click.option(
+    "--seed", type=int, default=0, help="Root seed: every run's seed derives from it.", **_D
+)
+@click.option("--generations", type=int, default=50, help="Evolution: generations.", **_D)
+@click.option("--population", type=int, default=200, help="Evolution: first generation.", **_D)
+@click.option(
+    "--min-population", type=int, default=20, help="Evolution: smallest generation.", **_D
+)
+@click.option(
+    "--workers",
+    type=int,
+    default=None,
+    help="Local worker processes [default: the machine's cores].",
+)
+@click.option(
+    "--executor",
+    type=click.Choice(["local", "dask", "inline"]),
+    default="local",
+    **_D,
+    help="Where the simulations run (dask: a distributed cluster, see docs).",
+)
+@click.option("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address.")
+@click.option("--resume", is_flag=True, help="Keep the finished runs in --out and do the rest.")
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Output directory (default: runs/study).",
+)
+@json_option
+@weights_option
+@user_errors
+def experiment(
+    legs,
+    runs,
+    methods,
+    seed,
+    generations,
+    population,
+    min_population,
+    workers,
+    executor,
+    scheduler,
+    resume,
+    out,
+    as_json,
+    weights,
+) -> None:
+    """Run the study: adapt and miguel `--runs` times per scenario, one evolution each.
+
+    Writes results.csv (one row per run), every run's scored path, the evolutions' files and
+    the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
+    """
+    from ..evolution import EvolutionConfig
+    from ..evolution_run import init_worker
+    from ..experiment import StudyConfig, run_study
+    from ..parallel import make_executor
+
+    config = StudyConfig(
+        scenarios=_scenarios(legs),
+        runs=runs,
+        methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+        seed=seed,
+        evolution=EvolutionConfig(
+            generations=generations, population=population, min_population=min_population
+        ),
+    )
+    setup = setup_from(weights)
+    out = out or Path("runs") / "study"
+    ex = make_executor(executor, workers, scheduler, initializer=init_worker, initargs=(setup,))
+    bars: dict[str, object] = {}
+    show = not as_json and sys.stderr.isatty()
+
+    def progress(phase: str, done: int, total: int) -> None:
+        if not show:
+            return
+        from tqdm import tqdm
+
+        bar = bars.get(phase)
+        if bar is None:
+            bar = bars[phase] = tqdm(
+                total=total,
+                desc=phase,
+                unit="run" if phase == "runs" else "gen",
+                leave=True,
+                file=sys.stderr,
+            )
+        bar.n = done  # type: ignore[attr-defined]
+        bar.refresh()  # type: ignore[attr-defined]
+
+    t0 = time.perf_counter()
+    try:
+        with ex:
+            data = run_study(config, setup, out, ex, resume=resume, progress=progress)
+    finally:
+        for bar in bars.values():
+            bar.close()  # type: ignore[attr-defined]
+    data["wall_s"] = time.perf_counter() - t0
+
+    def human() -> None:
+        click.echo(
+            f"{'scenario':<9}{'method':<8}{'n':>4}{'failed':>7}{'min':>10}{'median':>10}"
+            f"{'mean':>10}{'max':>10}{'std':>9}"
+        )
+        for tag, by_method in data["summary"].items():
+            for method, s in by_method.items():
+                if s["n"] == 0:
+                    click.echo(f"{tag:<9}{method:<8}{0:>4}{s['failed']:>7}")
+                    continue
+                click.echo(
+                    f"{tag:<9}{method:<8}{s['n']:>4}{s['failed']:>7}{s['min']:>10.1f}"
+                    f"{s['median']:>10.1f}{s['mean']:>10.1f}{s['max']:>10.1f}"
+                    f"{s['std']:>9.1f}"
+                )
+        click.echo(f"results   {data['results']}")
+        click.echo(f"wall time {data['wall_s']:.0f} s")
+
+    emit(data, as_json, human)

@@ -1,0 +1,131 @@
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from hexagait import logs
+from hexagait.adapt import AdaptParams
+from hexagait.cli import main
+from hexagait.episode import Setup
+from hexagait.evolution import EvolutionConfig
+from hexagait.experiment import (
+    RESULT_COLUMNS,
+    StudyConfig,
+    read_results,
+    run_seed,
+    run_study,
+    statistics,
+)
+from hexagait.parallel import make_executor
+
+TINY = StudyConfig(
+    scenarios=((4,),),
+    runs=1,
+    adapt=AdaptParams(max_cycles=9),
+    miguel_cycles=5,
+    evolution=EvolutionConfig(generations=1, population=3, min_population=2),
+    top=3,
+)
+
+
+def test_run_seeds_derive_from_the_root_and_differ_between_runs():
+    a = run_seed(0, "adapt", (0,), 3)
+    assert a == run_seed(0, "adapt", (0,), 3)
+    others = {
+        run_seed(0, "miguel", (0,), 3),
+        run_seed(0, "adapt", (4,), 3),
+        run_seed(0, "adapt", (0,), 4),
+        run_seed(1, "adapt", (0,), 3),
+    }
+    assert a not in others and len(others) == 4
+
+
+def test_statistics_are_table_1s():
+    s = statistics([1.0, 2.0, 6.0, None])
+    assert s == {
+        "min": 1.0,
+        "max": 6.0,
+        "median": 2.0,
+        "mean": 3.0,
+        "std": pytest.approx(np.std([1, 2, 6])),
+        "n": 3,
+    }
+
+
+def test_study_config_validation():
+    with pytest.raises(ValueError, match="methods"):
+        StudyConfig(methods=("adapt", "gallop"))
+    with pytest.raises(ValueError):
+        StudyConfig(scenarios=((0, 4),))  # one functional leg left on the left side
+
+
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    with make_executor("inline") as ex:
+        data = run_study(TINY, Setup(), out, ex)
+    return out, data
+
+
+def test_tiny_study_writes_the_contract(tiny_study):
+    out, data = tiny_study
+    rows = read_results(out / "results.csv")
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert tuple(header) == RESULT_COLUMNS
+    assert [r["method"] for r in rows] == ["adapt", "miguel", "evolve", "evolve", "evolve"]
+    for r in rows:
+        assert r["legs"] == "4" and r["phi4"] is None and r["phi3"] == pytest.approx(0.0)
+        path = logs.read_columns(out / r["path"])
+        assert len(path["x"]) == 5 * 222  # the scored window
+        assert np.isclose(path["r_cum"][-1], np.sum(path["r"]), rtol=1e-6)
+    adapt = rows[0]
+    assert adapt["amputation_phase"] is not None and adapt["settled"] in (0.0, 1.0)
+    assert rows[2]["r_gp"] >= rows[3]["r_gp"] >= rows[4]["r_gp"]  # evolution's best first
+    for gait in ("tripod", "ripple", "wave"):
+        assert "r_cum" in logs.read_columns(out / "reference" / f"{gait}.csv")
+    assert (out / "evolve" / "leg4" / "individuals.csv").is_file()
+    manifest = json.loads((out / "experiment.json").read_text())
+    assert manifest["config"]["runs"] == 1 and "setup" in manifest
+    assert data["summary"]["4"]["evolve"]["n"] == 3
+
+
+def test_resume_keeps_finished_runs_and_gives_the_same_results(tiny_study, tmp_path):
+    out, _ = tiny_study
+    before = (out / "results.csv").read_bytes()
+    calls = []
+    with make_executor("inline") as ex:
+        run_study(
+            TINY,
+            Setup(),
+            out,
+            ex,
+            resume=True,
+            progress=lambda phase, done, total: calls.append((phase, done, total)),
+        )
+    assert (out / "results.csv").read_bytes() == before
+    assert calls[0] == ("runs", 5, 5)  # everything was already done
+    with pytest.raises(ValueError, match="--resume"), make_executor("inline") as ex:
+        run_study(TINY, Setup(), out, ex)
+
+
+def test_results_do_not_depend_on_the_number_of_workers(tiny_study, tmp_path):
+    out, _ = tiny_study
+    with make_executor("local", workers=2) as ex:
+        run_study(TINY, Setup(), tmp_path / "two", ex)
+    a = (out / "results.csv").read_text()
+    assert (tmp_path / "two" / "results.csv").read_text() == a
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (("--legs", "0,x"), "not a leg"),
+        (("--legs", "0+4"), "left side"),
+        (("--methods", "adapt,walk"), "methods"),
+        (("--runs", "0"), "runs"),
+    ],
+)
+def test_experiment_cli_refuses_bad_input(args, needle, tmp_path):
+    r = CliRunner().invoke(main, ["experiment", *args, "--out", str(tmp_path)])
+    assert r.exit_code == 2 and needle in r.stderr and r.stdout == ""
