@@ -11,6 +11,7 @@ reported in the summary and exits with status 3.
 from . import (
     adapt,  # noqa: F401
     evolve,  # noqa: F401
+    experiment,  # noqa: F401
     foundation,  # noqa: F401
     miguel,  # noqa: F401
     render,  # noqa: F401
