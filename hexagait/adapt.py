@@ -169,18 +169,24 @@ def step(
     v_s = state.v_s + DT * params.delta * (a_s - state.v_s)  # eq. 13
     v_e = state.v_e + DT * params.delta * (a_e - state.v_e)  # eq. 14
 
-    phases = state.phases.copy()
-    push = dead_zone(state.v_s - state.v_e, params.eps1)
-    for leg in update_order(rel.amputated):  # sequential: later legs see earlier legs' new starts
+    # eqs. 15-19 leg by leg in plain floats (six legs: NumPy calls would cost more than the
+    # arithmetic); ``phases`` is updated in place so later legs see earlier legs' new starts
+    phases = state.phases.tolist()
+    push = dead_zone(state.v_s - state.v_e, params.eps1).tolist()
+    half, eps2 = P / 2, params.eps2
+    for leg in update_order(rel.amputated):
         if amputated[leg]:
             continue
         partner = rel.contralateral[leg]
         phi = 0.0
         if partner is not None:
-            # eq. 16: shift that would put the leg in antiphase with its partner
-            phi = float(dead_zone(ominus((phases[partner] + P / 2) % P, phases[leg]), params.eps2))
+            # eq. 16: shift that would put the leg in antiphase with its partner, (-P/2, P/2]
+            d = (phases[partner] + half) % P - phases[leg]
+            d -= P * math.ceil(d / P - 0.5)
+            phi = d if abs(d) >= eps2 else 0.0
         rate = push[leg] + math.copysign(phi * phi, phi)  # eq. 15
         phases[leg] = (phases[leg] + DT * rate) % P
+    phases = np.array(phases)
 
     oss = bool(over_safe(s_sw, rel))
     functional = rel.functional

@@ -16,6 +16,7 @@ consecutive to swings, or its swing leaves fewer than three functional legs in s
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -69,10 +70,11 @@ class Relations:
     contralateral: tuple[int | None, ...]  # partner of each leg, None if it has none
     consecutive: tuple[int | None, ...]  # next leg in the chain (towards the front)
 
-    @property
+    @functools.cached_property
     def functional(self) -> np.ndarray:
         f = np.ones(N_LEGS, dtype=bool)
         f[list(self.amputated)] = False
+        f.flags.writeable = False
         return f
 
     @property
@@ -102,11 +104,11 @@ class Relations:
         }
 
     # index arrays for vectorised predicates: a missing partner points at a column of zeros
-    @property
+    @functools.cached_property
     def _contra_idx(self) -> np.ndarray:
         return np.array([N_LEGS if c is None else c for c in self.contralateral])
 
-    @property
+    @functools.cached_property
     def _pred_idx(self) -> np.ndarray:
         return np.array([N_LEGS if c is None else c for c in self.predecessor])
 
