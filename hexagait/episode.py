@@ -52,17 +52,24 @@ class Setup:
 
 
 _SIMS: dict[tuple, Simulation] = {}
+_GUI = False
+
+
+def use_gui(on: bool = True) -> None:
+    """Open this process's simulation in PyBullet's window (``--gui``; needs a display)."""
+    global _GUI
+    _GUI = on
 
 
 def simulation(setup: Setup) -> Simulation:
     """The process's simulation for this setup: one PyBullet client per process, reused."""
-    key = (setup.sim, setup.morphology)
+    key = (setup.sim, setup.morphology, _GUI)
     sim = _SIMS.get(key)
     if sim is None:
         for old in _SIMS.values():
             old.close()
         _SIMS.clear()
-        sim = _SIMS[key] = Simulation(setup.sim, setup.morphology)
+        sim = _SIMS[key] = Simulation(setup.sim, setup.morphology, gui=_GUI)
     return sim
 
 

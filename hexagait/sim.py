@@ -99,14 +99,21 @@ def _empty_buffers() -> dict[str, list]:
 
 @dataclass
 class Simulation:
-    """Owns one PyBullet DIRECT client; ``reset`` builds a fresh, deterministic world."""
+    """Owns one PyBullet client; ``reset`` builds a fresh, deterministic world.
+
+    ``gui=True`` opens PyBullet's window instead of the headless DIRECT client and paces the
+    stepping to real time, so that a person can watch; the physics is the same.
+    """
 
     config: SimConfig = field(default_factory=SimConfig)
     morphology: Morphology = field(default_factory=Morphology)
     client: int = -1
+    gui: bool = False
 
     def __post_init__(self) -> None:
-        self.client = pybullet.connect(pybullet.DIRECT)
+        self.client = pybullet.connect(pybullet.GUI if self.gui else pybullet.DIRECT)
+        if self.client < 0:
+            raise RuntimeError("PyBullet could not open its window (no display?)")
         self._urdf = str(urdf_path(self.morphology))
         self._joints = list(range(N_JOINTS))
         s = self.morphology.servo
@@ -264,7 +271,12 @@ class Simulation:
         foot_of = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
         pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
         con_l, body_l = buf["contact"], buf["body"]
-        for row in rows:
+        pace = self.gui
+        if pace:
+            import time
+
+            wall0, dt = time.perf_counter(), self.config.control_dt
+        for k, row in enumerate(rows):
             control(
                 robot,
                 joints,
@@ -293,6 +305,10 @@ class Simulation:
             orn_l.append(o)
             con_l.append(feet)
             body_l.append(body)
+            if pace:  # real time for a watching person; never in headless runs
+                lag = wall0 + (k + 1) * dt - time.perf_counter()
+                if lag > 0:
+                    time.sleep(lag)
 
     def _check(self, first: int) -> tuple[str, int | None]:
         """Detect blow-up (non-finite or absurd speed) and tip-over from iteration ``first`` on."""

@@ -94,3 +94,39 @@ def test_heading_of_a_yawed_body():
 
 def test_one_client_per_process_is_reused(setup):
     assert simulation(setup) is simulation(setup)
+
+
+def test_gui_mode_asks_for_the_window_and_paces_to_real_time(monkeypatch):
+    import time
+
+    from hexagait import episode, sim
+    from hexagait.primitives import JointMapping
+
+    modes = []
+    real_connect = sim.pybullet.connect
+
+    def fake_connect(mode, *args, **kwargs):  # CI has no display: record, then go headless
+        modes.append(mode)
+        return real_connect(sim.pybullet.DIRECT)
+
+    monkeypatch.setattr(sim.pybullet, "connect", fake_connect)
+    s = sim.Simulation(gui=True)
+    try:
+        assert modes == [sim.pybullet.GUI]
+        targets = JointMapping().joint_targets(
+            np.zeros((20, 6)), -np.ones((20, 6)), np.zeros(6, bool)
+        )
+        s.reset(targets[0])
+        t = time.perf_counter()
+        s.advance(targets)
+        assert time.perf_counter() - t >= 20 * s.config.control_dt
+    finally:
+        s.close()
+    # --gui on a run command switches the process's simulation to the window
+    from click.testing import CliRunner
+
+    from hexagait.cli import main
+
+    monkeypatch.setattr(episode, "_GUI", False)
+    r = CliRunner().invoke(main, ["score", "--gui", "--phases", "1,2", "--swing", "2"])
+    assert r.exit_code == 2 and episode._GUI is True

@@ -11,6 +11,7 @@ from .base import (
     emit,
     exit_for_status,
     fmt_phases,
+    gui_option,
     json_option,
     leg_option,
     leg_tag,
@@ -48,6 +49,7 @@ from .base import (
 @out_option
 @json_option
 @weights_option
+@gui_option
 @click.option(
     "--plot/--no-plot",
     default=True,

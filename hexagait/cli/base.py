@@ -93,6 +93,23 @@ out_option = click.option(
     default=None,
     help="Output directory (default: under runs/).",
 )
+
+
+def _gui(ctx: click.Context, param: click.Parameter, value: bool) -> bool:
+    if value:
+        from ..episode import use_gui
+
+        use_gui(True)
+    return value
+
+
+gui_option = click.option(
+    "--gui",
+    is_flag=True,
+    expose_value=False,
+    callback=_gui,
+    help="Watch the run in PyBullet's window, in real time (needs a display).",
+)
 weights_option = click.option(
     "--weights",
     default="calibrated",

@@ -12,6 +12,7 @@ from .base import (
     emit,
     exit_for_status,
     fmt_phases,
+    gui_option,
     json_option,
     leg_option,
     leg_tag,
@@ -83,6 +84,7 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @out_option
 @json_option
 @weights_option
+@gui_option
 @user_errors
 def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights) -> None:
     """Score one fixed gait rhythm with the reward function."""

@@ -12,6 +12,7 @@ from .base import (
     EXIT_RUN_FAILED,
     emit,
     fmt_phases,
+    gui_option,
     json_option,
     leg_option,
     leg_tag,
@@ -50,6 +51,7 @@ from .base import (
 @out_option
 @json_option
 @weights_option
+@gui_option
 @user_errors
 def miguel(legs, seed, cycles, fixed_alpha, out, as_json, weights) -> None:
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
