@@ -1,0 +1,456 @@
+"""The study's figures and Table 1 (``hexagait plot``), drawn from a synthetic study directory.
+
+The fixture study has the layout ``hexagait experiment`` writes: results.csv, one path file per
+run, an individuals.csv per scenario and the reference gaits' logs (real runs, written by
+``episode.write_run``). Its rewards are chosen so that Table 1 can be worked out by hand.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from hexagait import expected, logs, plots
+from hexagait.cli import main
+from hexagait.episode import Setup, write_run
+from hexagait.rhythm import DT, ITERATIONS_PER_MC, P, swing_from_phase
+from hexagait.scoring import summary
+
+N_WINDOW = 5 * ITERATIONS_PER_MC
+
+#: r_GP of every run: (method, legs) -> values; None is a run that tipped over.
+REWARDS = {
+    ("adapt", "0"): [1.0, 2.0, 3.0, 10.0],
+    ("miguel", "0"): [-5.0, 5.0, None, 0.0],
+    ("evolve", "0"): [20.0, 19.0, 18.5, 18.0],
+    ("adapt", "4"): [4.0, 6.0, 5.0],
+    ("miguel", "4"): [-1.0, 3.0, 8.0],
+    ("evolve", "4"): [12.0, 11.0, 10.5],
+    ("adapt", "2"): [7.0, 7.5, 8.0],
+    ("miguel", "2"): [None, -2.0, 9.0],
+    ("evolve", "2"): [15.0, 14.0, 13.0],
+}
+
+FIGURES = [
+    "fig02_reference_gaits",
+    "fig06_reference_reward",
+    "fig07_rewards",
+    "fig08_histograms",
+    "fig09_paths",
+    "fig10_adaptation",
+    "fig11_measured_leg0",
+    "fig12_expected_leg0",
+    "fig13_measured_leg4",
+    "fig14_expected_leg4",
+    "fig15_measured_leg2",
+    "fig16_expected_leg2",
+    "fig17_gaits_leg0",
+    "fig18_gaits_leg4",
+    "fig19_gaits_leg2",
+    "fig20_evolution",
+    "fig21_evolution_best",
+]
+MAGIC = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<svg"}
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def one_error_line(result) -> str:
+    assert result.exit_code == 2
+    assert result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("hexagait: error: "), result.stderr
+    return lines[0]
+
+
+# -- the fixture study -----------------------------------------------------------------------
+def _phases(rng, legs: tuple[int, ...]) -> np.ndarray:
+    phases = rng.uniform(0, P, 6)
+    phases[3] = 0.0  # aligned: the reference leg starts at 0
+    phases[list(legs)] = np.nan
+    return phases
+
+
+def _path_columns(phases, legs, heading, speed, rows=N_WINDOW) -> dict[str, np.ndarray]:
+    k = np.arange(rows)
+    phi_mc = (k % ITERATIONS_PER_MC) * DT
+    sw = np.array([swing_from_phase(p, np.nan_to_num(phases), P / 3) for p in phi_mc])
+    sw[:, list(legs)] = True  # amputated legs count as swinging
+    s = speed * k / ITERATIONS_PER_MC
+    r = np.full(rows, 0.01)
+    cols = {
+        "iteration": k + 1000,
+        "mc": 20 + k // ITERATIONS_PER_MC,
+        "phi_mc": phi_mc,
+        "x": 0.5 + s * math.cos(heading) - 0.01 * np.sin(k / 30) * math.sin(heading),
+        "y": -0.2 + s * math.sin(heading) + 0.01 * np.sin(k / 30) * math.cos(heading),
+        "yaw": np.full(rows, heading),
+        "r": r,
+        "r_cum": np.cumsum(r),
+    }
+    cols.update({f"sw{leg}": sw[:, leg].astype(float) for leg in range(6)})
+    return cols
+
+
+def _individuals(rng, legs: tuple[int, ...]) -> list[list[object]]:
+    """Three generations of 8; two elites carried over; one failed individual."""
+    rows, previous = [], []
+    for g in (1, 2, 3):
+        members = []
+        fresh = 8 if g == 1 else 6
+        for i in range(fresh):
+            ph = _phases(rng, legs)
+            failed = g == 1 and i == 3
+            r = math.nan if failed else float(10 * np.cos(np.nansum(ph)) + g)
+            members.append([ph, r, 0, int(failed), 1 if failed else 0, -1])
+        if previous:
+            scored = [i for i, m in enumerate(previous) if not math.isnan(m[1])]
+            best = sorted(scored, key=lambda i: -previous[i][1])[:2]
+            members += [[previous[i][0], previous[i][1], 1, 0, 0, i] for i in best]
+        for i, (ph, r, elite, failed, status, source) in enumerate(members):
+            rows.append([g, i, *ph, P / 3, r, elite, failed, status, -1, -1, source, 0])
+        previous = members
+    return rows
+
+
+def _cell(value: float) -> str:
+    return "" if np.isnan(value) else repr(float(value))
+
+
+def build_study(root, *, rewards=None, evolve=True, references=True, scored=None):
+    """Write a study directory under ``root``; returns the path of results.csv."""
+    rng = np.random.default_rng(7)
+    header = list(plots.RESULTS_COLUMNS)
+    lines = []
+    for (method, tag), values in (rewards or REWARDS).items():
+        if method == "evolve" and not evolve:
+            continue
+        legs = (int(tag),)
+        for run, r in enumerate(values):
+            phases = _phases(rng, legs)
+            name = f"paths/{method}-leg{tag}-run{run:02d}.csv"
+            rows = N_WINDOW if r is not None else 300  # a failed run stops early
+            logs.write_columns(root / name, _path_columns(phases, legs, 0.4 * run - 0.5, 0.1, rows))
+            adapt = method == "adapt"
+            row = {
+                "method": method,
+                "legs": tag,
+                "run": run,
+                "seed": 100 + run,
+                "r_gp": "" if r is None else repr(r),
+                "status": "ok" if r is not None else "tipped_over",
+                **{f"phi{i}": _cell(phases[i]) for i in range(6)},
+                "swing": repr(P / 3),
+                "amputation_phase": repr(0.7 * run + 0.2) if adapt else "",
+                "adaptation_cycles": str(10 + 3 * run) if adapt else "",
+                "settled": str(int(run != 1)) if adapt else "",
+                "cycles": "50" if adapt else "25" if method == "miguel" else "5",
+                "speed": "" if r is None else "0.1",
+                "path": name,
+            }
+            lines.append([row[c] for c in header])
+        if method == "evolve":
+            ind = root / "evolve" / f"leg{tag}" / "individuals.csv"
+            ind.parent.mkdir(parents=True, exist_ok=True)
+            with open(ind, "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(
+                    ["generation", "index"]
+                    + [f"phi{i}" for i in range(6)]
+                    + ["swing", "r_gp", "elite", "failed", "status"]
+                    + ["parent1", "parent2", "source", "steps"]
+                )
+                w.writerows(_individuals(rng, legs))
+    with open(root / "results.csv", "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(header)
+        w.writerows(lines)
+    if references:
+        setup = Setup()
+        for gait in ("tripod", "ripple", "wave"):
+            result = scored(gait)
+            write_run(root / "reference", gait, result, summary(result, (), 5, 0), {}, setup)
+    (root / "experiment.json").write_text('{"config": {"runs": 4}}\n')
+    return root / "results.csv"
+
+
+@pytest.fixture(scope="module")
+def study_dir(tmp_path_factory, scored):
+    root = tmp_path_factory.mktemp("study")
+    build_study(root, scored=scored)
+    return root
+
+
+# -- every figure, in every format -----------------------------------------------------------
+@pytest.mark.parametrize("fmt", ["png", "svg"])
+def test_every_figure_and_the_table(study_dir, tmp_path, fmt):
+    notices = []
+    written = plots.plot_study(study_dir, tmp_path, fmt, notice=notices.append)
+    assert notices == []
+    names = [f"{n}.{fmt}" for n in FIGURES] + ["table1.md", "table1.csv"]
+    assert sorted(p.name for p in written) == sorted(names)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)  # no stray temp files
+    for name in names:
+        data = (tmp_path / name).read_bytes()
+        if name.endswith(fmt):
+            assert MAGIC[fmt] in data[:400], name
+
+
+def test_cli_draws_every_figure_as_pdf_into_the_default_directory(study_dir):
+    r = invoke("plot", study_dir, "--format", "pdf")
+    assert r.exit_code == 0, r.stderr
+    out = study_dir / "figures"
+    printed = r.stdout.strip().splitlines()
+    assert sorted(printed) == sorted(str(p) for p in out.iterdir())
+    for name in FIGURES:
+        assert (out / f"{name}.pdf").read_bytes().startswith(b"%PDF")
+    assert (out / "table1.md").is_file()
+
+
+def test_cli_draws_a_run_log(study_dir, tmp_path):
+    r = invoke("plot", study_dir / "reference" / "tripod.csv", "--out", tmp_path)
+    assert r.exit_code == 0, r.stderr
+    assert r.stdout.strip() == str(tmp_path / "tripod-adaptation.png")
+    assert (tmp_path / "tripod-adaptation.png").read_bytes().startswith(MAGIC["png"])
+
+
+# -- Table 1 ---------------------------------------------------------------------------------
+def test_table1_matches_a_hand_computation(study_dir, tmp_path):
+    plots.write_table1(plots.load_study(study_dir), tmp_path)
+    with open(tmp_path / "table1.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    # the thesis's order: scenarios 0, 4, 2; Miguel, proposed, evolution
+    assert [(r["legs"], r["method"]) for r in rows] == [
+        (tag, m) for tag in ("0", "4", "2") for m in ("miguel", "adapt", "evolve")
+    ]
+    by = {(r["legs"], r["method"]): r for r in rows}
+
+    def check(key, n, failed, lo, hi, median, mean, std):
+        row = by[key]
+        assert (int(row["n"]), int(row["failed"])) == (n, failed)
+        got = [float(row[c]) for c in ("min", "max", "median", "mean", "std_ddof0")]
+        assert got == pytest.approx([lo, hi, median, mean, std], abs=1e-12)
+
+    # 1, 2, 3, 10: mean 4; deviations -3 -2 -1 6; variance 50 / 4
+    check(("0", "adapt"), 4, 0, 1.0, 10.0, 2.5, 4.0, math.sqrt(12.5))
+    # -5, 5, 0 (the fourth tipped over): mean 0, variance 50 / 3
+    check(("0", "miguel"), 3, 1, -5.0, 5.0, 0.0, 0.0, math.sqrt(50 / 3))
+    # 18, 18.5, 19, 20: mean 18.875; squared deviations .765625 .140625 .015625 1.265625
+    check(("0", "evolve"), 4, 0, 18.0, 20.0, 18.75, 18.875, math.sqrt(2.1875 / 4))
+    # -2, 9 (one failed): mean 3.5, deviations +-5.5
+    check(("2", "miguel"), 2, 1, -2.0, 9.0, 3.5, 3.5, 5.5)
+    md = (tmp_path / "table1.md").read_text()
+    assert "ddof = 0" in md and "std (ddof=0)" in md
+    assert "| front-left (0) | Miguel | 3 | 1 | -5.0 | 5.0 | 0.0 | 0.0 | 4.1 |" in md
+    assert "|  | proposed (rules) | 4 | 0 | 1.0 | 10.0 | 2.5 | 4.0 | 3.5 |" in md
+
+
+# -- absent and malformed data ---------------------------------------------------------------
+def test_absent_parts_are_skipped_with_a_notice(tmp_path):
+    # no evolution, no reference logs, and besides leg 0 a scenario the thesis has not
+    rewards = {k: v for k, v in REWARDS.items() if k[1] == "0" and k[0] != "evolve"}
+    rewards[("adapt", "1")] = [2.0, 3.0, 2.5]
+    build_study(tmp_path, rewards=rewards, evolve=False, references=False)
+    notices = []
+    written = plots.plot_study(tmp_path, tmp_path / "fig", "png", notice=notices.append)
+    assert sorted(p.name for p in written) == sorted(
+        ["table1.md", "table1.csv"]
+        + [
+            f"{name}.png"
+            for name in (
+                "fig02_reference_gaits",  # drawn from the gaits' definitions
+                "fig07_rewards",
+                "fig08_histograms",
+                "fig09_paths",
+                "fig10_adaptation",
+                "fig11_measured_leg0",  # from the online runs alone
+                "fig12_expected_leg0",
+                "fig17_gaits_leg0",
+                "measured_leg1",  # not a thesis scenario: no figure number
+                "gaits_leg1",
+            )
+        ]
+    )
+    assert len(notices) == 4, notices
+    assert any("Fig. 6" in n and "reference" in n for n in notices)
+    assert any("Fig. 20" in n and "individuals" in n for n in notices)
+    assert any("Fig. 21" in n for n in notices)
+    assert any("expected_leg1" in n and "Appendix B" in n for n in notices)
+    table = (tmp_path / "fig" / "table1.md").read_text()
+    assert "front-right (1) | proposed (rules) | 3 | 0 | 2.0 | 3.0 | 2.5 | 2.5 | 0.4 |" in table
+
+
+def _corrupt(root, column, value, row=0):
+    path = root / "results.csv"
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    rows[row + 1][rows[0].index(column)] = value
+    with open(path, "w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows(rows)
+
+
+@pytest.mark.parametrize(
+    "column,value,needle",
+    [
+        ("r_gp", "fast", "line 2: column r_gp holds 'fast', not a number"),
+        ("legs", "7", "leg 7 does not exist"),
+        ("run", "1.5", "not an integer"),
+        ("path", "paths/nowhere.csv", "does not exist"),
+    ],
+)
+def test_malformed_results_are_one_error_line_and_write_nothing(tmp_path, column, value, needle):
+    build_study(tmp_path, evolve=False, references=False)
+    _corrupt(tmp_path, column, value)
+    line = one_error_line(invoke("plot", tmp_path))
+    assert needle in line
+    assert not (tmp_path / "figures").exists()
+
+
+def test_malformed_path_file_is_an_error(tmp_path):
+    build_study(tmp_path, evolve=False, references=False)
+    path = tmp_path / "paths" / "adapt-leg0-run00.csv"
+    path.write_text(path.read_text().replace("\n1003,", "\n1003x,", 1))
+    assert "malformed CSV" in one_error_line(invoke("plot", tmp_path / "results.csv"))
+    assert not (tmp_path / "figures").exists()
+
+
+def test_bad_arguments_are_one_error_line(tmp_path):
+    assert "no such file" in one_error_line(invoke("plot", tmp_path / "absent.csv"))
+    assert "without a results.csv" in one_error_line(invoke("plot", tmp_path))
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    assert "neither a study's results.csv nor a run's" in one_error_line(invoke("plot", other))
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    assert "empty file" in one_error_line(invoke("plot", empty))
+    assert "--format" in one_error_line(invoke("plot", other, "--format", "gif"))
+    assert "neither" in one_error_line(invoke("plot", other, "--out", tmp_path / "o"))
+    assert not (tmp_path / "o").exists()
+
+
+def test_unknown_format_in_the_library():
+    with pytest.raises(ValueError, match="format"):
+        plots.plot_study("nowhere", None, "jpg")
+
+
+# -- the pieces ------------------------------------------------------------------------------
+def test_expected_hand_worked_values():
+    pi = math.pi
+    # leg 2 lost, (0, 4): off(0, 4) = pi, off(4, 3) = pi, off(0, 3) = 0 all met
+    assert expected.expected_value(2, (0, 4), 0.0, pi) == pytest.approx(1.0)
+    # swapped, only off(0, 4) = pi is met; the other two miss by pi
+    assert expected.expected_value(2, (0, 4), pi, 0.0) == pytest.approx(1 / 3)
+    # leg 0 lost, (1, 5): offsets are unsigned, so phi_5 = 4pi/3 is as good as 2pi/3
+    assert expected.expected_value(0, (1, 5), 2 * pi / 3, 4 * pi / 3) == pytest.approx(1.0)
+    # leg 0 lost, (4, 5) at phi_4 = 0, phi_5 = 2pi/3: off(4, 5) = 0 misses by 2pi/3
+    assert expected.expected_value(0, (4, 5), 0.0, 2 * pi / 3) == pytest.approx(7 / 9)
+    # leg 4 lost, (0, 2): phi_0 ~ 0 (the paragraph before B.2's "phi_0 ~ pi")
+    assert expected.expected_value(4, (0, 2), 0.0, pi) == pytest.approx(1.0)
+    half = expected.Corollary(0, 1, pi).closeness({0: np.array(0.0), 1: np.array(pi / 2)})
+    assert half == pytest.approx(0.5)
+    # wrap-around: 0.1 and 2pi - 0.1 are 0.2 apart
+    near = expected.Corollary(0, 1, 0.0).closeness({0: np.array(0.1), 1: np.array(P - 0.1)})
+    assert near == pytest.approx(1 - 0.2 / pi)
+
+
+def test_expected_table_covers_the_free_pairs_and_its_contradictions():
+    contradictory = {0: {(1, 4), (4, 5)}, 4: {(0, 1), (0, 5), (1, 2)}, 2: {(0, 1), (0, 5)}}
+    for lost, table in expected.COROLLARIES.items():
+        assert list(table) == plots.leg_pairs((lost,))
+        for pair, corollaries in table.items():
+            assert corollaries
+            for c in corollaries:
+                assert {c.a, c.b} <= {*pair, 3} and c.a != c.b and 0 <= c.target <= math.pi
+            grid, values = expected.expected_map(lost, pair, 361)  # every pi/180
+            assert values.min() >= 0 and values.max() <= 1 + 1e-12
+            best = values.max()
+            assert (best < 1 - 1e-9) == (pair in contradictory[lost]), (lost, pair, best)
+
+
+def test_expected_refuses_other_scenarios():
+    assert not expected.has_expected((1,)) and not expected.has_expected((0, 3))
+    with pytest.raises(ValueError, match="0, 4 or 2"):
+        expected.expected_value(1, (0, 2), 0.0, 0.0)
+    with pytest.raises(ValueError, match="no corollaries"):
+        expected.expected_value(0, (2, 1), 0.0, 0.0)
+
+
+def test_smoothed_map_is_a_local_periodic_mean():
+    centres, m = plots.smoothed_map(
+        np.array([1.0, 1.0, 4.0]), np.array([1.0, 1.0, 4.0]), np.array([2.0, 4.0, 10.0])
+    )
+    cell = lambda phi: int(phi / (P / plots.MAP_CELLS))  # noqa: E731
+    assert m[cell(1.0), cell(1.0)] == pytest.approx(3.0)  # mean of the two samples there
+    assert m[cell(4.0), cell(4.0)] == pytest.approx(10.0, abs=1e-6)
+    assert np.isnan(m[cell(1.0), cell(4.0)])  # no sample within three bandwidths
+    # a sample just above 0 also covers the cells just below 2pi
+    _, w = plots.smoothed_map(np.array([0.02]), np.array([3.0]), np.array([5.0]))
+    assert w[cell(3.0), -1] == pytest.approx(5.0)
+    assert np.isnan(w[cell(3.0), cell(P / 2)])
+
+
+def test_paths_start_at_the_origin_heading_forward():
+    cols = {"x": np.array([1.0, 2.0, 2.0]), "y": np.array([1.0, 1.0, 2.0])}
+    cols["yaw"] = np.zeros(3)
+    x, y = plots.forward_path(cols)
+    assert x == pytest.approx([0.0, 0.0, -1.0]) and y == pytest.approx([0.0, 1.0, 1.0])
+    cols["yaw"] = np.full(3, math.pi / 2)  # already heading along +y: only translated
+    x, y = plots.forward_path(cols)
+    assert x == pytest.approx([0.0, 1.0, 1.0]) and y == pytest.approx([0.0, 0.0, 1.0])
+
+
+def test_final_cycle_starts_at_the_reference_legs_last_lift_off():
+    n = 3 * ITERATIONS_PER_MC
+    cols = {f"sw{leg}": np.zeros(n) for leg in range(6)}
+    for start in (50, 50 + ITERATIONS_PER_MC, 50 + 2 * ITERATIONS_PER_MC):
+        cols["sw3"][start : start + 30] = 1  # the last lift-off has no whole MC after it
+    cols["sw1"][100:120] = 1
+    s_sw, phase = plots.final_cycle(cols, (0,))
+    assert len(s_sw) == ITERATIONS_PER_MC and phase[0] == 0
+    assert s_sw[0, 3] and s_sw[29, 3] and not s_sw[30, 3]
+    # with leg 3 lost the reference is leg 2, which never lifts: the last MC as it is
+    s_sw, _ = plots.final_cycle(cols, (3,))
+    assert not s_sw[:, 1].any() and s_sw[50, 3]
+
+
+def test_worst_median_best_and_correlation():
+    runs = [
+        plots.Run(
+            "adapt",
+            (0,),
+            i,
+            i,
+            r,
+            "ok" if r == r else "blew_up",
+            np.zeros(6),
+            1.0,
+            0.0,
+            0.0,
+            1.0,
+            5.0,
+            0.1,
+            None,
+        )
+        for i, r in enumerate([3.0, math.nan, 1.0, 2.0, 4.0])
+    ]
+    picks = plots.pick_runs(runs)
+    assert [(w, r.r_gp) for w, r in picks] == [("worst", 1.0), ("median", 2.0), ("best", 4.0)]
+    assert plots.correlation([1, 2, 3, 4], [2, 4, 6, 8]) == pytest.approx(1.0)
+    assert plots.correlation([1, 2, 3, 4], [8, 6, 4, math.nan]) == pytest.approx(-1.0)
+    assert math.isnan(plots.correlation([1, 2, 3], [5, 5, 5]))
+
+
+def test_normal_fit_density():
+    x = np.linspace(-50, 50, 200001)
+    pdf = plots.normal_pdf(x, 1.5, 4.0)
+    assert np.sum(pdf) * (x[1] - x[0]) == pytest.approx(1.0, abs=1e-9)
+    assert x[np.argmax(pdf)] == pytest.approx(1.5, abs=1e-3)
+    assert plots.normal_pdf(0.0, 2.0, 2.0) == pytest.approx(
+        math.exp(-0.5) / (2 * math.sqrt(2 * math.pi))
+    )
