@@ -108,8 +108,9 @@ def render_log(
             pybullet.resetBasePositionAndOrientation(robot, pos, orn, physicsClientId=client)
             for j, name in enumerate(JOINT_COLUMNS):
                 pybullet.resetJointState(robot, j, float(cols[name][k]), physicsClientId=client)
+            # from behind the right shoulder: forward is to the right, a lifted left leg shows
             view = pybullet.computeViewMatrixFromYawPitchRoll(
-                [pos[0], pos[1], 0.06], 0.85, -60, -28, 0, 2
+                [pos[0], pos[1], 0.06], 0.85, 30, -25, 0, 2
             )
             _, _, rgba, _, _ = pybullet.getCameraImage(
                 width,
