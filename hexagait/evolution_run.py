@@ -138,9 +138,7 @@ class EvolutionRun:
         setup: Setup,
         out: Path,
     ) -> None:
-        self.amputated = check_walkable(amputated)
-        if not self.amputated:
-            raise ValueError("evolve needs an amputated leg (--leg J)")
+        self.amputated = check_walkable(amputated)  # the intact robot () is allowed too
         self.config, self.seed, self.setup, self.out = config, seed, setup, Path(out)
         self.identity = identity(config, self.amputated, seed, setup)
         self.state: EvolutionState = initial_state(config, self.amputated, seed)
