@@ -101,10 +101,12 @@ class RunResult:
         return total_reward(self.weighted)
 
 
-def play(trajectory: Trajectory, setup: Setup) -> Recording:
-    """Run a precomputed trajectory in a fresh world of this process's simulation."""
+def play(trajectory: Trajectory, setup: Setup, full: bool = True) -> Recording:
+    """Run a precomputed trajectory in a fresh world of this process's simulation.
+
+    ``full=False`` reads only what the reward needs (``Simulation.reset``)."""
     sim = simulation(setup)
-    sim.reset(trajectory.targets[0])
+    sim.reset(trajectory.targets[0], full)
     sim.advance(trajectory.targets)
     return sim.recording()
 
@@ -153,11 +155,13 @@ def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
     quat = rec.quaternion[1:]
     roll, pitch = roll_pitch(quat)
     cols.update(x=pos[:, 0], y=pos[:, 1], z=pos[:, 2], yaw=yaw(quat), roll=roll, pitch=pitch)
-    for leg in range(N_LEGS):
-        cols[f"contact{leg}"] = rec.contacts[:, leg]
+    if rec.contacts is not None:
+        for leg in range(N_LEGS):
+            cols[f"contact{leg}"] = rec.contacts[:, leg]
     for leg in range(N_LEGS):
         cols[f"tau_cf{leg}"] = rec.cf_torque[:, leg]
-    cols["body_contact"] = rec.body_contact
+    if rec.body_contact is not None:
+        cols["body_contact"] = rec.body_contact
     if rec.joint_positions is not None:
         for j, name in enumerate(JOINT_COLUMNS):
             cols[name] = rec.joint_positions[:, j]

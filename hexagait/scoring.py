@@ -24,14 +24,16 @@ def score_rhythm(
     amputated: Iterable[int] = (),
     cycles: int = SCORE_CYCLES,
     setup: Setup | None = None,
+    full: bool = True,
 ) -> RunResult:
-    """Walk ``rhythm`` for ``cycles`` MCs and score it."""
+    """Walk ``rhythm`` for ``cycles`` MCs and score it (``full=False``: lean sensing, enough
+    for r_GP, as the evolution uses it)."""
     if cycles < SCORE_CYCLES:
         raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
     setup = setup or Setup()
     amp = damage_vector(check_walkable(amputated))
     tr = fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, amp, setup.mapping)
-    return score(tr, play(tr, setup), setup)
+    return score(tr, play(tr, setup, full), setup)
 
 
 def summary(

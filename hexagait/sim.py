@@ -66,8 +66,8 @@ class Recording:
     position: np.ndarray  # (n+1, 3) body position; row 0 is the state before iteration 0
     quaternion: np.ndarray  # (n+1, 4) body orientation (x, y, z, w)
     cf_torque: np.ndarray  # (n, 6) applied CF motor torque, N m
-    contacts: np.ndarray  # (n, 6) bool, foot touching the ground
-    body_contact: np.ndarray  # (n,) bool, any non-foot link touching the ground
+    contacts: np.ndarray | None  # (n, 6) bool, foot touching the ground (None: lean sensing)
+    body_contact: np.ndarray | None  # (n,) bool, any other link on the ground (None: lean)
     targets: np.ndarray  # (n, 18) joint targets actually commanded (after rate limiting)
     status: str = "ok"  # "ok", "tipped_over" or "blew_up"
     failed_at: int | None = None  # first iteration at which the failure was detected
@@ -82,8 +82,8 @@ class Recording:
             position=self.position[start : stop + 1],
             quaternion=self.quaternion[start : stop + 1],
             cf_torque=self.cf_torque[start:stop],
-            contacts=self.contacts[start:stop],
-            body_contact=self.body_contact[start:stop],
+            contacts=None if self.contacts is None else self.contacts[start:stop],
+            body_contact=None if self.body_contact is None else self.body_contact[start:stop],
             targets=self.targets[start:stop],
             status=self.status,
             failed_at=self.failed_at,
@@ -137,10 +137,12 @@ class Simulation:
         self.close()
 
     # -- world -------------------------------------------------------------------------
-    def reset(self, start_targets: np.ndarray) -> None:
+    def reset(self, start_targets: np.ndarray, full: bool = True) -> None:
         """Fresh world with the robot spawned in the ``start_targets`` pose and settled.
 
-        Starts a new recording; ``advance`` appends to it and ``recording`` returns it.
+        Starts a new recording; ``advance`` appends to it and ``recording`` returns it. With
+        ``full=False`` (lean sensing, for fitness evaluations) only the body pose and the CF
+        torques are read: no foot contacts and no joint angles, which the reward does not use.
         """
         c, cfg = self.client, self.config
         pybullet.resetSimulation(physicsClientId=c)
@@ -182,7 +184,9 @@ class Simulation:
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
         self._last_target = start.copy()
         settle = [start.tolist()] * max(1, round(cfg.settle_seconds / cfg.control_dt))
+        self._full = False  # the settling readings are thrown away
         self._drive(settle, _empty_buffers())
+        self._full = full
         pos, orn = pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=c)
         self._buf = _empty_buffers()
         self._buf["pos"].append(pos)
@@ -241,18 +245,18 @@ class Simulation:
 
     def recording(self) -> Recording:
         """Everything recorded since the last ``reset``, as arrays."""
-        b, n = self._buf, self.n
+        b, n, full = self._buf, self.n, self._full
         targets = np.concatenate(self._targets) if self._targets else np.zeros((0, N_JOINTS))
         return Recording(
             position=np.asarray(b["pos"], dtype=float).reshape(n + 1, 3),
             quaternion=np.asarray(b["orn"], dtype=float).reshape(n + 1, 4),
             cf_torque=np.asarray(b["tau"], dtype=float).reshape(n, N_LEGS),
-            contacts=np.asarray(b["contact"], dtype=bool).reshape(n, N_LEGS),
-            body_contact=np.asarray(b["body"], dtype=bool).reshape(n),
+            contacts=np.asarray(b["contact"], dtype=bool).reshape(n, N_LEGS) if full else None,
+            body_contact=np.asarray(b["body"], dtype=bool).reshape(n) if full else None,
             targets=targets[:n],
             status=self.status,
             failed_at=self.failed_at,
-            joint_positions=np.asarray(b["q"], dtype=float).reshape(n, N_JOINTS),
+            joint_positions=np.asarray(b["q"], dtype=float).reshape(n, N_JOINTS) if full else None,
         )
 
     def _drive(self, rows: list[list[float]], buf: dict[str, list]) -> None:
@@ -271,6 +275,7 @@ class Simulation:
         foot_of = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
         pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
         con_l, body_l = buf["contact"], buf["body"]
+        full = self._full
         pace = self.gui
         if pace:
             import time
@@ -289,22 +294,25 @@ class Simulation:
             )
             for _ in range(substeps):
                 step(physicsClientId=c)
-            js = states(robot, joints, physicsClientId=c)
+            if full:
+                js = states(robot, joints, physicsClientId=c)
+                feet = [False] * N_LEGS
+                body = False
+                for pt in contacts(robot, plane, physicsClientId=c):
+                    leg = foot_of.get(pt[3])
+                    if leg is None:
+                        body = True
+                    else:
+                        feet[leg] = True
+                tau_l.append([js[j][3] for j in cf])
+                q_l.append([s[0] for s in js])
+                con_l.append(feet)
+                body_l.append(body)
+            else:
+                tau_l.append([s[3] for s in states(robot, cf, physicsClientId=c)])
             p, o = base(robot, physicsClientId=c)
-            feet = [False] * N_LEGS
-            body = False
-            for pt in contacts(robot, plane, physicsClientId=c):
-                leg = foot_of.get(pt[3])
-                if leg is None:
-                    body = True
-                else:
-                    feet[leg] = True
-            tau_l.append([js[j][3] for j in cf])
-            q_l.append([s[0] for s in js])
             pos_l.append(p)
             orn_l.append(o)
-            con_l.append(feet)
-            body_l.append(body)
             if pace:  # real time for a watching person; never in headless runs
                 lag = wall0 + (k + 1) * dt - time.perf_counter()
                 if lag > 0:

@@ -130,3 +130,9 @@ def test_gui_mode_asks_for_the_window_and_paces_to_real_time(monkeypatch):
     monkeypatch.setattr(episode, "_GUI", False)
     r = CliRunner().invoke(main, ["score", "--gui", "--phases", "1,2", "--swing", "2"])
     assert r.exit_code == 2 and episode._GUI is True
+
+
+def test_lean_sensing_reads_less_and_scores_the_same(scored):
+    lean = score_rhythm(WAVE, (4,), 5, Setup(), full=False)
+    assert lean.r_gp == scored("wave", (4,)).r_gp  # reading sensors does not touch the physics
+    assert lean.recording.contacts is None and lean.recording.joint_positions is None
