@@ -23,6 +23,15 @@ test-slow: install
 demo: install
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/demo
 
+# The whole study of the thesis (about 15 minutes on 2 cores); --resume keeps finished runs,
+# `rm -rf runs/study` starts afresh. Figures and Table 1 go to docs/figures.
+study: install
+	$(BIN)/hexagait experiment --out runs/study --resume
+	$(BIN)/hexagait plot runs/study --out docs/figures
+	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
+	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
+	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
+
 bench: install
 	$(BIN)/hexagait bench
 

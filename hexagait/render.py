@@ -45,7 +45,9 @@ def _frames_of(
     control_dt: float,
 ) -> np.ndarray:
     n = len(cols["iteration"])
-    first = int(max(0.0, start_mc) * ITERATIONS_PER_MC)
+    if start_mc < 0:  # counted from the end: -3 = the last three MCs
+        start_mc = max(0.0, n / ITERATIONS_PER_MC + start_mc)
+    first = int(start_mc * ITERATIONS_PER_MC)
     last = n if end_mc is None else min(n, int(end_mc * ITERATIONS_PER_MC))
     if first >= last:
         raise ValueError(f"nothing to render between MC {start_mc} and {end_mc} ({n} iterations)")
