@@ -113,20 +113,34 @@ def write_columns(path: Path, columns: Mapping[str, np.ndarray], fmt: str = "%.1
     return Path(path)
 
 
-def read_columns(path: Path) -> dict[str, np.ndarray]:
-    """Read a CSV written by ``write_columns`` (or any numeric CSV with a header)."""
+@contextlib.contextmanager
+def _csv_reader(path: Path) -> Iterator[Any]:
+    """A csv.reader over ``path`` whose failures become one readable ValueError."""
     path = Path(path)
     try:
         with open(path, newline="") as f:
-            reader = csv.reader(f)
-            header = next(reader)
-            rows = list(reader)
+            yield csv.reader(f)
     except FileNotFoundError:
         raise ValueError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path}: is a directory, not a CSV file") from None
     except StopIteration:
         raise ValueError(f"{path}: empty file, expected a CSV header") from None
     except (OSError, UnicodeDecodeError, csv.Error) as e:
         raise ValueError(f"{path}: not a readable CSV ({e})") from None
+
+
+def read_header(path: Path) -> list[str]:
+    """The header row of a CSV file."""
+    with _csv_reader(path) as reader:
+        return next(reader)
+
+
+def read_columns(path: Path) -> dict[str, np.ndarray]:
+    """Read a CSV written by ``write_columns`` (or any numeric CSV with a header)."""
+    with _csv_reader(path) as reader:
+        header = next(reader)
+        rows = list(reader)
     try:
         data = np.array(rows, dtype=float).reshape(len(rows), len(header))
     except ValueError:

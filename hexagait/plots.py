@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 
 from . import expected  # noqa: E402
 from .legs import LEG_NAMES, N_LEGS, SHORT_NAMES, parse_legs  # noqa: E402
-from .logs import atomic_open, ensure_dir, read_columns, write_text  # noqa: E402
+from .logs import atomic_open, ensure_dir, read_columns, read_header, write_text  # noqa: E402
 from .rhythm import (  # noqa: E402
     ITERATIONS_PER_MC,
     REFERENCE_GAITS,
@@ -342,18 +342,7 @@ def _integer(text: str | None, where: str, column: str) -> int:
 
 def csv_header(path: Path) -> list[str]:
     """The header row of a CSV file (ValueError for a missing or unreadable file)."""
-    path = Path(path)
-    try:
-        with open(path, newline="") as f:
-            return next(csv.reader(f))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise ValueError(f"{path}: is a directory, not a CSV file") from None
-    except StopIteration:
-        raise ValueError(f"{path}: empty file, expected a CSV header") from None
-    except (OSError, UnicodeDecodeError, csv.Error) as e:
-        raise ValueError(f"{path}: not a readable CSV ({e})") from None
+    return read_header(path)
 
 
 def is_results_header(header: list[str]) -> bool:

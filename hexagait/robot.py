@@ -117,6 +117,18 @@ def _both(xyz, rpy, dims: str, material: str) -> str:
     return _geometry("visual", xyz, rpy, dims, material) + _geometry("collision", xyz, rpy, dims)
 
 
+def _box_link(name: str, mass: float, size: tuple[float, float, float], material: str) -> str:
+    """A segment along +x of its joint frame: a box from the joint to the next one."""
+    centre = (size[0] / 2, 0, 0)
+    dims = '<box size="{} {} {}"/>'.format(*(_f(c) for c in size))
+    return (
+        f'  <link name="{name}">\n'
+        + _inertial(mass, centre, _box_inertia(mass, *size))
+        + _both(centre, (0, 0, 0), dims, material)
+        + "  </link>\n"
+    )
+
+
 def _joint(name, parent, child, xyz, rpy, axis, m: Morphology) -> str:
     return (
         f'  <joint name="{name}" type="revolute">\n'
@@ -157,32 +169,12 @@ def _urdf(m: Morphology) -> str:
         p = f"leg{leg}"
         out.append(f"  <!-- leg {leg}: {LEG_NAMES[leg]} -->\n")
         out.append(_joint(f"{p}_bc", "body", f"{p}_coxa", (x, y, 0), (0, 0, yaw), "0 0 1", m))
-        out.append(f'  <link name="{p}_coxa">\n')
-        out.append(_inertial(m.coxa_mass, (cs[0] / 2, 0, 0), _box_inertia(m.coxa_mass, *cs)))
-        out.append(
-            _both(
-                (cs[0] / 2, 0, 0),
-                (0, 0, 0),
-                '<box size="{} {} {}"/>'.format(*(_f(c) for c in cs)),
-                "servo",
-            )
-        )
-        out.append("  </link>\n")
+        out.append(_box_link(f"{p}_coxa", m.coxa_mass, cs, "servo"))
         # Positive CF / FT angles raise the distal segment (rotation about -y of the leg frame).
         out.append(
             _joint(f"{p}_cf", f"{p}_coxa", f"{p}_femur", (m.coxa, 0, 0), (0, 0, 0), "0 -1 0", m)
         )
-        out.append(f'  <link name="{p}_femur">\n')
-        out.append(_inertial(m.femur_mass, (fs[0] / 2, 0, 0), _box_inertia(m.femur_mass, *fs)))
-        out.append(
-            _both(
-                (fs[0] / 2, 0, 0),
-                (0, 0, 0),
-                '<box size="{} {} {}"/>'.format(*(_f(c) for c in fs)),
-                "bracket",
-            )
-        )
-        out.append("  </link>\n")
+        out.append(_box_link(f"{p}_femur", m.femur_mass, fs, "bracket"))
         out.append(
             _joint(f"{p}_ft", f"{p}_femur", f"{p}_tibia", (m.femur, 0, 0), (0, 0, 0), "0 -1 0", m)
         )

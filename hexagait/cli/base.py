@@ -110,6 +110,37 @@ gui_option = click.option(
     callback=_gui,
     help="Watch the run in PyBullet's window, in real time (needs a display).",
 )
+
+
+def executor_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--workers, --executor, --scheduler: where the simulations of a command run."""
+    options = (
+        click.option(
+            "--workers",
+            type=int,
+            default=None,
+            help="Local worker processes [default: the machine's cores].",
+        ),
+        click.option(
+            "--executor",
+            type=click.Choice(["local", "dask", "inline"]),
+            default="local",
+            show_default=True,
+            help="Where the simulations run: local processes, a Dask cluster (--scheduler, "
+            "docs/evolution.md) or inline in this process.",
+        ),
+        click.option(
+            "--scheduler",
+            default=None,
+            metavar="ADDRESS",
+            help="Dask scheduler address, e.g. tcp://HOST:8786 (with --executor dask).",
+        ),
+    )
+    for option in reversed(options):
+        fn = option(fn)
+    return fn
+
+
 weights_option = click.option(
     "--weights",
     default="calibrated",

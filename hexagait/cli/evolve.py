@@ -12,6 +12,7 @@ import click
 from .base import (
     EXIT_RUN_FAILED,
     emit,
+    executor_options,
     fmt_phases,
     json_option,
     leg_option,
@@ -43,25 +44,7 @@ _D = dict(show_default=True)
 @click.option(
     "--swing", type=float, default=None, help="Fixed swing duration [default: P/3 = 2.0944]."
 )
-@click.option(
-    "--workers",
-    type=int,
-    default=None,
-    help="Local worker processes [default: the machine's cores].",
-)
-@click.option(
-    "--executor",
-    type=click.Choice(["local", "dask"]),
-    default="local",
-    help="Where the simulations run.",
-    **_D,
-)
-@click.option(
-    "--scheduler",
-    default=None,
-    metavar="ADDRESS",
-    help="Dask scheduler address, e.g. tcp://HOST:8786 (with --executor dask).",
-)
+@executor_options
 @click.option(
     "--batch-size",
     type=int,

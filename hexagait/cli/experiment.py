@@ -8,7 +8,15 @@ from pathlib import Path
 
 import click
 
-from .base import emit, json_option, main, setup_from, user_errors, weights_option
+from .base import (
+    emit,
+    executor_options,
+    json_option,
+    main,
+    setup_from,
+    user_errors,
+    weights_option,
+)
 
 _D = dict(show_default=True)
 
@@ -52,20 +60,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 @click.option(
     "--min-population", type=int, default=20, help="Evolution: smallest generation.", **_D
 )
-@click.option(
-    "--workers",
-    type=int,
-    default=None,
-    help="Local worker processes [default: the machine's cores].",
-)
-@click.option(
-    "--executor",
-    type=click.Choice(["local", "dask", "inline"]),
-    default="local",
-    **_D,
-    help="Where the simulations run (dask: a distributed cluster, see docs).",
-)
-@click.option("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address.")
+@executor_options
 @click.option("--resume", is_flag=True, help="Keep the finished runs in --out and do the rest.")
 @click.option(
     "--out",
