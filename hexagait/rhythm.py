@@ -53,12 +53,6 @@ def ominus(a, b):
     return d - P * np.ceil(d / P - 0.5)
 
 
-def cpg_state(phi_mc: np.ndarray | float) -> np.ndarray:
-    """y = (cos phi_MC, sin phi_MC) (eqs. 5-6); the last axis holds (u, v)."""
-    phi_mc = np.asarray(phi_mc, dtype=float)
-    return np.stack([np.cos(phi_mc), np.sin(phi_mc)], axis=-1)
-
-
 def leg_phase(phi_mc, phases):
     """phi_i^LMC = (phi_MC - phi_i) mod P (eq. 4)."""
     return np.mod(np.subtract(phi_mc, phases), P)

@@ -77,21 +77,6 @@ class Recording:
     def n(self) -> int:
         return len(self.cf_torque)
 
-    def slice(self, start: int, stop: int) -> Recording:
-        return Recording(
-            position=self.position[start : stop + 1],
-            quaternion=self.quaternion[start : stop + 1],
-            cf_torque=self.cf_torque[start:stop],
-            contacts=None if self.contacts is None else self.contacts[start:stop],
-            body_contact=None if self.body_contact is None else self.body_contact[start:stop],
-            targets=self.targets[start:stop],
-            status=self.status,
-            failed_at=self.failed_at,
-            joint_positions=None
-            if self.joint_positions is None
-            else self.joint_positions[start:stop],
-        )
-
 
 def _empty_buffers() -> dict[str, list]:
     return {"pos": [], "orn": [], "tau": [], "q": [], "contact": [], "body": []}

@@ -35,10 +35,6 @@ class Trajectory:
     def n(self) -> int:
         return len(self.phi_mc)
 
-    @property
-    def mc_index(self) -> np.ndarray:
-        return np.arange(self.n) // ITERATIONS_PER_MC
-
 
 def mc_phases(n: int, start: int = 0) -> np.ndarray:
     """MC phase of iterations start..start+n-1; iteration k sits at phase (k mod 222) * DT."""

@@ -94,3 +94,14 @@ def test_latch_switches_within_a_few_iterations_of_the_rhythm():
     exact = np.array([swing_from_phase(p, g.array, g.swing) for p in phi])
     # the neurons fire ~2 iterations before their centre; nothing else may differ
     assert (s != exact).sum(axis=0).max() <= 6
+
+
+def test_rbf_activation_is_eq_10_with_the_cpg_state_and_the_centres():
+    """exp(-alpha |y - w|) with y = (cos, sin) of the MC phase (eqs. 5-6), w of eqs. 7-9."""
+    phases = np.array([0.3, 1.9, 2.7, 4.0, 5.5, 6.1])
+    swing, phi = 2.0, 1.3
+    y = np.array([math.cos(phi), math.sin(phi)])
+    act = rbf_activations(phi, phases, swing)
+    for row, offset in enumerate((0.0, swing / 2, swing)):
+        w = np.stack([np.cos(phases + offset), np.sin(phases + offset)], axis=1)
+        np.testing.assert_allclose(act[row], np.exp(-12.0 * np.linalg.norm(y - w, axis=1)))
