@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml Makefile
 test: install
 	$(BIN)/python -m pytest -q
 
+# Opt-in: the long experiments behind the issues' "done when" claims (about 10 minutes).
 test-slow: install
 	$(BIN)/python -m pytest -q -m slow
 

@@ -1,0 +1,51 @@
+"""Long experiments behind the claims of the method issues: opt in with `make test-slow`."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexagait.adapt import run_adapt
+from hexagait.episode import Setup
+from hexagait.evolution import EvolutionConfig
+from hexagait.evolution_run import run_evolution
+from hexagait.miguel import run_miguel
+from hexagait.parallel import make_executor
+from hexagait.rhythm import REFERENCE_GAITS
+from hexagait.scoring import score_rhythm
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.mark.parametrize("leg", [0, 4, 2])
+def test_adapt_with_physics_over_ten_seeds(leg):
+    """Shorter swings towards 2pi/3, rules obeyed when settled, never a failed walk."""
+    settled = 0
+    for seed in range(10):
+        result, data = run_adapt([leg], seed)
+        assert data["status"] == "ok" and data["r_gp"] > 0
+        assert data["swing"] < 0.75 * math.pi
+        if data["settled"]:
+            settled += 1
+            assert max(data["conflict_overlap"].values()) < 0.03
+            assert data["support_fraction"] > 0.97
+    assert settled >= {0: 7, 4: 9, 2: 5}[leg]
+
+
+def test_miguel_self_organises_on_the_intact_robot_and_slows_after_amputation():
+    intact = [run_miguel((), s)[1] for s in range(5)]
+    locking = np.median(
+        [np.median([x for x in d["phase_locking"] if x is not None]) for d in intact]
+    )
+    assert locking > 0.8
+    speed = np.median([d["speed_m_per_mc"] for d in intact])
+    lost = np.median([run_miguel((0,), s)[1]["speed_m_per_mc"] for s in range(5)])
+    assert 0.3 * speed < lost < speed
+
+
+def test_full_thesis_evolution_beats_every_reference_gait_without_leg_0(tmp_path):
+    setup = Setup()
+    best_reference = max(score_rhythm(g, (0,), 5, setup).r_gp for g in REFERENCE_GAITS.values())
+    with make_executor("local", workers=2) as ex:
+        summary = run_evolution(EvolutionConfig(), (0,), 0, setup, tmp_path, ex)
+    assert summary["generations"] == 50 and summary["best"]["r_gp"] >= best_reference
