@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score
+from .episode import RunResult, Setup, phases_json, play, score, window_start
 from .legs import N_LEGS, SIDE, damage_vector
 from .primitives import JointMapping, PrimitiveState
 from .rhythm import (
@@ -379,7 +379,7 @@ def run_adapt(
     result = score(trajectory, play(trajectory, setup), setup, log_columns(rhythm))
     data = summary(result, amp, rhythm.cycles, seed)
     phases, swing = rhythm.final_rhythm()
-    tail = slice(max(0, rhythm.n - SCORE_CYCLES * ITERATIONS_PER_MC), rhythm.n)
+    tail = slice(window_start(rhythm.n), rhythm.n)
     rel = relations(amp)
     data.update(
         amputation_phase=rhythm.amputation_phase,
@@ -390,7 +390,7 @@ def run_adapt(
         phases_aligned=phases_json(aligned(phases, amp), damage_vector(amp)),
         violation_fraction=float(rhythm.violation[tail].any(axis=1).mean()),
         conflict_overlap=conflict_overlap(rhythm.s_sw[tail], rel),
-        support_fraction=float(((~rhythm.s_sw[tail]) & rel.functional).sum(1).__ge__(3).mean()),
+        support_fraction=float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
     )
     data["swing"] = swing
     return result, data

@@ -93,6 +93,13 @@ class RunResult:
         return self.recording.n
 
     @property
+    def speed(self) -> float | None:
+        """Forward metres per MC over the scored window (None when the run got no r_GP)."""
+        if self.r_gp is None:
+            return None
+        return float(self.terms[window_start(self.n) :, 0].sum() / SCORE_CYCLES)
+
+    @property
     def weighted(self) -> np.ndarray:
         return weighted_terms(self.terms, self.weights)
 

@@ -34,14 +34,14 @@ import numpy as np
 
 from . import logs
 from .adapt import AdaptParams, run_adapt
-from .episode import SCORE_CYCLES, RunResult, Setup, environment, log_columns
+from .episode import SCORE_CYCLES, RunResult, Setup, environment, log_columns, window_start
 from .evolution import EvolutionConfig
 from .evolution_run import TOP, run_evolution
 from .legs import N_LEGS, damage_vector
 from .miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from .miguel import run_miguel
 from .parallel import exclusive
-from .rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm
+from .rhythm import REFERENCE_GAITS, GaitRhythm
 from .rules import check_walkable
 from .scoring import score_rhythm
 
@@ -129,7 +129,7 @@ class Task:
 
 def _path_columns(result: RunResult, control_dt: float) -> dict[str, list[float]]:
     cols = log_columns(result, control_dt)
-    start = max(0, result.n - SCORE_CYCLES * ITERATIONS_PER_MC)
+    start = window_start(result.n)
     return {c: np.asarray(cols[c][start:], dtype=float).tolist() for c in PATH_COLUMNS}
 
 
@@ -138,10 +138,6 @@ def _row(task: Task, result: RunResult, data: dict[str, Any], method: str) -> di
     phases = data.get("phases_aligned")
     if phases is None:  # miguel reports aligned phases already; evolve phases have phi_3 = 0
         phases = data["phases"]
-    speed = None
-    if result.r_gp is not None:
-        start = max(0, result.n - SCORE_CYCLES * ITERATIONS_PER_MC)
-        speed = float(result.terms[start:, 0].sum() / SCORE_CYCLES)
     row = {
         "method": method,
         "legs": legs_tag(task.legs),
@@ -155,7 +151,7 @@ def _row(task: Task, result: RunResult, data: dict[str, Any], method: str) -> di
         "adaptation_cycles": data.get("adaptation_cycles"),
         "settled": None if "settled" not in data else int(bool(data["settled"])),
         "cycles": int(data["cycles"]),
-        "speed": speed,
+        "speed": result.speed,
         "path": f"paths/{task.name}.csv",
     }
     return row

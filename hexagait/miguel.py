@@ -529,9 +529,6 @@ def _leg_values(values: np.ndarray, amp: np.ndarray) -> list[float | None]:
 def _method_summary(
     result: RunResult, rhythm: DerivedRhythm, state: MiguelState, amp: np.ndarray
 ) -> dict[str, Any]:
-    n = result.n
-    window = slice(max(0, n - SCORE_CYCLES * ITERATIONS_PER_MC), n)
-    window_mcs = (window.stop - window.start) / ITERATIONS_PER_MC
     return {
         # the derived rhythm of the final window replaces what ``summary`` read from row -1
         "phases": _leg_values(rhythm.phases, amp),
@@ -543,9 +540,7 @@ def _method_summary(
         "phase_reference_leg": rhythm.reference,
         "alpha": _leg_values(state.alpha, amp),
         # like r_GP, a failed run gets no speed
-        "speed_m_per_mc": (
-            float(result.terms[window, 0].sum() / window_mcs) if result.status == "ok" else None
-        ),
+        "speed_m_per_mc": result.speed,
     }
 
 

@@ -340,11 +340,6 @@ def _integer(text: str | None, where: str, column: str) -> int:
     return int(v)
 
 
-def csv_header(path: Path) -> list[str]:
-    """The header row of a CSV file (ValueError for a missing or unreadable file)."""
-    return read_header(path)
-
-
 def is_results_header(header: list[str]) -> bool:
     return "method" in header and "r_gp" in header and "legs" in header
 
@@ -352,7 +347,7 @@ def is_results_header(header: list[str]) -> bool:
 def read_results(path: Path) -> list[Run]:
     """results.csv, every row checked; paths are resolved against the file's directory."""
     path = Path(path)
-    header = csv_header(path)
+    header = read_header(path)
     missing = [c for c in RESULTS_COLUMNS if c not in header]
     if missing:
         raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")

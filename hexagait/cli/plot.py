@@ -11,7 +11,8 @@ from .base import main, user_errors
 
 def _kind(path: Path) -> tuple[str, Path]:
     """('study', results.csv) or ('run', log.csv); ValueError for anything else."""
-    from ..plots import RUN_COLUMNS, csv_header, is_results_header
+    from ..logs import read_header
+    from ..plots import RUN_COLUMNS, is_results_header
 
     if path.is_dir():
         results = path / "results.csv"
@@ -20,7 +21,7 @@ def _kind(path: Path) -> tuple[str, Path]:
         return "study", results
     if not path.exists():
         raise ValueError(f"{path}: no such file or directory")
-    header = csv_header(path)
+    header = read_header(path)
     if is_results_header(header):
         return "study", path
     run_columns = set(RUN_COLUMNS) | {f"sw{leg}" for leg in range(6)}
