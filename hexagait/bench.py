@@ -45,7 +45,7 @@ def run_bench(setup: Setup | None = None, cycles: int = 5, repeats: int = 5) -> 
     setup = setup or Setup()
     cfg = setup.sim
     settle = max(1, round(cfg.settle_seconds / cfg.control_dt))
-    steps = (settle + cycles * ITERATIONS_PER_MC) * cfg.substeps
+    steps = (settle + cycles * ITERATIONS_PER_MC) * cfg.steps_per_iteration
     _loop(setup, cycles)  # warm-up: imports, first world, caches
     bare, loop = [], []
     for _ in range(repeats):
@@ -60,6 +60,8 @@ def run_bench(setup: Setup | None = None, cycles: int = 5, repeats: int = 5) -> 
         "overhead": float(np.median(ratios)),
         "overhead_range": [float(ratios.min()), float(ratios.max())],
         "control_dt": cfg.control_dt,
-        "substeps": cfg.substeps,
+        "physics_dt": cfg.step_dt,
+        "steps_per_iteration": cfg.steps_per_iteration,
+        "engine_substeps": cfg.engine_substeps,
         "solver_iterations": cfg.solver_iterations,
     }

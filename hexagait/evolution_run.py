@@ -96,7 +96,7 @@ def score_batch(
             rhythm = GaitRhythm(tuple(phases), swing, "evolved")
             res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False)
             status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
-            steps = (settle_iterations(setup.sim) + res.n) * setup.sim.substeps
+            steps = (settle_iterations(setup.sim) + res.n) * setup.sim.steps_per_iteration
             out.append(Evaluation(res.r_gp, status, steps))
     return out
 

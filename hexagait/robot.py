@@ -24,12 +24,31 @@ REPO_URDF = Path(__file__).resolve().parent.parent / "urdf" / "hexapod.urdf"
 
 @dataclass(frozen=True)
 class Servo:
-    """Dynamixel AX-12A class servo (ROBOTIS e-manual)."""
+    """A Dynamixel AX-12A class servo: DC motor, gearbox and position loop (``actuator``).
 
-    stall_torque: float = 1.5  # N m
-    max_speed: float = 6.18  # rad/s, no load
-    position_gain: float = 0.4  # PyBullet POSITION_CONTROL gains, tuned (docs/deviations.md)
-    velocity_gain: float = 1.0
+    Values from the ROBOTIS AX-12A e-manual where it gives them; the armature is estimated
+    from identified Dynamixel servos (urdf/README.md).
+    """
+
+    stall_torque: float = 1.5  # N m at 12 V
+    no_load_speed: float = 6.18  # rad/s (59 rpm at 12 V)
+    #: Position error beyond the margin at which the duty saturates: 32 steps of 0.29 deg,
+    #: the factory default compliance slope.
+    compliance_slope: float = 0.162  # rad
+    #: Dead band of the position loop: 1 step of 0.29 deg, the factory default margin.
+    compliance_margin: float = 0.00506  # rad
+    #: Rotor inertia reflected through the 254:1 gearbox, at the joint.
+    armature: float = 0.0035  # kg m^2
+
+    @property
+    def stiffness(self) -> float:
+        """Torque per radian of error beyond the margin, below saturation (N m/rad)."""
+        return self.stall_torque / self.compliance_slope
+
+    @property
+    def damping(self) -> float:
+        """Back-EMF damping of the motor, tau_stall / omega_0 (N m s/rad)."""
+        return self.stall_torque / self.no_load_speed
 
 
 @dataclass(frozen=True)
@@ -135,10 +154,10 @@ def _joint(name, parent, child, xyz, rpy, axis, m: Morphology) -> str:
         f'    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
         f'    <origin xyz="{" ".join(_f(c) for c in xyz)}" rpy="{" ".join(_f(c) for c in rpy)}"/>\n'
         f'    <axis xyz="{axis}"/>\n'
-        # Informational only: PyBullet motors ignore these; the simulation passes the servo
-        # limits explicitly on every command.
+        # Informational only: the engines ignore these; the servo model (``actuator``)
+        # limits torque and speed.
         f'    <limit lower="-2.6" upper="2.6" effort="{_f(m.servo.stall_torque)}" '
-        f'velocity="{_f(m.servo.max_speed)}"/>\n'
+        f'velocity="{_f(m.servo.no_load_speed)}"/>\n'
         "  </joint>\n"
     )
 

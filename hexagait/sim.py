@@ -1,38 +1,59 @@
 """PyBullet simulation of the hexapod: one DIRECT client per process, a fresh world per episode.
 
 The per-iteration loop is the hot path. It only talks to PyBullet with array calls and
-appends raw readings to lists; everything derived (heading, velocities, reward) is computed
-afterwards with NumPy over whole arrays.
+appends raw readings to lists; everything derived (heading, velocities, reward, slip) is
+computed afterwards with NumPy over whole arrays.
 
-PyBullet traps handled here (see ../shared/PYBULLET-NOTES.md): gravity is set explicitly,
-motor force limits are passed on every command (PyBullet ignores URDF limits), servo speed
-is enforced by rate-limiting the targets, the world is rebuilt for every episode because
-``resetSimulation`` + reload is deterministic while restoring states is not.
+The joints are driven by the physical servo model of ``hexagait.actuator``: at every physics
+step the loop reads the joint states, computes each servo's torque and applies it with
+TORQUE_CONTROL. (PyBullet's POSITION_CONTROL motor is a velocity constraint whose stiffness
+depends on the step and on the solver's iterations, so it has no physical meaning; see
+docs/fidelity.md for the convergence study that replaced it.)
+
+PyBullet traps handled here: gravity is set explicitly; the default velocity motors are
+switched off (force 0) before torques are applied; PyBullet has no joint armature, so the
+servo's reflected rotor inertia is added to the child link's inertia about the joint axis
+(which also adds it to the body's rotational inertia: urdf/README.md); the world is rebuilt
+for every episode, because ``resetSimulation`` + reload is deterministic while restoring
+saved states is not.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+import math
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
 from ._pybullet import pybullet
+from .actuator import ServoArrays, servo_arrays, servo_torque
 from .legs import N_LEGS
 from .rhythm import ITERATIONS_PER_MC
-from .robot import Morphology, urdf_path
+from .robot import Morphology, Servo, urdf_path
 
 N_JOINTS = 3 * N_LEGS
 CF_JOINTS = tuple(3 * leg + 1 for leg in range(N_LEGS))
 TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
+#: Inertia axis of each joint's child link that the joint turns about: BC about z, CF and FT
+#: about y (the URDF's inertial frames are aligned with the joint frames).
+_JOINT_AXIS = tuple((2, 1, 1)[j % 3] for j in range(N_JOINTS))
+#: A physics step must divide the control step once both are rounded to this many decimals.
+_DT_DECIMALS = 8
 
 
 @dataclass(frozen=True)
 class SimConfig:
-    """Engine and world settings; recorded in every run's sidecar."""
+    """Engine and world settings; recorded in every run's sidecar, settable with ``--sim``."""
 
-    mc_seconds: float = 1.11  # simulated seconds per motion cycle
-    substeps: int = 1  # physics steps per control iteration
-    solver_iterations: int = 50
+    mc_seconds: float = 1.11  # simulated seconds per motion cycle (222 control iterations)
+    #: Seconds per physics step; must divide the control step (mc_seconds / 222). The servo
+    #: torques are recomputed at every physics step.
+    physics_dt: float = 0.005
+    #: Bullet's internal substeps per physics step (its numSubSteps), the servo torque held.
+    engine_substeps: int = 1
+    solver_iterations: int = 10
     gravity: float = 9.81
     ground_friction: float = 1.0  # lateral friction of plane and feet (Bullet multiplies them)
     #: Compliant feet (rubber tips). Soft contacts make the normal forces unique, which removes
@@ -44,19 +65,120 @@ class SimConfig:
     tip_over_cos: float = 0.5  # body up-axis z below cos 60 deg counts as tipped over
     blow_up_speed: float = 20.0  # m/s; faster means the integration exploded
 
+    def __post_init__(self) -> None:
+        positive = ("mc_seconds", "physics_dt", "gravity", "foot_stiffness", "start_height")
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"--sim {name} must be a positive number, got {value!r}")
+        for name in ("ground_friction", "foot_damping", "settle_seconds", "blow_up_speed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"--sim {name} must be a non-negative number, got {value!r}")
+        for name in ("engine_substeps", "solver_iterations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"--sim {name} must be an integer of at least 1, got {value!r}")
+        if not math.isfinite(self.tip_over_cos):
+            raise ValueError(f"--sim tip_over_cos must be a finite number, got {self.tip_over_cos}")
+        n = round(self.control_dt / self.physics_dt)
+        if n < 1 or round(self.control_dt / n, _DT_DECIMALS) != round(
+            self.physics_dt, _DT_DECIMALS
+        ):
+            raise ValueError(
+                f"--sim physics_dt={self.physics_dt:g} does not divide the control step "
+                f"{self.control_dt:g} s; use control step / n, e.g. {self.control_dt / 2:.8g} "
+                f"or {self.control_dt / 4:.8g}"
+            )
+
     @property
     def control_dt(self) -> float:
         return self.mc_seconds / ITERATIONS_PER_MC
 
     @property
-    def physics_dt(self) -> float:
-        return self.control_dt / self.substeps
+    def steps_per_iteration(self) -> int:
+        """Physics steps per control iteration."""
+        return round(self.control_dt / self.physics_dt)
+
+    @property
+    def step_dt(self) -> float:
+        """The physics step actually used: the control step divided exactly."""
+        return self.control_dt / self.steps_per_iteration
 
     def as_dict(self) -> dict:
         d = asdict(self)
         d["control_dt"] = self.control_dt
-        d["physics_dt"] = self.physics_dt
+        d["steps_per_iteration"] = self.steps_per_iteration
+        d["step_dt"] = self.step_dt
         return d
+
+
+#: What ``--sim NAME=VALUE`` may set: every SimConfig field, and the servo's as servo.NAME.
+SIM_FIELDS = tuple(f.name for f in fields(SimConfig))
+SERVO_FIELDS = tuple(f"servo.{f.name}" for f in fields(Servo))
+
+
+def _parse_value(name: str, text: str, kind: type) -> Any:
+    try:
+        if kind is int:
+            value = float(text)
+            if not value.is_integer():
+                raise ValueError
+            return int(value)
+        value = float(text)
+    except (TypeError, ValueError, OverflowError):
+        what = "an integer" if kind is int else "a number"
+        raise ValueError(f"--sim {name}={text}: the value must be {what}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"--sim {name}={text}: the value must be finite")
+    return value
+
+
+def apply_sim_options(
+    options: Iterable[str], config: SimConfig | None = None, servo: Servo | None = None
+) -> tuple[SimConfig, Servo]:
+    """``--sim NAME=VALUE`` settings applied to a SimConfig and a Servo.
+
+    Raises ValueError with a one-line message that lists the valid names.
+    """
+    config = config or SimConfig()
+    servo = servo or Servo()
+    sim_changes: dict[str, Any] = {}
+    servo_changes: dict[str, Any] = {}
+    kinds = {f.name: f.type for f in fields(SimConfig)}
+    servo_kinds = {f.name: f.type for f in fields(Servo)}
+    for option in options:
+        name, sep, text = str(option).partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ValueError(f"--sim {option!r}: expected NAME=VALUE, e.g. physics_dt=0.0025")
+        if name in kinds:
+            sim_changes[name] = _parse_value(name, text.strip(), _type_of(kinds[name]))
+        elif name.startswith("servo.") and name[6:] in servo_kinds:
+            key = name[6:]
+            servo_changes[key] = _parse_value(name, text.strip(), _type_of(servo_kinds[key]))
+        else:
+            valid = ", ".join(SIM_FIELDS + SERVO_FIELDS)
+            raise ValueError(f"--sim {name!r} is not a setting; valid names: {valid}")
+    try:
+        new_servo = replace(servo, **servo_changes)
+        _check_servo(new_servo)
+        return replace(config, **sim_changes), new_servo
+    except TypeError as e:  # pragma: no cover - names are checked above
+        raise ValueError(f"--sim: {e}") from None
+
+
+def _type_of(annotation: Any) -> type:
+    return int if annotation in (int, "int") else float
+
+
+def _check_servo(servo: Servo) -> None:
+    for name in ("stall_torque", "compliance_margin", "armature"):
+        if not getattr(servo, name) >= 0:
+            raise ValueError(f"--sim servo.{name} must be non-negative")
+    for name in ("no_load_speed", "compliance_slope"):
+        if not getattr(servo, name) > 0:
+            raise ValueError(f"--sim servo.{name} must be positive")
 
 
 @dataclass
@@ -65,13 +187,15 @@ class Recording:
 
     position: np.ndarray  # (n+1, 3) body position; row 0 is the state before iteration 0
     quaternion: np.ndarray  # (n+1, 4) body orientation (x, y, z, w)
-    cf_torque: np.ndarray  # (n, 6) applied CF motor torque, N m
+    cf_torque: np.ndarray  # (n, 6) CF servo torque, mean over the iteration's steps, N m
     contacts: np.ndarray | None  # (n, 6) bool, foot touching the ground (None: lean sensing)
     body_contact: np.ndarray | None  # (n,) bool, any other link on the ground (None: lean)
-    targets: np.ndarray  # (n, 18) joint targets actually commanded (after rate limiting)
+    targets: np.ndarray  # (n, 18) joint targets commanded to the servos
     status: str = "ok"  # "ok", "tipped_over" or "blew_up"
     failed_at: int | None = None  # first iteration at which the failure was detected
     joint_positions: np.ndarray | None = None  # (n, 18) measured joint angles
+    #: (n, 6, 2) ground-plane position of each foot's contact point (NaN: no contact)
+    foot_contact_xy: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -79,7 +203,17 @@ class Recording:
 
 
 def _empty_buffers() -> dict[str, list]:
-    return {"pos": [], "orn": [], "tau": [], "q": [], "contact": [], "body": []}
+    return {"pos": [], "orn": [], "tau": [], "q": [], "contact": [], "body": [], "foot_xy": []}
+
+
+def uniform_servos(servo: Servo) -> ServoArrays:
+    """The same servo on all 18 joints."""
+    return servo_arrays(
+        np.full(N_JOINTS, servo.stall_torque),
+        np.full(N_JOINTS, servo.no_load_speed),
+        np.full(N_JOINTS, servo.compliance_slope),
+        np.full(N_JOINTS, servo.compliance_margin),
+    )
 
 
 @dataclass
@@ -101,14 +235,9 @@ class Simulation:
             raise RuntimeError("PyBullet could not open its window (no display?)")
         self._urdf = str(urdf_path(self.morphology))
         self._joints = list(range(N_JOINTS))
-        s = self.morphology.servo
-        self._forces = [s.stall_torque] * N_JOINTS
-        self._kp = [s.position_gain] * N_JOINTS
-        self._kd = [s.velocity_gain] * N_JOINTS
-        self._max_step = s.max_speed * self.config.control_dt
+        self.servos = uniform_servos(self.morphology.servo)
         self.robot = -1
         self.plane = -1
-        self._last_target: np.ndarray | None = None
 
     def close(self) -> None:
         if self.client >= 0 and pybullet.isConnected(self.client):
@@ -118,7 +247,7 @@ class Simulation:
     def __enter__(self) -> Simulation:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     # -- world -------------------------------------------------------------------------
@@ -133,9 +262,9 @@ class Simulation:
         pybullet.resetSimulation(physicsClientId=c)
         pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
         pybullet.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.physics_dt,
+            fixedTimeStep=cfg.step_dt,
             numSolverIterations=cfg.solver_iterations,
-            numSubSteps=0,
+            numSubSteps=cfg.engine_substeps if cfg.engine_substeps > 1 else 0,
             deterministicOverlappingPairs=1,
             physicsClientId=c,
         )
@@ -164,11 +293,22 @@ class Simulation:
                 contactDamping=cfg.foot_damping,
                 physicsClientId=c,
             )
+        self._add_armature()
+        # the joints are driven by torques: switch off the default velocity motors
+        pybullet.setJointMotorControlArray(
+            self.robot,
+            self._joints,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * N_JOINTS,
+            forces=[0.0] * N_JOINTS,
+            physicsClientId=c,
+        )
         start = np.asarray(start_targets, dtype=float)
         for j in self._joints:
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
-        self._last_target = start.copy()
-        settle = [start.tolist()] * max(1, round(cfg.settle_seconds / cfg.control_dt))
+        settle = np.broadcast_to(
+            start, (max(1, round(cfg.settle_seconds / cfg.control_dt)), N_JOINTS)
+        )
         self._full = False  # the settling readings are thrown away
         self._drive(settle, _empty_buffers())
         self._full = full
@@ -180,23 +320,23 @@ class Simulation:
         self.status = "ok"
         self.failed_at: int | None = None
 
+    def _add_armature(self) -> None:
+        """The servo's reflected rotor inertia, added to each child link about its joint axis."""
+        armature = self.morphology.servo.armature
+        if armature <= 0:
+            return
+        c = self.client
+        for j in self._joints:
+            inertia = list(pybullet.getDynamicsInfo(self.robot, j, physicsClientId=c)[2])
+            inertia[_JOINT_AXIS[j]] += armature
+            pybullet.changeDynamics(self.robot, j, localInertiaDiagonal=inertia, physicsClientId=c)
+
     @property
     def n(self) -> int:
         """Control iterations recorded since the last ``reset``."""
         return len(self._buf["tau"])
 
     # -- stepping ----------------------------------------------------------------------
-    def rate_limit(self, targets: np.ndarray) -> np.ndarray:
-        """Servo speed limit: targets move at most max_speed * control_dt per iteration."""
-        out = np.empty_like(targets, dtype=float)
-        last = self._last_target
-        lim = self._max_step
-        for k, row in enumerate(targets):
-            last = last + np.clip(row - last, -lim, lim)
-            out[k] = last
-        self._last_target = last
-        return out
-
     def advance(self, targets: np.ndarray, check_every: int = ITERATIONS_PER_MC) -> str:
         """Play joint targets, shape (k, 18), and record; returns the status afterwards.
 
@@ -205,8 +345,7 @@ class Simulation:
         """
         if self.status != "ok":
             return self.status
-        limited = self.rate_limit(np.asarray(targets, dtype=float).reshape(-1, N_JOINTS))
-        rows = limited.tolist()
+        rows = np.asarray(targets, dtype=float).reshape(-1, N_JOINTS)
         done = 0
         while done < len(rows):
             chunk = rows[done : done + check_every]
@@ -217,7 +356,7 @@ class Simulation:
             if status != "ok":
                 self.status, self.failed_at = status, at
                 break
-        self._targets.append(limited[:done])
+        self._targets.append(rows[:done])
         return self.status
 
     def cf_torque_tail(self, m: int = 1) -> np.ndarray:
@@ -242,46 +381,53 @@ class Simulation:
             status=self.status,
             failed_at=self.failed_at,
             joint_positions=np.asarray(b["q"], dtype=float).reshape(n, N_JOINTS) if full else None,
+            foot_contact_xy=(
+                np.asarray(b["foot_xy"], dtype=float).reshape(n, N_LEGS, 2) if full else None
+            ),
         )
 
-    def _drive(self, rows: list[list[float]], buf: dict[str, list]) -> None:
-        """The hot loop: command, step, sense. ``rows`` are already rate-limited targets."""
+    def _drive(self, rows: np.ndarray, buf: dict[str, list]) -> None:
+        """The hot loop: per physics step read the joints, apply the servo torques, step;
+        per control iteration sense. ``rows`` are the servos' targets, shape (k, 18)."""
         c, robot, plane = self.client, self.robot, self.plane
-        joints, forces, kp, kd = self._joints, self._forces, self._kp, self._kd
-        substeps = self.config.substeps
+        joints, servos = self._joints, self.servos
+        steps = self.config.steps_per_iteration
+        inv_steps = 1.0 / steps
         control = pybullet.setJointMotorControlArray
         step = pybullet.stepSimulation
         states = pybullet.getJointStates
         base = pybullet.getBasePositionAndOrientation
         contacts = pybullet.getContactPoints
-        mode = pybullet.POSITION_CONTROL
+        torque_mode = pybullet.TORQUE_CONTROL
         cf = list(CF_JOINTS)
         # link index -> foot slot; the body (-1) and every other link count as body contact
         foot_of = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
         pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
-        con_l, body_l = buf["contact"], buf["body"]
+        con_l, body_l, foot_l = buf["contact"], buf["body"], buf["foot_xy"]
         full = self._full
         pace = self.gui
         if pace:
             import time
 
             wall0, dt = time.perf_counter(), self.config.control_dt
-        for k, row in enumerate(rows):
-            control(
-                robot,
-                joints,
-                mode,
-                targetPositions=row,
-                forces=forces,
-                positionGains=kp,
-                velocityGains=kd,
-                physicsClientId=c,
-            )
-            for _ in range(substeps):
+        angle = np.empty(N_JOINTS)
+        speed = np.empty(N_JOINTS)
+        for k, target in enumerate(rows):
+            applied = np.zeros(N_JOINTS)
+            for _ in range(steps):
+                js = states(robot, joints, physicsClientId=c)
+                for j, s in enumerate(js):
+                    angle[j] = s[0]
+                    speed[j] = s[1]
+                tau = servo_torque(target, angle, speed, servos)
+                control(robot, joints, torque_mode, forces=tau.tolist(), physicsClientId=c)
                 step(physicsClientId=c)
+                applied += tau
+            tau_l.append((applied[cf] * inv_steps).tolist())
             if full:
                 js = states(robot, joints, physicsClientId=c)
                 feet = [False] * N_LEGS
+                foot_xy = [[math.nan, math.nan] for _ in range(N_LEGS)]
                 body = False
                 for pt in contacts(robot, plane, physicsClientId=c):
                     leg = foot_of.get(pt[3])
@@ -289,12 +435,11 @@ class Simulation:
                         body = True
                     else:
                         feet[leg] = True
-                tau_l.append([js[j][3] for j in cf])
+                        foot_xy[leg] = [pt[5][0], pt[5][1]]
                 q_l.append([s[0] for s in js])
                 con_l.append(feet)
                 body_l.append(body)
-            else:
-                tau_l.append([s[3] for s in states(robot, cf, physicsClientId=c)])
+                foot_l.append(foot_xy)
             p, o = base(robot, physicsClientId=c)
             pos_l.append(p)
             orn_l.append(o)

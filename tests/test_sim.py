@@ -21,7 +21,7 @@ def test_model_is_phantomx_scale():
     m = Morphology()
     assert 1.8 <= m.total_mass <= 2.3
     assert (m.coxa, m.femur, m.tibia) == (0.052, 0.066, 0.133)
-    assert m.servo.stall_torque == 1.5 and m.servo.max_speed == pytest.approx(6.18)
+    assert m.servo.stall_torque == 1.5 and m.servo.no_load_speed == pytest.approx(6.18)
     # mirror-image pivots
     for leg in range(6):
         x, y, yaw = m.pivot(leg)
@@ -38,10 +38,13 @@ def test_tripod_walks_forward_and_straight(scored):
     assert run.status == "ok" and not run.recording.body_contact.any()
 
 
-def test_servo_speed_limit_is_respected(scored):
-    run = scored("wave")  # the fastest swings
-    step = np.abs(np.diff(run.recording.targets, axis=0)).max()
-    assert step <= 6.18 * SimConfig().control_dt + 1e-12
+def test_servos_never_exceed_their_no_load_speed(scored):
+    """The speed-torque line stops a joint at the no-load speed (the wave swings fastest)."""
+    run = scored("wave")
+    q = run.recording.joint_positions
+    speed = np.abs(np.diff(q, axis=0)) / SimConfig().control_dt
+    assert speed.max() <= 6.18 * 1.05
+    assert speed.max() > 2.0  # the swings do move the joints fast
 
 
 def test_amputated_leg_is_held_clear_of_the_ground(scored):
@@ -69,13 +72,13 @@ def test_same_inputs_give_identical_trajectories_in_this_and_a_spawned_process()
 def test_left_right_consistency_of_scores(leg):
     """Losing a right leg and walking the mirrored rhythm scores like the left case.
 
-    Bullet's sequential solver handles left legs before right ones, which leaves a small
-    systematic bias (docs/deviations.md); the stable wave gait shows it at a few percent.
+    With the torque servo and compliant feet the engine is mirror-symmetric to well within
+    a percent (docs/fidelity.md); the issue's bound is 2 %.
     """
     left = score_rhythm(WAVE, (leg,)).r_gp
     right = score_rhythm(WAVE.mirrored(), (MIRROR[leg],)).r_gp
     assert left > 0 and right > 0
-    assert abs(right - left) / left < 0.08
+    assert abs(right - left) / left < 0.02
 
 
 def test_tip_over_and_blow_up_are_detected_and_not_scored():

@@ -18,6 +18,7 @@ from .base import (
     main,
     out_option,
     setup_from,
+    sim_option,
     user_errors,
     weights_option,
 )
@@ -49,6 +50,7 @@ from .base import (
 @out_option
 @json_option
 @weights_option
+@sim_option
 @gui_option
 @click.option(
     "--plot/--no-plot",
@@ -57,7 +59,7 @@ from .base import (
     help="Also draw the adaptation figure (PNG) next to the log.",
 )
 @user_errors
-def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, plot) -> None:
+def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, sim, plot) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
     Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
@@ -69,7 +71,7 @@ def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, plot)
 
     params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
     amputated = validate(legs, params)
-    setup = setup_from(weights)
+    setup = setup_from(weights, sim)
     out = out or Path("runs") / "adapt" / f"{leg_tag(amputated)}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_adapt(amputated, seed, setup, params)

@@ -19,6 +19,7 @@ from .base import (
     main,
     out_option,
     setup_from,
+    sim_option,
     user_errors,
     walkable_legs,
     weights_option,
@@ -55,6 +56,7 @@ _D = dict(show_default=True)
 @out_option
 @json_option
 @weights_option
+@sim_option
 @user_errors
 def evolve(
     legs,
@@ -76,6 +78,7 @@ def evolve(
     out,
     as_json,
     weights,
+    sim,
 ) -> None:
     """Evolve the free swing starts against r_GP (thesis Algs. 1-2).
 
@@ -101,7 +104,7 @@ def evolve(
     )
     if batch_size is not None and batch_size < 1:
         raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
-    setup = setup_from(weights)
+    setup = setup_from(weights, sim)
     if legs:
         scenarios = [walkable_legs(legs)]
         base = out or Path("runs") / "evolve" / f"leg{'-'.join(map(str, scenarios[0]))}-seed{seed}"

@@ -14,6 +14,7 @@ from .base import (
     json_option,
     main,
     setup_from,
+    sim_option,
     user_errors,
     weights_option,
 )
@@ -70,6 +71,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 )
 @json_option
 @weights_option
+@sim_option
 @user_errors
 def experiment(
     legs,
@@ -86,6 +88,7 @@ def experiment(
     out,
     as_json,
     weights,
+    sim,
 ) -> None:
     """Run the study: adapt and miguel `--runs` times per scenario, one evolution each.
 
@@ -106,7 +109,7 @@ def experiment(
             generations=generations, population=population, min_population=min_population
         ),
     )
-    setup = setup_from(weights)
+    setup = setup_from(weights, sim)
     out = out or Path("runs") / "study"
     ex = make_executor(executor, workers, scheduler, initializer=init_worker, initargs=(setup,))
     bars: dict[str, object] = {}

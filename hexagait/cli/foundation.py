@@ -19,6 +19,7 @@ from .base import (
     main,
     out_option,
     setup_from,
+    sim_option,
     user_errors,
     walkable_legs,
     weights_option,
@@ -84,15 +85,16 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @out_option
 @json_option
 @weights_option
+@sim_option
 @gui_option
 @user_errors
-def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights) -> None:
+def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights, sim) -> None:
     """Score one fixed gait rhythm with the reward function."""
     from ..scoring import rhythm_from_options, score_rhythm, summary
 
     amputated = walkable_legs(legs)
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
-    setup = setup_from(weights)
+    setup = setup_from(weights, sim)
     out = out or Path("runs") / "score" / f"{gait or 'custom'}-{leg_tag(amputated)}"
     logs.ensure_dir(out)
     result = score_rhythm(rhythm, amputated, cycles, setup)

@@ -19,6 +19,7 @@ from .base import (
     main,
     out_option,
     setup_from,
+    sim_option,
     user_errors,
     walkable_legs,
     weights_option,
@@ -51,9 +52,10 @@ from .base import (
 @out_option
 @json_option
 @weights_option
+@sim_option
 @gui_option
 @user_errors
-def miguel(legs, seed, cycles, fixed_alpha, out, as_json, weights) -> None:
+def miguel(legs, seed, cycles, fixed_alpha, out, as_json, weights, sim) -> None:
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
 
     Prints r_GP over the final five MCs and the rhythm the feet expressed there (swing starts
@@ -67,7 +69,7 @@ def miguel(legs, seed, cycles, fixed_alpha, out, as_json, weights) -> None:
     if cycles < SCORE_CYCLES:
         raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
     params = MiguelParams(fixed_alpha=fixed_alpha)
-    setup = setup_from(weights)
+    setup = setup_from(weights, sim)
     out = out or Path("runs") / "miguel" / f"{leg_tag(amputated)}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_miguel(amputated, seed, cycles, setup, params)
