@@ -39,6 +39,7 @@ class ServoArrays:
     gain: np.ndarray
     margin: np.ndarray
     enabled: np.ndarray
+    all_enabled: bool = True  # no joint unpowered: skip the mask in the hot loop
 
     @property
     def n(self) -> int:
@@ -71,6 +72,7 @@ def servo_arrays(
         gain=1.0 / slope,
         margin=margin.copy(),
         enabled=np.array(on, dtype=bool),
+        all_enabled=bool(np.all(on)),
     )
 
 
@@ -85,8 +87,19 @@ def servo_torque(
 ) -> np.ndarray:
     """Joint torque of every servo: tau_stall * clip(u - qdot / omega_0, -1, 1), N m.
 
-    ``target``, ``angle`` and ``speed`` are per-joint arrays (radians, rad/s).
+    ``target``, ``angle`` and ``speed`` are per-joint arrays (radians, rad/s). Written with
+    in-place operations: it runs at every physics step.
     """
-    u = duty(np.subtract(target, angle), servo)
-    torque = servo.stall_torque * np.clip(u - speed * servo.inv_no_load_speed, -1.0, 1.0)
-    return np.where(servo.enabled, torque, 0.0)
+    error = np.subtract(target, angle)
+    u = np.abs(error)
+    u -= servo.margin
+    np.maximum(u, 0.0, out=u)
+    u *= servo.gain
+    np.minimum(u, 1.0, out=u)
+    np.copysign(u, error, out=u)  # duty(error, servo)
+    u -= speed * servo.inv_no_load_speed
+    np.clip(u, -1.0, 1.0, out=u)
+    u *= servo.stall_torque
+    if not servo.all_enabled:
+        u[~servo.enabled] = 0.0
+    return u

@@ -377,7 +377,7 @@ def run_adapt(
     rhythm = simulate_rhythm(amp, at, params)
     trajectory = trajectory_of(rhythm, setup.mapping)
     result = score(trajectory, play(trajectory, setup), setup, log_columns(rhythm))
-    data = summary(result, amp, rhythm.cycles, seed)
+    data = summary(result, amp, rhythm.cycles, seed, setup.morphology)
     phases, swing = rhythm.final_rhythm()
     tail = slice(window_start(rhythm.n), rhythm.n)
     rel = relations(amp)

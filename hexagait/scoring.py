@@ -12,10 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score
+from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score, window_start
 from .legs import damage_vector
 from .rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
+from .robot import Morphology
 from .rules import check_walkable
+from .slip import slip_ratios
 from .trajectory import fixed_rhythm
 
 
@@ -37,14 +39,24 @@ def score_rhythm(
 
 
 def summary(
-    result: RunResult, amputated: Iterable[int], cycles: int, seed: int | None
+    result: RunResult,
+    amputated: Iterable[int],
+    cycles: int,
+    seed: int | None,
+    morphology: Morphology | None = None,
 ) -> dict[str, Any]:
-    """The SPEC 10 JSON fields shared by ``score``, ``adapt`` and ``miguel``."""
+    """The JSON fields shared by ``score``, ``adapt`` and ``miguel`` (docs/architecture.md).
+
+    ``slip_ratio`` is the stance feet's sliding over the body's travel in the scored window,
+    ``slip_ratio_kinematic`` the part of it inherent to the commanded joint angles
+    (``hexagait.slip``); both need the model (``morphology``, default: the intact robot).
+    """
     amp = damage_vector(amputated)
     tr = result.trajectory
     last = min(result.n, tr.n) - 1
     rec = result.recording
     dist = rec.position[-1] - rec.position[0]
+    slip = slip_ratios(rec, tr.s_sw, tr.amputated, morphology or Morphology(), window_start(rec.n))
     return {
         "r_gp": result.r_gp,
         "phases": phases_json(tr.phases[last], amp),
@@ -55,6 +67,7 @@ def summary(
         "status": result.status,
         "failed_at_iteration": rec.failed_at,
         "distance_m": [float(dist[0]), float(dist[1])],
+        **slip,
     }
 
 

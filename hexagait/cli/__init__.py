@@ -12,6 +12,7 @@ from . import (
     adapt,  # noqa: F401
     evolve,  # noqa: F401
     experiment,  # noqa: F401
+    fidelity,  # noqa: F401
     foundation,  # noqa: F401
     miguel,  # noqa: F401
     plot,  # noqa: F401

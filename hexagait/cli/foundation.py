@@ -98,7 +98,7 @@ def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights, sim) -
     out = out or Path("runs") / "score" / f"{gait or 'custom'}-{leg_tag(amputated)}"
     logs.ensure_dir(out)
     result = score_rhythm(rhythm, amputated, cycles, setup)
-    data = summary(result, amputated, cycles, seed)
+    data = summary(result, amputated, cycles, seed, setup.morphology)
     data["gait"] = gait or "custom"
     config = {
         "command": "score",
