@@ -53,7 +53,7 @@ class SimConfig:
     physics_dt: float = 0.005
     #: Bullet's internal substeps per physics step (its numSubSteps), the servo torque held.
     engine_substeps: int = 1
-    solver_iterations: int = 10
+    solver_iterations: int = 5  # docs/fidelity.md: more change nothing with the torque servo
     gravity: float = 9.81
     ground_friction: float = 1.0  # lateral friction of plane and feet (Bullet multiplies them)
     #: Compliant feet (rubber tips). Soft contacts make the normal forces unique, which removes
