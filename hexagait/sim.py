@@ -113,9 +113,11 @@ class SimConfig:
         return d
 
 
-#: What ``--sim NAME=VALUE`` may set: every SimConfig field, and the servo's as servo.NAME.
+#: What ``--sim NAME=VALUE`` may set: every SimConfig field, the servo's constants as
+#: servo.NAME and the robot's numeric dimensions and masses as model.NAME.
 SIM_FIELDS = tuple(f.name for f in fields(SimConfig))
 SERVO_FIELDS = tuple(f"servo.{f.name}" for f in fields(Servo))
+MODEL_FIELDS = tuple(f"model.{f.name}" for f in fields(Morphology) if f.type in (float, "float"))
 
 
 def _parse_value(name: str, text: str, kind: type) -> Any:
@@ -135,37 +137,42 @@ def _parse_value(name: str, text: str, kind: type) -> Any:
 
 
 def apply_sim_options(
-    options: Iterable[str], config: SimConfig | None = None, servo: Servo | None = None
-) -> tuple[SimConfig, Servo]:
-    """``--sim NAME=VALUE`` settings applied to a SimConfig and a Servo.
+    options: Iterable[str],
+    config: SimConfig | None = None,
+    morphology: Morphology | None = None,
+) -> tuple[SimConfig, Morphology]:
+    """``--sim NAME=VALUE`` settings applied to a SimConfig and a Morphology (its servo
+    under servo.NAME, its dimensions and masses under model.NAME).
 
     Raises ValueError with a one-line message that lists the valid names.
     """
     config = config or SimConfig()
-    servo = servo or Servo()
-    sim_changes: dict[str, Any] = {}
-    servo_changes: dict[str, Any] = {}
-    kinds = {f.name: f.type for f in fields(SimConfig)}
-    servo_kinds = {f.name: f.type for f in fields(Servo)}
+    morphology = morphology or Morphology()
+    changes: dict[str, dict[str, Any]] = {"sim": {}, "servo": {}, "model": {}}
+    kinds = {
+        "sim": {f.name: f.type for f in fields(SimConfig)},
+        "servo": {f.name: f.type for f in fields(Servo)},
+        "model": {n[6:]: float for n in MODEL_FIELDS},
+    }
     for option in options:
         name, sep, text = str(option).partition("=")
         name = name.strip()
         if not sep or not name:
             raise ValueError(f"--sim {option!r}: expected NAME=VALUE, e.g. physics_dt=0.0025")
-        if name in kinds:
-            sim_changes[name] = _parse_value(name, text.strip(), _type_of(kinds[name]))
-        elif name.startswith("servo.") and name[6:] in servo_kinds:
-            key = name[6:]
-            servo_changes[key] = _parse_value(name, text.strip(), _type_of(servo_kinds[key]))
-        else:
-            valid = ", ".join(SIM_FIELDS + SERVO_FIELDS)
+        group, dot, key = name.partition(".")
+        if not dot:
+            group, key = "sim", name
+        if group not in kinds or key not in kinds[group]:
+            valid = ", ".join(SIM_FIELDS + SERVO_FIELDS + MODEL_FIELDS)
             raise ValueError(f"--sim {name!r} is not a setting; valid names: {valid}")
-    try:
-        new_servo = replace(servo, **servo_changes)
-        _check_servo(new_servo)
-        return replace(config, **sim_changes), new_servo
-    except TypeError as e:  # pragma: no cover - names are checked above
-        raise ValueError(f"--sim: {e}") from None
+        changes[group][key] = _parse_value(name, text.strip(), _type_of(kinds[group][key]))
+    servo = replace(morphology.servo, **changes["servo"])
+    _check_servo(servo)
+    for key, value in changes["model"].items():
+        if not value > 0 and key != "corner_splay":
+            raise ValueError(f"--sim model.{key} must be positive, got {value}")
+    model = replace(morphology, servo=servo, **changes["model"])
+    return replace(config, **changes["sim"]), model
 
 
 def _type_of(annotation: Any) -> type:

@@ -49,17 +49,18 @@ def test_an_unpowered_joint_gives_no_torque():
 
 
 def test_sim_options_set_fields_and_servo_constants():
-    cfg, servo = apply_sim_options(
+    cfg, model = apply_sim_options(
         [
             "physics_dt=0.00041667",
             "solver_iterations=20",
             "ground_friction=1.5",
             "servo.armature=0.005",
+            "model.body_mass=1.104",
         ]
     )
     assert cfg.steps_per_iteration == 12 and cfg.step_dt == pytest.approx(0.005 / 12)
     assert cfg.solver_iterations == 20 and cfg.ground_friction == 1.5
-    assert servo.armature == 0.005
+    assert model.servo.armature == 0.005 and model.body_mass == 1.104
 
 
 @pytest.mark.parametrize(
@@ -74,6 +75,8 @@ def test_sim_options_set_fields_and_servo_constants():
         ("servo.colour=1", "valid names"),
         ("physics_dt", "expected NAME=VALUE"),
         ("servo.no_load_speed=0", "must be positive"),
+        ("model.body_mass=0", "must be positive"),
+        ("model.servo=1", "valid names"),
     ],
 )
 def test_bad_sim_options_get_one_line_errors(option, message):

@@ -156,26 +156,20 @@ sim_option = click.option(
     multiple=True,
     metavar="NAME=VALUE",
     help="Set a simulation setting, e.g. physics_dt=0.0025, solver_iterations=20, "
-    "ground_friction=1.5, servo.armature=0.005 (repeatable; every SimConfig field and "
-    "servo.* constant; recorded in the sidecar).",
+    "ground_friction=1.5, servo.armature=0.005, model.body_mass=1.1 (repeatable; every "
+    "SimConfig field, servo.* constant and model.* dimension or mass; recorded in the "
+    "sidecar).",
 )
 
 
 def setup_from(weights: str, sim: tuple[str, ...] = ()):
     """The Setup a command runs with: reward weights and ``--sim`` settings."""
-    from dataclasses import replace
-
     from ..episode import Setup
     from ..reward import load_weights
-    from ..robot import Morphology
     from ..sim import apply_sim_options
 
-    config, servo = apply_sim_options(sim)
-    return Setup(
-        sim=config,
-        morphology=replace(Morphology(), servo=servo),
-        weights=load_weights(weights),
-    )
+    config, morphology = apply_sim_options(sim)
+    return Setup(sim=config, morphology=morphology, weights=load_weights(weights))
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
