@@ -13,6 +13,7 @@ from . import (
     evolve,  # noqa: F401
     experiment,  # noqa: F401
     fidelity,  # noqa: F401
+    findings,  # noqa: F401
     foundation,  # noqa: F401
     miguel,  # noqa: F401
     plot,  # noqa: F401

@@ -1,0 +1,56 @@
+"""``hexagait findings``: which of the thesis's findings hold in one or more studies."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .. import logs
+from .base import emit, json_option, main, user_errors
+
+
+def _results(path: Path) -> Path:
+    results = path / "results.csv" if path.is_dir() else path
+    if not results.is_file():
+        raise ValueError(f"{path}: no results.csv (run `hexagait experiment` first)")
+    return results
+
+
+@main.command()
+@click.argument("studies", nargs=-1, required=True, metavar="STUDY...")
+@click.option(
+    "--name",
+    "names",
+    multiple=True,
+    help="Column name for each study, in order [default: the study directory's name].",
+)
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the Markdown tables to this file.",
+)
+@json_option
+@user_errors
+def findings(studies, names, out, as_json) -> None:
+    """Check the thesis's findings on studies (directories or results.csv files).
+
+    Prints two Markdown tables: the median r_GP per scenario and method in each study, and
+    for each finding and scenario whether it holds (docs/robustness.md explains the findings).
+    """
+    from ..experiment import read_results
+    from ..findings import findings_table, medians_table, study_findings
+
+    paths = [_results(Path(s)) for s in studies]
+    if names and len(names) != len(paths):
+        raise ValueError(f"--name given {len(names)} times for {len(paths)} studies")
+    labels = list(names) or [p.parent.name if p.name == "results.csv" else p.stem for p in paths]
+    if len(set(labels)) != len(labels):
+        raise ValueError("two studies share a name; give --name for each")
+    rows = {label: read_results(p) for label, p in zip(labels, paths, strict=True)}
+    text = medians_table(rows) + "\n" + findings_table(rows)
+    if out is not None:
+        logs.write_text(out, text)
+    data = {label: study_findings(r) for label, r in rows.items()}
+    emit(data, as_json, lambda: click.echo(text, nl=False))
