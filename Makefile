@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study clean
+.PHONY: install test test-slow demo bench lint study robustness fidelity clean
 
 install: $(STAMP)
 
@@ -32,6 +32,26 @@ study: install
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
+
+# Which of Table 1's findings survive other ground, body mass, a finer step and the thesis's
+# reward normalisers: a reduced study per condition (10 runs, 15 generations; about 20 minutes
+# on 2 cores), then the findings table (docs/robustness.md).
+ROBUST := $(BIN)/hexagait experiment --runs 10 --generations 15 --resume
+robustness: install
+	$(ROBUST) --out runs/robustness/baseline
+	$(ROBUST) --out runs/robustness/friction-0.6 --sim ground_friction=0.6
+	$(ROBUST) --out runs/robustness/friction-1.5 --sim ground_friction=1.5
+	$(ROBUST) --out runs/robustness/mass-0.8 --sim model.body_mass=0.736
+	$(ROBUST) --out runs/robustness/mass-1.2 --sim model.body_mass=1.104
+	$(ROBUST) --out runs/robustness/step-2.5ms --sim physics_dt=0.0025
+	$(ROBUST) --out runs/robustness/thesis-weights --weights thesis
+	$(BIN)/hexagait findings runs/robustness/baseline runs/robustness/friction-0.6 \
+	  runs/robustness/friction-1.5 runs/robustness/mass-0.8 runs/robustness/mass-1.2 \
+	  runs/robustness/step-2.5ms runs/robustness/thesis-weights --out runs/robustness/findings.md
+
+# The convergence study of the physics settings (docs/fidelity.md; about a minute).
+fidelity: install
+	$(BIN)/hexagait fidelity --out runs/fidelity
 
 bench: install
 	$(BIN)/hexagait bench
