@@ -12,6 +12,11 @@ Everything goes through a ``concurrent.futures.Executor``:
   used by one task at a time (``exclusive`` serialises them), so extra threads add nothing.
 * ``make_executor("inline")``: runs every task in the calling process (tests, profiling).
 
+Local workers die with their parent however it ends (``kill -9`` included): each watches its
+parent and exits when it goes (``watch_parent``), and a pool left by an exception kills its
+workers rather than waiting for their tasks. A Dask cluster's workers belong to whoever
+started the cluster; closing the client cancels our tasks there and leaves the workers alone.
+
 ``map_batches(executor, fn, items, batch_size)`` splits ``items`` into consecutive batches,
 runs ``fn(batch)`` (a picklable top-level callable, e.g. a ``functools.partial`` of one,
 that returns one result per item) as one task per batch, and returns the results in the
@@ -23,9 +28,12 @@ number of workers.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing
+import multiprocessing.connection
 import os
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
@@ -60,8 +68,49 @@ class InlineExecutor(cf.Executor):
         return future
 
 
+#: Exit status of a worker whose parent has gone.
+ORPHAN_EXIT = 70
+
+
+def _exit_when_parent_ends(parent_pid: int) -> None:
+    """Block until the parent process ends, then end this process at once."""
+    parent = multiprocessing.parent_process()
+    if parent is not None and parent.sentinel is not None:
+        # a pipe (POSIX) or process handle (Windows) that becomes ready when the parent ends
+        with contextlib.suppress(OSError, ValueError):
+            multiprocessing.connection.wait([parent.sentinel])
+            os._exit(ORPHAN_EXIT)
+    while os.getppid() == parent_pid:  # no sentinel: re-parenting shows the parent's death
+        time.sleep(0.5)
+    os._exit(ORPHAN_EXIT)
+
+
+def watch_parent(parent_pid: int) -> None:
+    """Make this worker end when its parent does, however the parent ends.
+
+    A daemon thread waits on the parent's sentinel and calls ``os._exit``: a killed parent
+    runs no cleanup, and an orphaned worker would otherwise finish its batch and idle for
+    minutes. PR_SET_PDEATHSIG is not used: it fires when the parent *thread* that spawned
+    the worker ends, and a pool spawns workers from whichever thread submits.
+    """
+    if os.getppid() != parent_pid:  # the parent ended before this worker started
+        os._exit(ORPHAN_EXIT)
+    threading.Thread(
+        target=_exit_when_parent_ends, args=(parent_pid,), name="watch-parent", daemon=True
+    ).start()
+
+
+def _init_local_worker(
+    parent_pid: int, initializer: Callable[..., Any] | None, initargs: tuple
+) -> None:
+    """Initializer of every local worker: watch the parent first, then the caller's own."""
+    watch_parent(parent_pid)
+    if initializer is not None:
+        initializer(*initargs)
+
+
 class LocalExecutor(cf.ProcessPoolExecutor):
-    """A spawn-context process pool that knows its size."""
+    """A spawn-context process pool that knows its size and whose workers die with it."""
 
     def __init__(
         self,
@@ -72,10 +121,34 @@ class LocalExecutor(cf.ProcessPoolExecutor):
         super().__init__(
             max_workers=workers,
             mp_context=multiprocessing.get_context("spawn"),
-            initializer=initializer,
-            initargs=initargs,
+            initializer=_init_local_worker,
+            initargs=(os.getpid(), initializer, initargs),
         )
         self.workers = workers
+
+    def worker_pids(self) -> list[int]:
+        """The worker processes alive now."""
+        procs = getattr(self, "_processes", None) or {}
+        return [p.pid for p in list(procs.values()) if p.is_alive()]
+
+    def terminate(self) -> None:
+        """Cancel pending tasks and kill the workers without waiting for running ones: on an
+        error or an interrupt their batches are thrown away anyway."""
+        procs = list((getattr(self, "_processes", None) or {}).values())
+        self.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            with contextlib.suppress(OSError, ValueError, AttributeError):
+                p.kill()
+        for p in procs:
+            with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+                p.join(5)
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool:
+        if exc_type is None:
+            self.shutdown(wait=True)
+        else:
+            self.terminate()
+        return False
 
 
 class DaskExecutor(cf.Executor):
@@ -107,6 +180,12 @@ class DaskExecutor(cf.Executor):
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self._inner.shutdown(wait=wait and not cancel_futures)
         self.client.close()
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool:
+        # on an error or interrupt cancel our tasks rather than wait for them; the cluster's
+        # workers are not ours to stop
+        self.shutdown(wait=exc_type is None, cancel_futures=exc_type is not None)
+        return False
 
 
 def make_executor(
