@@ -34,6 +34,7 @@ from .evolution import (
     EvolutionConfig,
     EvolutionState,
     ask,
+    generator,
     initial_state,
     phases_of,
     state_from_json,
@@ -41,6 +42,7 @@ from .evolution import (
     tell,
 )
 from .legs import N_LEGS
+from .lock import OutputLock
 from .parallel import exclusive, map_batches
 from .rhythm import GaitRhythm
 from .rules import check_walkable
@@ -119,8 +121,62 @@ def identity(
     )
 
 
-def _nan(x: float | None) -> float:
-    return math.nan if x is None else float(x)
+def differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """The dotted names of the settings that differ, e.g. ``evolution.sigma``."""
+    if isinstance(saved, dict) and isinstance(current, dict):
+        out: list[str] = []
+        for k in sorted(set(saved) | set(current), key=str):
+            name = f"{prefix}.{k}" if prefix else str(k)
+            if k not in saved or k not in current:
+                out.append(name)
+            else:
+                out += differences(saved[k], current[k], name)
+        return out
+    return [] if saved == current else [prefix or "everything"]
+
+
+def read_checkpoint(path: Path) -> dict[str, Any]:
+    """A checkpoint's identity, state, individuals and progress, every part checked.
+
+    A truncated or damaged file raises one ValueError naming it: a checkpoint is only ever
+    written whole (atomically), so damage means something else wrote or cut it."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_bytes())
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ValueError(f"format is not {FORMAT}")
+        saved, rows, progress = data["identity"], data["individuals"], data["progress"]
+        if not isinstance(saved, dict) or not isinstance(progress, list):
+            raise ValueError("identity or progress of the wrong type")
+        state = state_from_json(data["state"])
+        generator(state.rng_state)  # the generator state must be usable
+        config = json.loads(logs.to_json(state.config.as_dict()))
+        if config != saved.get("evolution") or list(state.amputated) != saved.get("amputated"):
+            raise ValueError("the state does not match the identity")
+        if not isinstance(rows, dict):
+            raise ValueError("individuals is not a table")
+        table = {c: [_cell(v) for v in rows[c]] for c in COLUMNS}
+        if len({len(v) for v in table.values()}) != 1:
+            raise ValueError("the individuals' columns differ in length")
+        if not 0 <= state.generation <= state.config.generations:
+            raise ValueError(f"generation {state.generation} is out of range")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except (KeyError, IndexError) as e:
+        raise ValueError(f"{path}: not a readable evolution checkpoint (missing {e})") from None
+    except Exception as e:  # any damage at all is the same one-line error
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ValueError(f"{path}: not a readable evolution checkpoint ({msg})") from None
+    return {"identity": saved, "state": state, "individuals": table, "progress": progress}
+
+
+def _cell(x: Any) -> float:
+    """A checkpoint's table cell: a number, or None for NaN."""
+    if x is None:
+        return math.nan
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        raise ValueError(f"individuals hold {x!r}, not a number")
+    return float(x)
 
 
 def _none(x: float) -> float | None:
@@ -145,6 +201,8 @@ class EvolutionRun:
         self.rows: dict[str, list[float]] = {c: [] for c in COLUMNS}
         self.progress: list[dict[str, Any]] = []
         self.resumed_from: int | None = None
+        self.started_fresh = False
+        self._lock = OutputLock(self.out)
 
     # -- checkpoint ---------------------------------------------------------------------
     @property
@@ -152,9 +210,18 @@ class EvolutionRun:
         return self.out / CHECKPOINT
 
     def open(self, resume: bool) -> None:
-        """Refuse to overwrite an earlier run unless resuming; load it when resuming."""
-        logs.ensure_dir(self.out)
+        """Take the directory's lock; refuse to overwrite an earlier run unless resuming, and
+        load it when resuming. ``started_fresh`` tells when ``resume`` found no checkpoint."""
+        self._lock.acquire()
+        try:
+            self._open(resume)
+        except BaseException:
+            self._lock.release()
+            raise
+
+    def _open(self, resume: bool) -> None:
         path = self.checkpoint_path
+        self.started_fresh = resume and not path.exists()
         if not path.exists():
             return
         if not resume:
@@ -162,24 +229,22 @@ class EvolutionRun:
                 f"{self.out} already holds an evolution run; pass --resume to continue it "
                 "or choose another --out"
             )
-        try:
-            data = json.loads(path.read_text())
-            if data.get("format") != FORMAT:
-                raise KeyError("format")
-            saved, state = data["identity"], state_from_json(data["state"])
-            rows, progress = data["individuals"], data["progress"]
-        except (OSError, ValueError, KeyError, TypeError) as e:
-            raise ValueError(f"{path}: not a readable evolution checkpoint ({e})") from None
+        data = read_checkpoint(path)
+        saved = data["identity"]
         if saved != self.identity:
-            diff = sorted(k for k in self.identity if saved.get(k) != self.identity[k])
+            diff = ", ".join(differences(saved, self.identity))
             raise ValueError(
-                f"{path} was written with other settings ({', '.join(diff)} differ); "
+                f"{path} was written with other settings ({diff} differ); "
                 "resume with the same options or choose another --out"
             )
-        self.state = state
-        self.rows = {c: [_nan(v) for v in rows[c]] for c in COLUMNS}
-        self.progress = progress
-        self.resumed_from = state.generation
+        self.state = data["state"]
+        self.rows = data["individuals"]
+        self.progress = data["progress"]
+        self.resumed_from = self.state.generation
+
+    def close(self) -> None:
+        """Release the directory's lock (the run's end does it too)."""
+        self._lock.release()
 
     def _save(self) -> None:
         logs.write_columns(self.out / INDIVIDUALS, {c: np.array(v) for c, v in self.rows.items()})
@@ -203,19 +268,26 @@ class EvolutionRun:
         on_batch: Callable[[int], None] | None = None,
         on_generation: Callable[[dict[str, Any]], None] | None = None,
     ) -> dict[str, Any]:
-        """Evolve until the last generation, checkpointing after each; returns the summary."""
+        """Evolve until the last generation, checkpointing after each; returns the summary.
+        The directory stays locked until it returns (``open`` takes the lock first)."""
         fn = partial(score_batch, self.setup, self.amputated, self.config.swing)
-        self._save()  # a resumed run's files come from its checkpoint, whatever was there
-        while not self.state.done:
-            cands = ask(self.state)
-            phases = [tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)]
-            evals = map_batches(executor, fn, phases, batch_size, on_batch)
-            self.state = tell(self.state, cands, [e.r_gp for e in evals])
-            self._record(cands, evals)
-            self._save()
-            if on_generation is not None:
-                on_generation(self.progress[-1])
-        return self.summary()
+        self._lock.acquire()
+        try:
+            self._save()  # a resumed run's files come from its checkpoint, whatever was there
+            while not self.state.done:
+                cands = ask(self.state)
+                phases = [
+                    tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)
+                ]
+                evals = map_batches(executor, fn, phases, batch_size, on_batch)
+                self.state = tell(self.state, cands, [e.r_gp for e in evals])
+                self._record(cands, evals)
+                self._save()
+                if on_generation is not None:
+                    on_generation(self.progress[-1])
+            return self.summary()
+        finally:
+            self._lock.release()
 
     def _record(self, cands, evals: list[Evaluation]) -> None:
         st, g = self.state, cands.generation
@@ -323,8 +395,19 @@ def run_evolution(
     batch_size: int | None = None,
     on_batch: Callable[[int], None] | None = None,
     on_generation: Callable[[dict[str, Any]], None] | None = None,
+    note: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary."""
+    """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary.
+
+    ``note(message)`` hears that ``resume`` found no checkpoint and starts afresh."""
     run = EvolutionRun(config, amputated, seed, setup, out)
     run.open(resume)
+    if run.started_fresh and note is not None:
+        note(fresh_note([run.out]))
     return run.run(executor, batch_size, on_batch, on_generation)
+
+
+def fresh_note(dirs: Sequence[Path]) -> str:
+    """The one line that says --resume found nothing to resume."""
+    where = ", ".join(str(d) for d in dirs)
+    return f"--resume: no checkpoint in {where}; starting a new evolution"

@@ -36,8 +36,9 @@ from . import logs
 from .adapt import AdaptParams, run_adapt
 from .episode import SCORE_CYCLES, RunResult, Setup, environment, log_columns, window_start
 from .evolution import EvolutionConfig
-from .evolution_run import TOP, run_evolution
+from .evolution_run import TOP, differences, run_evolution
 from .legs import N_LEGS, damage_vector
+from .lock import locked
 from .miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from .miguel import run_miguel
 from .parallel import exclusive
@@ -208,6 +209,7 @@ class Study:
     setup: Setup
     out: Path
     timings: dict[str, float] = field(default_factory=dict)
+    _records: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -227,16 +229,32 @@ class Study:
         return out
 
     def done(self, task: Task) -> bool:
+        """Whether ``task`` finished earlier with this study's identity (``load_records``)."""
         if task.kind == "reference":
             return (self.out / "reference" / f"{task.gait}.csv").is_file()
-        record = self.out / "runs" / f"{task.name}.json"
-        if not record.is_file():
-            return False
-        try:
-            saved = json.loads(record.read_text())
-        except (OSError, ValueError):
-            return False
-        return saved.get("seed") == task.seed and saved.get("identity") == self.identity()
+        saved = self._records.get(task.name)
+        return saved is not None and saved["seed"] == task.seed
+
+    def load_records(self, note: Callable[[str], None] | None = None) -> None:
+        """Read the finished runs' records for ``--resume``.
+
+        A damaged record is left out (its run is done again) with a ``note``; a readable one
+        written with another identity makes the whole resume refuse, naming what differs."""
+        self._records = {}
+        for path in sorted((self.out / "runs").glob("*.json")):
+            try:
+                record = read_record(path)
+            except ValueError as e:
+                if note is not None:
+                    note(f"{e}; running it again")
+                continue
+            if record["identity"] != self.identity():
+                diff = ", ".join(differences(record["identity"], self.identity()))
+                raise ValueError(
+                    f"{self.out} holds a study run with other settings ({diff} differ, in "
+                    f"{path.name}); resume with the same options or choose another --out"
+                )
+            self._records[path.stem] = record
 
     def identity(self) -> dict[str, Any]:
         """What makes a finished run reusable: everything but the study's size."""
@@ -279,8 +297,36 @@ class Study:
         for t in tasks:
             if t.kind == "reference":
                 continue
-            rows.append(json.loads((self.out / "runs" / f"{t.name}.json").read_text())["row"])
+            rows.append(read_record(self.out / "runs" / f"{t.name}.json")["row"])
         return rows
+
+
+def read_record(path: Path) -> dict[str, Any]:
+    """One run's record (``runs/*.json``), checked; damage raises one ValueError naming it."""
+    data = logs.read_json(path, "study run record")
+    ok = (
+        isinstance(data, dict)
+        and isinstance(data.get("seed"), int)
+        and not isinstance(data.get("seed"), bool)
+        and isinstance(data.get("identity"), dict)
+        and isinstance(data.get("row"), dict)
+        and isinstance(data.get("summary"), dict)
+    )
+    if not ok:
+        raise ValueError(f"{path}: not a study run record (seed, identity, row or summary)")
+    row = data["row"]
+    missing = [c for c in RESULT_COLUMNS if c not in row]
+    if missing:
+        raise ValueError(f"{path}: the record's row lacks {', '.join(missing)}")
+    bad = [
+        c
+        for c in RESULT_COLUMNS
+        if not (row[c] is None or isinstance(row[c], str | int | float))
+        or (c in ("method", "legs", "status", "path") and not isinstance(row[c], str))
+    ]
+    if bad:
+        raise ValueError(f"{path}: the record's row holds bad values in {', '.join(bad)}")
+    return data
 
 
 def _run_all(
@@ -328,24 +374,25 @@ def write_results(path: Path, rows: list[dict[str, Any]]) -> Path:
 
 def read_results(path: Path) -> list[dict[str, Any]]:
     """results.csv back as dicts with numbers parsed (empty cells become None)."""
-    try:
-        with open(path, newline="") as f:
-            reader = csv.DictReader(f)
-            rows = list(reader)
-            header = reader.fieldnames or []
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
+    path = Path(path)
+    with logs.csv_rows(path) as reader:
+        header = next(reader, None)
+        if header is None:
+            raise ValueError(f"{path}: empty file, expected a results.csv header")
+        rows = list(reader)
     missing = [c for c in ("method", "legs", "run", "r_gp") if c not in header]
     if missing:
         raise ValueError(f"{path}: not a results.csv (missing {', '.join(missing)})")
     text = {"method", "legs", "status", "path"}
     out = []
-    for row in rows:
+    for line, cells in enumerate(rows, start=2):
+        if len(cells) > len(header):
+            raise ValueError(f"{path}, line {line}: more values than columns")
         parsed: dict[str, Any] = {}
-        for k, v in row.items():
+        for k, v in zip(header, cells + [""] * (len(header) - len(cells)), strict=True):
             if k in text:
                 parsed[k] = v
-            elif v in ("", None):
+            elif v == "":
                 parsed[k] = None
             else:
                 try:
@@ -364,18 +411,39 @@ def run_study(
     *,
     resume: bool = False,
     progress: Callable[[str, int, int], None] | None = None,
+    note: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Run (or continue) the study into ``out``; returns its summary.
 
-    ``progress(phase, done, total)`` is called as work completes.
+    ``progress(phase, done, total)`` is called as work completes; ``note(message)`` hears
+    what ``resume`` could not keep (nothing to resume, a damaged record run again). The
+    directory is locked for the whole study (``lock``).
     """
     out = logs.ensure_dir(Path(out))
+    with locked(out):
+        return _run_study(config, setup, out, executor, resume, progress, note)
+
+
+def _run_study(
+    config: StudyConfig,
+    setup: Setup,
+    out: Path,
+    executor: cf.Executor,
+    resume: bool,
+    progress: Callable[[str, int, int], None] | None,
+    note: Callable[[str], None] | None,
+) -> dict[str, Any]:
     study = Study(config, setup, out)
     manifest = out / "experiment.json"
-    if manifest.exists() and not resume and any((out / "runs").glob("*.json")):
+    started = any((out / "runs").glob("*.json")) or any(out.glob("evolve/*/checkpoint.json"))
+    if started and not resume:
         raise ValueError(
             f"{out} already holds a study; pass --resume to continue it or choose another --out"
         )
+    if resume:
+        if not started and note is not None:
+            note(f"--resume: no study in {out} yet; starting a new one")
+        study.load_records(note)
     t0 = time.perf_counter()
 
     tasks = study.tasks()
@@ -490,10 +558,13 @@ def _check_rescored(study: Study, rescore: list[Task], out: Path) -> None:
     by_legs: dict[tuple[int, ...], list[dict[str, Any]]] = {}
     for t in rescore:
         if t.legs not in by_legs:
-            ev = json.loads((out / "evolve" / f"leg{legs_tag(t.legs)}" / "evolve.json").read_text())
-            by_legs[t.legs] = ev["summary"]["top"]
+            path = out / "evolve" / f"leg{legs_tag(t.legs)}" / "evolve.json"
+            try:
+                by_legs[t.legs] = logs.read_json(path, "evolution sidecar")["summary"]["top"]
+            except (KeyError, TypeError):
+                raise ValueError(f"{path}: not an evolution sidecar (no summary.top)") from None
         expected = by_legs[t.legs][t.run]["r_gp"]
-        got = json.loads((out / "runs" / f"{t.name}.json").read_text())["row"]["r_gp"]
+        got = read_record(out / "runs" / f"{t.name}.json")["row"]["r_gp"]
         if got != expected:
             raise RuntimeError(
                 f"{t.name}: re-walked r_GP {got} differs from the evolution's "

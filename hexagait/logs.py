@@ -95,6 +95,20 @@ def write_json(path: Path, data: Mapping[str, Any]) -> Path:
     return write_text(path, to_json(data) + "\n")
 
 
+def read_json(path: Path, what: str = "JSON file") -> Any:
+    """A JSON file; a missing, truncated or damaged one raises one ValueError naming it."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_bytes())
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path}: is a directory, not a {what}") from None
+    except (OSError, ValueError, RecursionError) as e:  # UnicodeDecodeError is a ValueError
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ValueError(f"{path}: not a readable {what} ({msg})") from None
+
+
 def write_columns(path: Path, columns: Mapping[str, np.ndarray], fmt: str = "%.17g") -> Path:
     """Write equal-length 1-D columns as CSV with a header.
 
@@ -114,8 +128,9 @@ def write_columns(path: Path, columns: Mapping[str, np.ndarray], fmt: str = "%.1
 
 
 @contextlib.contextmanager
-def _csv_reader(path: Path) -> Iterator[Any]:
-    """A csv.reader over ``path`` whose failures become one readable ValueError."""
+def csv_rows(path: Path) -> Iterator[Any]:
+    """A csv.reader over ``path`` whose failures (a missing, binary or malformed file) become
+    one ValueError naming it."""
     path = Path(path)
     try:
         with open(path, newline="") as f:
@@ -127,18 +142,19 @@ def _csv_reader(path: Path) -> Iterator[Any]:
     except StopIteration:
         raise ValueError(f"{path}: empty file, expected a CSV header") from None
     except (OSError, UnicodeDecodeError, csv.Error) as e:
-        raise ValueError(f"{path}: not a readable CSV ({e})") from None
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ValueError(f"{path}: not a readable CSV ({msg})") from None
 
 
 def read_header(path: Path) -> list[str]:
     """The header row of a CSV file."""
-    with _csv_reader(path) as reader:
+    with csv_rows(path) as reader:
         return next(reader)
 
 
 def read_columns(path: Path) -> dict[str, np.ndarray]:
     """Read a CSV written by ``write_columns`` (or any numeric CSV with a header)."""
-    with _csv_reader(path) as reader:
+    with csv_rows(path) as reader:
         header = next(reader)
         rows = list(reader)
     try:
