@@ -3,13 +3,18 @@
 Every command validates its input, calls one library function, prints a short report (or
 exactly one JSON object with ``--json``) and writes its files atomically. Bad input ends
 with one line on stderr and exit status 2; a failed run (robot tipped over, simulation blew
-up) is reported in the summary and exits with status 3.
+up) is reported in the summary and exits with status 3. SIGINT (Ctrl-C) and SIGTERM end a
+command with one line and status 130 or 143 (128 + the signal), after the cleanup of an
+exception has run: local workers killed, output files as of the last atomic write.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -28,6 +33,38 @@ class UserError(Exception):
     """Bad input: reported as one line, no traceback."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM, raised where the main thread is, as Ctrl-C is: every ``finally``
+    and ``with`` on the way out runs, whichever signal it was."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _on_signal(signum: int, frame: Any) -> None:
+    # once is enough: a second Ctrl-C during the cleanup would print a traceback
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def _signals_interrupt() -> Any:
+    """SIGINT and SIGTERM raise ``Interrupted`` for the duration (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    for sig in saved:
+        signal.signal(sig, _on_signal)
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
 def _fail(message: str) -> None:
     click.echo(f"hexagait: error: {message}", err=True)
     sys.exit(EXIT_BAD_INPUT)
@@ -42,6 +79,12 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             return fn(*args, **kwargs)
         except (UserError, ValueError, logs.OutputError) as e:
             _fail(str(e))
+        except KeyboardInterrupt as e:
+            signum = getattr(e, "signum", signal.SIGINT)
+            hint = "; continue with the same options and --resume" if "resume" in kwargs else ""
+            name = signal.Signals(signum).name
+            click.echo(f"hexagait: interrupted by {name}{hint}", err=True)
+            sys.exit(128 + signum)
 
     return wrapper
 
@@ -73,7 +116,8 @@ class _Group(click.Group):
     def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
         try:
-            return super().main(*args, **kwargs)
+            with _signals_interrupt():
+                return super().main(*args, **kwargs)
         except click.exceptions.Exit as e:
             sys.exit(e.exit_code)
         except click.exceptions.Abort:

@@ -84,7 +84,7 @@ def evolve(
     --resume continues an interrupted run with the same result as an uninterrupted one.
     """
     from ..evolution import EvolutionConfig
-    from ..evolution_run import EvolutionRun, init_worker
+    from ..evolution_run import EvolutionRun, fresh_note, init_worker
     from ..parallel import make_executor
     from ..rhythm import P
 
@@ -116,21 +116,19 @@ def evolve(
     ]
     for run in runs:
         run.open(resume)
+    fresh = [run.out for run in runs if run.started_fresh]
+    if fresh:
+        click.echo(f"hexagait: {fresh_note(fresh)}", err=True)
 
     pool = make_executor(executor, workers, scheduler, init_worker, (setup,))
     show = not as_json and sys.stderr.isatty()
     summaries: list[dict[str, Any]] = []
-    try:
+    with pool:  # an interrupt or error kills the local workers on the way out
         for run in runs:
             t0 = time.perf_counter()
             summaries.append(_run_one(run, pool, batch_size, show))
             if not as_json:
                 _report(summaries[-1], run, time.perf_counter() - t0)
-    except KeyboardInterrupt:
-        pool.shutdown(wait=False, cancel_futures=True)
-        click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
-        sys.exit(130)
-    pool.shutdown()
 
     for s, d in zip(summaries, dirs, strict=True):
         s["out"] = str(d)

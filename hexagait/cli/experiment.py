@@ -21,6 +21,10 @@ from .base import (
 _D = dict(show_default=True)
 
 
+def _note(message: str) -> None:
+    click.echo(f"hexagait: {message}", err=True)
+
+
 def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     """'0,4,2' -> ((0,), (4,), (2,)); '0+3' is one scenario losing legs 0 and 3."""
     from ..legs import parse_legs
@@ -132,7 +136,7 @@ def experiment(
     t0 = time.perf_counter()
     try:
         with ex:
-            data = run_study(config, setup, out, ex, resume=resume, progress=progress)
+            data = run_study(config, setup, out, ex, resume=resume, progress=progress, note=_note)
     finally:
         for bar in bars.values():
             bar.close()  # type: ignore[attr-defined]
