@@ -40,7 +40,14 @@ import numpy as np  # noqa: E402
 
 from . import expected  # noqa: E402
 from .legs import LEG_NAMES, N_LEGS, SHORT_NAMES, parse_legs  # noqa: E402
-from .logs import atomic_open, ensure_dir, read_columns, read_header, write_text  # noqa: E402
+from .logs import (  # noqa: E402
+    atomic_open,
+    csv_rows,
+    ensure_dir,
+    read_columns,
+    read_header,
+    write_text,
+)
 from .rhythm import (  # noqa: E402
     ITERATIONS_PER_MC,
     REFERENCE_GAITS,
@@ -352,40 +359,43 @@ def read_results(path: Path) -> list[Run]:
     if missing:
         raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")
     runs = []
-    with open(path, newline="") as f:
-        reader = csv.DictReader(f)
-        for line, row in enumerate(reader, start=2):
-            where = f"{path}, line {line}"
-            if None in row:  # more cells than the header has names
-                raise ValueError(f"{where}: more values than columns")
-            legs = _parse_legs_text(row["legs"] or "", where)
-            phases = np.array([_number(row[f"phi{i}"], where, f"phi{i}") for i in range(N_LEGS)])
-            phases[list(legs)] = np.nan
-            status = (row["status"] or "").strip()
-            if not status:
-                raise ValueError(f"{where}: empty status")
-            method = (row["method"] or "").strip()
-            if not method:
-                raise ValueError(f"{where}: empty method")
-            rel = (row["path"] or "").strip()
-            runs.append(
-                Run(
-                    method=method,
-                    legs=legs,
-                    run=_integer(row["run"], where, "run"),
-                    seed=_integer(row["seed"], where, "seed"),
-                    r_gp=_number(row["r_gp"], where, "r_gp"),
-                    status=status,
-                    phases=phases,
-                    swing=_number(row["swing"], where, "swing"),
-                    amputation_phase=_number(row["amputation_phase"], where, "amputation_phase"),
-                    adaptation_cycles=_number(row["adaptation_cycles"], where, "adaptation_cycles"),
-                    settled=_number(row["settled"], where, "settled"),
-                    cycles=_number(row["cycles"], where, "cycles"),
-                    speed=_number(row["speed"], where, "speed"),
-                    path=(path.parent / rel) if rel else None,
-                )
+    with csv_rows(path) as reader:  # a binary or malformed file is one error naming it
+        lines = list(reader)[1:]
+    for line, cells in enumerate(lines, start=2):
+        where = f"{path}, line {line}"
+        if not cells:  # a blank line, as csv.DictReader skips it
+            continue
+        if len(cells) > len(header):
+            raise ValueError(f"{where}: more values than columns")
+        row = dict(zip(header, cells + [None] * (len(header) - len(cells)), strict=True))
+        legs = _parse_legs_text(row["legs"] or "", where)
+        phases = np.array([_number(row[f"phi{i}"], where, f"phi{i}") for i in range(N_LEGS)])
+        phases[list(legs)] = np.nan
+        status = (row["status"] or "").strip()
+        if not status:
+            raise ValueError(f"{where}: empty status")
+        method = (row["method"] or "").strip()
+        if not method:
+            raise ValueError(f"{where}: empty method")
+        rel = (row["path"] or "").strip()
+        runs.append(
+            Run(
+                method=method,
+                legs=legs,
+                run=_integer(row["run"], where, "run"),
+                seed=_integer(row["seed"], where, "seed"),
+                r_gp=_number(row["r_gp"], where, "r_gp"),
+                status=status,
+                phases=phases,
+                swing=_number(row["swing"], where, "swing"),
+                amputation_phase=_number(row["amputation_phase"], where, "amputation_phase"),
+                adaptation_cycles=_number(row["adaptation_cycles"], where, "adaptation_cycles"),
+                settled=_number(row["settled"], where, "settled"),
+                cycles=_number(row["cycles"], where, "cycles"),
+                speed=_number(row["speed"], where, "speed"),
+                path=(path.parent / rel) if rel else None,
             )
+        )
     return runs
 
 
