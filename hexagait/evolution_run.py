@@ -135,39 +135,72 @@ def differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     return [] if saved == current else [prefix or "everything"]
 
 
-def read_checkpoint(path: Path) -> dict[str, Any]:
-    """A checkpoint's identity, state, individuals and progress, every part checked.
+#: The generators a checkpoint may name (``evolution.generator`` builds the one named).
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
 
-    A truncated or damaged file raises one ValueError naming it: a checkpoint is only ever
-    written whole (atomically), so damage means something else wrote or cut it."""
+
+def read_checkpoint(path: Path, identity: dict[str, Any]) -> dict[str, Any]:
+    """A checkpoint's state, individuals and progress, every part checked, for a run of
+    ``identity``.
+
+    A checkpoint of other settings raises a ValueError naming the settings that differ
+    (checked first, so nothing of such a file is built). A truncated or damaged file raises
+    one ValueError naming it: a checkpoint is only ever written whole (atomically), so damage
+    means something else wrote or cut it."""
     path = Path(path)
     try:
         data = json.loads(path.read_bytes())
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValueError(f"format is not {FORMAT}")
-        saved, rows, progress = data["identity"], data["individuals"], data["progress"]
-        if not isinstance(saved, dict) or not isinstance(progress, list):
-            raise ValueError("identity or progress of the wrong type")
-        state = state_from_json(data["state"])
+        saved = data["identity"]
+        if not isinstance(saved, dict):
+            raise ValueError("the identity is not an object")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except KeyError as e:
+        raise ValueError(f"{path}: not a readable evolution checkpoint (no {e})") from None
+    except (OSError, ValueError, RecursionError) as e:
+        raise ValueError(
+            f"{path}: not a readable evolution checkpoint ({_first_line(e)})"
+        ) from None
+    if saved != identity:
+        diff = ", ".join(differences(saved, identity))
+        raise ValueError(
+            f"{path} was written with other settings ({diff} differ); "
+            "resume with the same options or choose another --out"
+        )
+    try:
+        rows, progress, raw = data["individuals"], data["progress"], data["state"]
+        if not isinstance(progress, list) or not isinstance(rows, dict):
+            raise ValueError("progress or individuals of the wrong type")
+        # the state's own settings must be the identity's (bounded: the caller's settings)
+        if not isinstance(raw, dict) or raw.get("config") != saved.get("evolution"):
+            raise ValueError("the state's settings differ from its identity")
+        if not isinstance(raw.get("rng_state"), dict) or (
+            raw["rng_state"].get("bit_generator") not in BIT_GENERATORS
+        ):
+            raise ValueError("no known generator state")
+        state = state_from_json(raw)
         generator(state.rng_state)  # the generator state must be usable
-        config = json.loads(logs.to_json(state.config.as_dict()))
-        if config != saved.get("evolution") or list(state.amputated) != saved.get("amputated"):
-            raise ValueError("the state does not match the identity")
-        if not isinstance(rows, dict):
-            raise ValueError("individuals is not a table")
+        if list(state.amputated) != saved.get("amputated"):
+            raise ValueError("the state's legs differ from its identity")
+        if not 0 <= state.generation <= state.config.generations:
+            raise ValueError(f"generation {state.generation} is out of range")
         table = {c: [_cell(v) for v in rows[c]] for c in COLUMNS}
         if len({len(v) for v in table.values()}) != 1:
             raise ValueError("the individuals' columns differ in length")
-        if not 0 <= state.generation <= state.config.generations:
-            raise ValueError(f"generation {state.generation} is out of range")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
-    except (KeyError, IndexError) as e:
-        raise ValueError(f"{path}: not a readable evolution checkpoint (missing {e})") from None
+    except KeyError as e:
+        raise ValueError(f"{path}: not a readable evolution checkpoint (no {e})") from None
     except Exception as e:  # any damage at all is the same one-line error
-        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-        raise ValueError(f"{path}: not a readable evolution checkpoint ({msg})") from None
+        raise ValueError(
+            f"{path}: not a readable evolution checkpoint ({_first_line(e)})"
+        ) from None
     return {"identity": saved, "state": state, "individuals": table, "progress": progress}
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e)
+    return text.splitlines()[0] if text.strip() else type(e).__name__
 
 
 def _cell(x: Any) -> float:
@@ -229,14 +262,7 @@ class EvolutionRun:
                 f"{self.out} already holds an evolution run; pass --resume to continue it "
                 "or choose another --out"
             )
-        data = read_checkpoint(path)
-        saved = data["identity"]
-        if saved != self.identity:
-            diff = ", ".join(differences(saved, self.identity))
-            raise ValueError(
-                f"{path} was written with other settings ({diff} differ); "
-                "resume with the same options or choose another --out"
-            )
+        data = read_checkpoint(path, self.identity)
         self.state = data["state"]
         self.rows = data["individuals"]
         self.progress = data["progress"]

@@ -17,8 +17,10 @@ r_GP = mean over the last MC of a 5-MC window of the cumulative sum of r over th
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -58,14 +60,33 @@ def load_weights(spec: str | None) -> RewardWeights:
         return THESIS_WEIGHTS
     path = Path(spec)
     try:
-        data = json.loads(path.read_text())
-        beta = tuple(float(b) for b in data["beta"])
-        alpha = tuple(float(a) for a in data.get("alpha", ALPHA))
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise ValueError(f"cannot read reward weights from {spec}: {e}") from None
-    if len(beta) != 5 or len(alpha) != 5:
-        raise ValueError(f"{spec}: alpha and beta need five values each")
+        data = json.loads(path.read_bytes())
+        if not isinstance(data, dict):
+            raise TypeError("expected a JSON object with beta (and alpha)")
+        beta = _five(data["beta"], "beta")
+        alpha = _five(data.get("alpha", list(ALPHA)), "alpha")
+    except KeyError as e:
+        raise ValueError(f"cannot read reward weights from {spec}: no {e}") from None
+    except (OSError, ValueError, TypeError, RecursionError) as e:
+        msg = str(e).splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f"cannot read reward weights from {spec}: {msg}") from None
     return RewardWeights(alpha=alpha, beta=beta, name=str(path))
+
+
+def _five(values: Any, name: str) -> tuple[float, ...]:
+    """Five finite numbers (a weights file's alpha or beta)."""
+    ok = isinstance(values, list) and all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in values
+    )
+    if not ok or len(values) != 5:
+        raise ValueError(f"{name} needs five numbers")
+    try:
+        out = tuple(float(v) for v in values)
+    except OverflowError:
+        raise ValueError(f"{name} holds a number too large for a float") from None
+    if not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{name} needs finite numbers")
+    return out
 
 
 # -- kinematics shared by the terms ---------------------------------------------------------
