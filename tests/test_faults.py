@@ -142,10 +142,10 @@ def test_kill_9_of_the_parent_takes_its_workers_along(args, tmp_path):
     proc = _start([*args, "--workers", "2", "--out", str(tmp_path / "out")])
     try:
         assert _wait_for(lambda: len(_workers(proc.pid)) == 2, 60, proc), proc.stderr.read()
-        workers = _workers(proc.pid)
+        everyone = _children(proc.pid)  # the workers and multiprocessing's resource tracker
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        assert _wait_for(lambda: not any(_alive(w) for w in workers), 10)
+        assert _wait_for(lambda: not any(_alive(w) for w in everyone), 10)
     finally:
         _cleanup(proc)
 
@@ -158,9 +158,10 @@ def test_a_pool_left_by_an_exception_kills_its_busy_workers():
     t0 = time.monotonic()
     with pytest.raises(ArithmeticError), pool:
         raise ArithmeticError("the parent fails")
-    assert time.monotonic() - t0 < 10  # did not wait for the 60 s tasks
-    assert _wait_for(lambda: not any(_alive(p) for p in pids), 10)
-    assert all(f.cancelled() or f.done() for f in futures)
+    assert time.monotonic() - t0 < 10, "waited for the 60 s tasks"
+    assert _wait_for(lambda: not any(_alive(p) for p in pids), 10), pids
+    # the pool's manager thread fails the running futures once it sees the workers gone
+    assert _wait_for(lambda: all(f.done() for f in futures), 10)
 
 
 # -- 2. one run per --out --------------------------------------------------------------------

@@ -120,9 +120,10 @@ class _Group(click.Group):
                 return super().main(*args, **kwargs)
         except click.exceptions.Exit as e:
             sys.exit(e.exit_code)
-        except click.exceptions.Abort:
-            click.echo("hexagait: aborted", err=True)
-            sys.exit(130)
+        except click.exceptions.Abort as e:
+            signum = getattr(e.__cause__, "signum", signal.SIGINT)  # before a command ran
+            click.echo(f"hexagait: interrupted by {signal.Signals(signum).name}", err=True)
+            sys.exit(128 + signum)
         except click.ClickException as e:
             _fail(e.format_message().replace("\n", " "))
 
