@@ -166,7 +166,7 @@ def read_checkpoint(path: Path, identity: dict[str, Any]) -> dict[str, Any]:
     if saved != identity:
         diff = ", ".join(differences(saved, identity))
         raise ValueError(
-            f"{path} was written with other settings ({diff} differ); "
+            f"{path} was written with other settings (differing: {diff}); "
             "resume with the same options or choose another --out"
         )
     try:

@@ -251,7 +251,7 @@ class Study:
             if record["identity"] != self.identity():
                 diff = ", ".join(differences(record["identity"], self.identity()))
                 raise ValueError(
-                    f"{self.out} holds a study run with other settings ({diff} differ, in "
+                    f"{self.out} holds a study run with other settings (differing: {diff}; in "
                     f"{path.name}); resume with the same options or choose another --out"
                 )
             self._records[path.stem] = record
