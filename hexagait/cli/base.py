@@ -15,7 +15,7 @@ import functools
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +50,7 @@ def _on_signal(signum: int, frame: Any) -> None:
 
 
 @contextlib.contextmanager
-def _signals_interrupt() -> Any:
+def _signals_interrupt() -> Iterator[None]:
     """SIGINT and SIGTERM raise ``Interrupted`` for the duration (main thread only)."""
     if threading.current_thread() is not threading.main_thread():
         yield
