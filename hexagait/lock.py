@@ -50,7 +50,7 @@ class OutputLock:
             return self
         ensure_dir(self.out)
         try:
-            # O_APPEND-free read/write, no truncation: the holder's PID must stay readable
+            # no O_TRUNC: a live holder's PID must stay readable to the run it turns away
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as e:
             raise OutputError(f"cannot create the lock file {self.path}: {e.strerror}") from None
