@@ -34,20 +34,19 @@ study: install
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
 
 # Which of Table 1's findings survive other ground, body mass, a finer step and the thesis's
-# reward normalisers: a reduced study per condition (10 runs, 15 generations; about 20 minutes
-# on 2 cores), then the findings table (docs/robustness.md).
-ROBUST := $(BIN)/hexagait experiment --runs 10 --generations 15 --resume
+# reward normalisers: a reduced study per condition (10 runs, 8 generations; about 15 minutes
+# on 2 cores), then the findings table against the full study (docs/robustness.md).
+ROBUST := $(BIN)/hexagait experiment --runs 10 --generations 8 --resume
+CONDITIONS := friction-0.6:ground_friction=0.6 friction-1.5:ground_friction=1.5 \
+  mass-0.8:model.body_mass=0.736 mass-1.2:model.body_mass=1.104 step-2.5ms:physics_dt=0.0025
 robustness: install
 	$(ROBUST) --out runs/robustness/baseline
-	$(ROBUST) --out runs/robustness/friction-0.6 --sim ground_friction=0.6
-	$(ROBUST) --out runs/robustness/friction-1.5 --sim ground_friction=1.5
-	$(ROBUST) --out runs/robustness/mass-0.8 --sim model.body_mass=0.736
-	$(ROBUST) --out runs/robustness/mass-1.2 --sim model.body_mass=1.104
-	$(ROBUST) --out runs/robustness/step-2.5ms --sim physics_dt=0.0025
+	for c in $(CONDITIONS); do \
+	  $(ROBUST) --out runs/robustness/$${c%%:*} --sim $${c#*:} || exit 1; done
 	$(ROBUST) --out runs/robustness/thesis-weights --weights thesis
-	$(BIN)/hexagait findings runs/robustness/baseline runs/robustness/friction-0.6 \
-	  runs/robustness/friction-1.5 runs/robustness/mass-0.8 runs/robustness/mass-1.2 \
-	  runs/robustness/step-2.5ms runs/robustness/thesis-weights --out runs/robustness/findings.md
+	$(BIN)/hexagait findings runs/robustness/baseline $(foreach c,$(CONDITIONS),\
+	  runs/robustness/$(firstword $(subst :, ,$(c)))) runs/robustness/thesis-weights \
+	  --out runs/robustness/findings.md
 
 # The convergence study of the physics settings (docs/fidelity.md; about a minute).
 fidelity: install

@@ -23,7 +23,8 @@ def _results(path: Path) -> Path:
     "--name",
     "names",
     multiple=True,
-    help="Column name for each study, in order [default: the study directory's name].",
+    help="Column name for each study, in order [default: the study directory's name]; "
+    "studies given the same name are combined (e.g. one per method).",
 )
 @click.option(
     "--out",
@@ -46,9 +47,9 @@ def findings(studies, names, out, as_json) -> None:
     if names and len(names) != len(paths):
         raise ValueError(f"--name given {len(names)} times for {len(paths)} studies")
     labels = list(names) or [p.parent.name if p.name == "results.csv" else p.stem for p in paths]
-    if len(set(labels)) != len(labels):
-        raise ValueError("two studies share a name; give --name for each")
-    rows = {label: read_results(p) for label, p in zip(labels, paths, strict=True)}
+    rows: dict[str, list] = {}
+    for label, p in zip(labels, paths, strict=True):  # studies given one name are combined
+        rows.setdefault(label, []).extend(read_results(p))
     text = medians_table(rows) + "\n" + findings_table(rows)
     if out is not None:
         logs.write_text(out, text)
