@@ -33,7 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from .episode import RunResult, Setup, phases_json, play, score, window_start
+from .damage import Damage
+from .episode import RunResult, Setup, damaged_setup, phases_json, play, score, window_start
 from .legs import N_LEGS, SIDE, damage_vector
 from .primitives import JointMapping, PrimitiveState
 from .rhythm import (
@@ -346,10 +347,17 @@ def log_columns(run: RhythmRun) -> dict[str, np.ndarray]:
     return cols
 
 
-def validate(amputated: Iterable[int], params: AdaptParams) -> tuple[int, ...]:
+POLICIES = ("keep", "drop")
+
+
+def validate(
+    amputated: Iterable[int], params: AdaptParams, damaged: bool = False
+) -> tuple[int, ...]:
+    """The amputated set the controller is told of; ``damaged``: some other damage strikes
+    instead (the method then may have no lost leg to adapt to)."""
     amp = check_walkable(amputated)
-    if not amp:
-        raise ValueError("adapt needs at least one amputated leg (--leg J)")
+    if not amp and not damaged:
+        raise ValueError("adapt needs at least one amputated leg (--leg J) or a --damage")
     minimum = params.warmup_cycles + 1 + params.settle_cycles
     if params.max_cycles < minimum:
         raise ValueError(
@@ -359,24 +367,43 @@ def validate(amputated: Iterable[int], params: AdaptParams) -> tuple[int, ...]:
     return amp
 
 
+def told_amputated(
+    amputated: Iterable[int], damage: Damage | None, policy: str = "keep"
+) -> tuple[int, ...]:
+    """The legs the controller treats as lost: the amputated ones and, under ``policy``
+    'drop', every damaged leg too (it is lifted to the amputation pose and given up)."""
+    if policy not in POLICIES:
+        raise ValueError(f"--policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+    legs = set(amputated) | set(damage.lost if damage else ())
+    if policy == "drop" and damage is not None:
+        legs |= set(damage.damaged_legs)
+    return tuple(sorted(legs))
+
+
 def run_adapt(
     amputated: Iterable[int],
     seed: int,
     setup: Setup | None = None,
     params: AdaptParams | None = None,
+    damage: Damage | None = None,
+    policy: str = "keep",
 ) -> tuple[RunResult, dict[str, Any]]:
     """The thesis protocol (5.5): tripod, amputation at a random instant of MC 3, adapt, score.
 
-    The amputation instant is the only random draw; it comes from ``seed``.
+    The amputation instant is the only random draw; it comes from ``seed``. ``damage``
+    strikes at the same instant (a shortened leg, which needs another robot, from the start);
+    the method is told only of the lost legs, and under ``policy`` 'drop' of the damaged ones.
     """
     params = params or AdaptParams()
-    setup = setup or Setup()
-    amp = validate(amputated, params)
+    setup = damaged_setup(setup or Setup(), damage)
+    injured = damage is not None and not damage.is_identity
+    amp = validate(told_amputated(amputated, damage, policy), params, injured)
     rng = np.random.default_rng(seed)
     at = amputation_iteration(rng, params)
     rhythm = simulate_rhythm(amp, at, params)
     trajectory = trajectory_of(rhythm, setup.mapping)
-    result = score(trajectory, play(trajectory, setup), setup, log_columns(rhythm))
+    recording = play(trajectory, setup, True, damage, at)
+    result = score(trajectory, recording, setup, log_columns(rhythm))
     data = summary(result, amp, rhythm.cycles, seed, setup.morphology)
     phases, swing = rhythm.final_rhythm()
     tail = slice(window_start(rhythm.n), rhythm.n)
@@ -391,6 +418,9 @@ def run_adapt(
         violation_fraction=float(rhythm.violation[tail].any(axis=1).mean()),
         conflict_overlap=conflict_overlap(rhythm.s_sw[tail], rel),
         support_fraction=float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
+        damage=(damage or Damage()).spec,
+        policy=policy,
+        damage_from_start=bool(damage is not None and damage.changes_geometry),
     )
     data["swing"] = swing
     return result, data

@@ -36,6 +36,8 @@ KINDS = ("lost", "weak", "slow", "locked", "free", "short")
 FRACTION_KINDS = ("weak", "slow", "short")
 #: The joint-angle range a locked joint may be held at (the URDF's joint limits).
 LOCK_RANGE = 2.6
+#: The shortest tibia (fraction of its length) that still carries its 10 mm foot sphere.
+SHORTEST = 0.2
 
 VALID_FORMS = (
     "lost:J, weak:J=F, slow:J=F, short:J=F (0 < F <= 1), locked:J.JOINT=ANGLE, free:J.JOINT "
@@ -126,6 +128,8 @@ def parse_injury(spec: str) -> Injury:
     fraction = _number(text, value_text.strip(), "fraction")
     if not 0.0 < fraction <= 1.0:
         raise _fail(text, f"fraction {fraction:g} is outside (0, 1]")
+    if kind == "short" and fraction < SHORTEST:
+        raise _fail(text, f"a tibia shorter than {SHORTEST:g} of its length cannot hold its foot")
     return Injury(kind, leg, None, fraction)
 
 

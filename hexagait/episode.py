@@ -10,7 +10,7 @@ CSV and the JSON sidecar.
 from __future__ import annotations
 
 import platform
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from . import logs
 from ._pybullet import pybullet
+from .damage import Damage
 from .legs import JOINTS, N_LEGS
 from .primitives import JointMapping
 from .reward import RewardWeights, r_gp, reward_terms, total_reward, weighted_terms
@@ -49,6 +50,16 @@ class Setup:
             "reward": self.weights.as_dict(),
             "iterations_per_mc": ITERATIONS_PER_MC,
         }
+
+
+def damaged_setup(setup: Setup, damage: Damage | None) -> Setup:
+    """The setup whose robot carries ``damage``'s shortened legs (a new ``Morphology``)."""
+    if damage is None or not damage.changes_geometry:
+        return setup
+    scale = tuple(
+        a * b for a, b in zip(setup.morphology.tibia_scale, damage.tibia_scale(), strict=True)
+    )
+    return replace(setup, morphology=replace(setup.morphology, tibia_scale=scale))
 
 
 _SIMS: dict[tuple, Simulation] = {}
@@ -108,13 +119,27 @@ class RunResult:
         return total_reward(self.weighted)
 
 
-def play(trajectory: Trajectory, setup: Setup, full: bool = True) -> Recording:
+def play(
+    trajectory: Trajectory,
+    setup: Setup,
+    full: bool = True,
+    damage: Damage | None = None,
+    damage_at: int = 0,
+) -> Recording:
     """Run a precomputed trajectory in a fresh world of this process's simulation.
 
-    ``full=False`` reads only what the reward needs (``Simulation.reset``)."""
+    ``full=False`` reads only what the reward needs (``Simulation.reset``). ``damage`` (its
+    joint damage: weak, slow, free, locked) strikes before iteration ``damage_at``; lost legs
+    are already in the trajectory, and a shortened leg in ``setup.morphology``."""
     sim = simulation(setup)
-    sim.reset(trajectory.targets[0], full)
-    sim.advance(trajectory.targets)
+    if damage is None or damage_at <= 0:
+        sim.reset(trajectory.targets[0], full, damage)
+        sim.advance(trajectory.targets)
+    else:
+        sim.reset(trajectory.targets[0], full)
+        if sim.advance(trajectory.targets[:damage_at]) == "ok":
+            sim.set_damage(damage)
+            sim.advance(trajectory.targets[damage_at:])
     return sim.recording()
 
 

@@ -71,10 +71,30 @@ class Morphology:
     femur_mass: float = 0.08  # FT servo + brackets
     tibia_mass: float = 0.03
     servo: Servo = field(default_factory=Servo)
+    #: Per-leg tibia length factor (a shortened leg, ``short:J=F``); its mass scales with it.
+    tibia_scale: tuple[float, ...] = (1.0,) * N_LEGS
+
+    def __post_init__(self) -> None:
+        if len(self.tibia_scale) != N_LEGS:
+            raise ValueError(f"tibia_scale needs {N_LEGS} factors, got {len(self.tibia_scale)}")
+        for leg in range(N_LEGS):
+            if not self.tibia_length(leg) > 2 * self.foot_radius:
+                raise ValueError(
+                    f"leg {leg}'s tibia ({self.tibia_length(leg) * 1000:.1f} mm) must be longer "
+                    f"than the foot's diameter ({2000 * self.foot_radius:.0f} mm)"
+                )
+
+    def tibia_length(self, leg: int) -> float:
+        """FT axis to foot tip of ``leg`` (m)."""
+        return self.tibia * self.tibia_scale[leg]
+
+    def tibia_mass_of(self, leg: int) -> float:
+        return self.tibia_mass * self.tibia_scale[leg]
 
     @property
     def total_mass(self) -> float:
-        return self.body_mass + N_LEGS * (self.coxa_mass + self.femur_mass + self.tibia_mass)
+        legs = N_LEGS * (self.coxa_mass + self.femur_mass)
+        return self.body_mass + legs + sum(self.tibia_mass_of(leg) for leg in range(N_LEGS))
 
     def pivot(self, leg: int) -> tuple[float, float, float]:
         """(x, y, yaw) of the coxa pivot of ``leg`` in the body frame."""
@@ -181,9 +201,10 @@ def _urdf(m: Morphology) -> str:
     ]
     cs, fs = (m.coxa, 0.032, 0.030), (m.femur, 0.026, 0.036)
     foot_r = m.foot_radius
-    foot_x = m.tibia - foot_r  # sphere centre: the foot tip is at m.tibia
     shank_r = 0.6 * foot_r  # thinner than the foot, so only the sphere meets the ground
     for leg in range(N_LEGS):
+        tibia, tibia_mass = m.tibia_length(leg), m.tibia_mass_of(leg)
+        foot_x = tibia - foot_r  # sphere centre: the foot tip is at the tibia's length
         x, y, yaw = m.pivot(leg)
         p = f"leg{leg}"
         out.append(f"  <!-- leg {leg}: {LEG_NAMES[leg]} -->\n")
@@ -199,9 +220,7 @@ def _urdf(m: Morphology) -> str:
         )
         out.append(f'  <link name="{p}_tibia">\n')
         out.append(
-            _inertial(
-                m.tibia_mass, (m.tibia / 2, 0, 0), _rod_inertia_x(m.tibia_mass, foot_r, m.tibia)
-            )
+            _inertial(tibia_mass, (tibia / 2, 0, 0), _rod_inertia_x(tibia_mass, foot_r, tibia))
         )
         # A sphere foot: sphere-plane contact is one clean point, whereas a capsule's
         # manifold is built by perturbing its orientation, which biases sliding sideways.

@@ -12,7 +12,17 @@ from typing import Any
 
 import numpy as np
 
-from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score, window_start
+from .damage import Damage
+from .episode import (
+    SCORE_CYCLES,
+    RunResult,
+    Setup,
+    damaged_setup,
+    phases_json,
+    play,
+    score,
+    window_start,
+)
 from .legs import damage_vector
 from .rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
 from .robot import Morphology
@@ -27,15 +37,18 @@ def score_rhythm(
     cycles: int = SCORE_CYCLES,
     setup: Setup | None = None,
     full: bool = True,
+    damage: Damage | None = None,
 ) -> RunResult:
     """Walk ``rhythm`` for ``cycles`` MCs and score it (``full=False``: lean sensing, enough
-    for r_GP, as the evolution uses it)."""
+    for r_GP, as the evolution uses it). ``damage`` acts from the start: its lost legs join
+    ``amputated``, its shortened legs change the robot, its joint damage the servos."""
     if cycles < SCORE_CYCLES:
         raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
-    setup = setup or Setup()
-    amp = damage_vector(check_walkable(amputated))
+    setup = damaged_setup(setup or Setup(), damage)
+    lost = (*amputated, *(damage.lost if damage else ()))
+    amp = damage_vector(check_walkable(lost))
     tr = fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, amp, setup.mapping)
-    return score(tr, play(tr, setup, full), setup)
+    return score(tr, play(tr, setup, full, damage), setup)
 
 
 def summary(

@@ -29,6 +29,7 @@ import numpy as np
 
 from ._pybullet import pybullet
 from .actuator import ServoArrays, servo_arrays, servo_torque
+from .damage import Damage
 from .legs import N_LEGS
 from .rhythm import ITERATIONS_PER_MC
 from .robot import Morphology, Servo, urdf_path
@@ -213,14 +214,25 @@ def _empty_buffers() -> dict[str, list]:
     return {"pos": [], "orn": [], "tau": [], "q": [], "contact": [], "body": [], "foot_xy": []}
 
 
-def uniform_servos(servo: Servo) -> ServoArrays:
-    """The same servo on all 18 joints."""
+def uniform_servos(servo: Servo, damage: Damage | None = None) -> ServoArrays:
+    """The same servo on all 18 joints, weakened, slowed or unpowered where ``damage`` says.
+
+    A locked joint is unpowered too: the simulation holds it instead (``Simulation``)."""
+    damage = damage or Damage()
+    powered = damage.powered()
+    for joint in damage.locked():
+        powered[joint] = False
     return servo_arrays(
-        np.full(N_JOINTS, servo.stall_torque),
-        np.full(N_JOINTS, servo.no_load_speed),
+        servo.stall_torque * damage.stall_torque_scale(),
+        servo.no_load_speed * damage.no_load_speed_scale(),
         np.full(N_JOINTS, servo.compliance_slope),
         np.full(N_JOINTS, servo.compliance_margin),
+        enabled=powered,
     )
+
+
+#: Torque limit of the hold that keeps a locked joint at its angle (a seized gearbox).
+LOCK_TORQUE = 50.0
 
 
 @dataclass
@@ -242,6 +254,7 @@ class Simulation:
             raise RuntimeError("PyBullet could not open its window (no display?)")
         self._urdf = str(urdf_path(self.morphology))
         self._joints = list(range(N_JOINTS))
+        self.damage = Damage()
         self.servos = uniform_servos(self.morphology.servo)
         self.robot = -1
         self.plane = -1
@@ -258,12 +271,17 @@ class Simulation:
         self.close()
 
     # -- world -------------------------------------------------------------------------
-    def reset(self, start_targets: np.ndarray, full: bool = True) -> None:
+    def reset(
+        self, start_targets: np.ndarray, full: bool = True, damage: Damage | None = None
+    ) -> None:
         """Fresh world with the robot spawned in the ``start_targets`` pose and settled.
 
         Starts a new recording; ``advance`` appends to it and ``recording`` returns it. With
         ``full=False`` (lean sensing, for fitness evaluations) only the body pose and the CF
         torques are read: no foot contacts and no joint angles, which the reward does not use.
+        ``damage`` (weak, slow, free or locked joints) acts from the start, the settling
+        included; ``set_damage`` changes it during a run. (A shortened leg is a different
+        robot, ``Morphology.tibia_scale``, and lost legs are the controller's business.)
         """
         c, cfg = self.client, self.config
         pybullet.resetSimulation(physicsClientId=c)
@@ -313,6 +331,8 @@ class Simulation:
         start = np.asarray(start_targets, dtype=float)
         for j in self._joints:
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
+        self.damage = Damage()  # a new world holds no lock yet
+        self.set_damage(damage or Damage())
         settle = np.broadcast_to(
             start, (max(1, round(cfg.settle_seconds / cfg.control_dt)), N_JOINTS)
         )
@@ -326,6 +346,38 @@ class Simulation:
         self._targets: list[np.ndarray] = []
         self.status = "ok"
         self.failed_at: int | None = None
+
+    def set_damage(self, damage: Damage) -> None:
+        """Weaken, slow, free or lock joints from now on (``hexagait.damage``).
+
+        A locked joint is held at its angle by a stiff constraint motor of LOCK_TORQUE
+        (Bullet's position motor: a seized gearbox does not yield to the servo's compliance).
+        """
+        released = sorted(set(self.damage.locked()) - set(damage.locked()))
+        if released:  # joints locked before and not now: no hold any more
+            pybullet.setJointMotorControlArray(
+                self.robot,
+                released,
+                pybullet.VELOCITY_CONTROL,
+                targetVelocities=[0.0] * len(released),
+                forces=[0.0] * len(released),
+                physicsClientId=self.client,
+            )
+        self.damage = damage
+        self.servos = uniform_servos(self.morphology.servo, damage)
+        locked = damage.locked()
+        if locked:
+            joints = sorted(locked)
+            pybullet.setJointMotorControlArray(
+                self.robot,
+                joints,
+                pybullet.POSITION_CONTROL,
+                targetPositions=[locked[j] for j in joints],
+                forces=[LOCK_TORQUE] * len(joints),
+                positionGains=[1.0] * len(joints),
+                velocityGains=[1.0] * len(joints),
+                physicsClientId=self.client,
+            )
 
     def _add_armature(self) -> None:
         """The servo's reflected rotor inertia, added to each child link about its joint axis."""

@@ -66,7 +66,7 @@ def foot_positions(joint_angles: np.ndarray, morphology: Morphology) -> np.ndarr
     (n, 18) by forward kinematics of the model (the foot sphere's centre)."""
     q = np.asarray(joint_angles, dtype=float).reshape(-1, N_LEGS, 3)
     m = morphology
-    reach = m.tibia - m.foot_radius
+    reach = np.array([m.tibia_length(leg) - m.foot_radius for leg in range(N_LEGS)])
     radial = m.coxa + m.femur * np.cos(q[..., 1]) + reach * np.cos(q[..., 1] + q[..., 2])
     pivots = np.array([m.pivot(leg) for leg in range(N_LEGS)])  # (6, 3): x, y, yaw
     angle = pivots[:, 2] + q[..., 0]

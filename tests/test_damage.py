@@ -79,3 +79,72 @@ def test_any_text_parses_or_gets_the_damage_error(text):
         parse_ladder(text)
     except DamageError as e:
         assert "\n" not in str(e)
+
+
+# -- the damage reaches the physics ----------------------------------------------------------
+def _wave(specs: list[str]):
+    from hexagait.rhythm import WAVE
+    from hexagait.scoring import score_rhythm
+
+    return score_rhythm(WAVE, (), 5, damage=Damage.parse(specs) if specs else None)
+
+
+def test_identity_damage_gives_exactly_the_intact_run():
+    intact, same = _wave([]), _wave(["weak:0=1", "short:3=1", "slow:2=1"])
+    assert same.r_gp == intact.r_gp
+    for name in ("position", "quaternion", "cf_torque", "joint_positions"):
+        assert np.array_equal(getattr(same.recording, name), getattr(intact.recording, name))
+
+
+def test_a_weak_leg_cannot_exceed_its_fraction_of_the_stall_torque():
+    intact, weak = _wave([]), _wave(["weak:0=0.3"])
+    peak = np.abs(weak.recording.cf_torque[:, 0]).max()
+    assert peak <= 0.3 * 1.5 + 1e-9 < np.abs(intact.recording.cf_torque[:, 0]).max()
+
+
+def test_a_locked_joint_is_held_and_a_free_joint_gets_no_torque():
+    run = _wave(["locked:2.cf=0.3", "free:4.cf"])
+    q = run.recording.joint_positions
+    assert np.abs(q[:, 3 * 2 + 1] - 0.3).max() < 0.01
+    assert np.all(run.recording.cf_torque[:, 4] == 0.0)
+
+
+def _tibia_reach(setup, leg: int) -> float:
+    """Distance from leg's FT joint to its tibia's centre of mass, read from the engine."""
+    from hexagait._pybullet import pybullet
+    from hexagait.episode import simulation
+    from hexagait.rhythm import WAVE
+    from hexagait.trajectory import fixed_rhythm
+
+    sim = simulation(setup)
+    sim.reset(fixed_rhythm(WAVE, 1, np.zeros(6, bool), setup.mapping).targets[0])
+    state = pybullet.getLinkState(sim.robot, 3 * leg + 2, physicsClientId=sim.client)
+    return float(np.linalg.norm(np.subtract(state[0], state[4])))
+
+
+def test_a_shortened_tibia_shortens_the_leg_in_the_engine_and_its_reach():
+    from hexagait.episode import Setup, damaged_setup
+
+    short = damaged_setup(Setup(), Damage.parse(["short:0=0.5"]))
+    assert short.morphology.tibia_scale == (0.5, 1.0, 1.0, 1.0, 1.0, 1.0)
+    whole = _tibia_reach(Setup(), 0)
+    assert (
+        _tibia_reach(short, 0) == np.float64(whole / 2).round(12)
+        or abs(_tibia_reach(short, 0) - whole / 2) < 1e-6
+    )
+    # walking, the half-length leg no longer reaches the ground as the others do
+    intact, run = _wave([]), _wave(["short:0=0.5"])
+    assert run.recording.contacts[:, 0].mean() < 0.5 * intact.recording.contacts[:, 0].mean()
+
+
+def test_adapt_keeps_or_drops_a_damaged_leg():
+    from hexagait.adapt import run_adapt
+
+    weak = Damage.parse(["weak:4=0.3"])
+    _, keep = run_adapt((), 1, damage=weak, policy="keep")
+    _, drop = run_adapt((), 1, damage=weak, policy="drop")
+    assert keep["amputated"] == [] and drop["amputated"] == [4]
+    assert keep["damage"] == drop["damage"] == "weak:4=0.3"
+    lost, _ = run_adapt((), 1, damage=Damage.parse(["lost:4"]))
+    leg, _ = run_adapt((4,), 1)
+    assert lost.r_gp == leg.r_gp  # lost:J is --leg J

@@ -8,6 +8,8 @@ import click
 
 from .. import logs
 from .base import (
+    damage_from,
+    damage_option,
     emit,
     exit_for_status,
     fmt_phases,
@@ -20,12 +22,22 @@ from .base import (
     setup_from,
     sim_option,
     user_errors,
+    walkable_legs,
     weights_option,
 )
 
 
 @main.command()
 @leg_option
+@damage_option
+@click.option(
+    "--policy",
+    type=click.Choice(["keep", "drop"]),
+    default="keep",
+    show_default=True,
+    help="With --damage: keep walking on a damaged leg, or drop it (lift it to the "
+    "amputation pose and adapt as for a loss).",
+)
 @click.option(
     "--seed",
     type=int,
@@ -59,25 +71,35 @@ from .base import (
     help="Also draw the adaptation figure (PNG) next to the log.",
 )
 @user_errors
-def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, sim, plot) -> None:
+def adapt(
+    legs, damage, policy, seed, max_cycles, settle_tolerance, out, as_json, weights, sim, plot
+) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
     Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
     (drawn from --seed), the rhythm adapts until no swing start changes for five consecutive
-    MCs or --max-cycles end, and r_GP is scored over the final five MCs.
+    MCs or --max-cycles end, and r_GP is scored over the final five MCs. --damage strikes at
+    the same instant (a shortened leg from the start); the method is told only of lost legs,
+    and with --policy drop of the damaged ones too.
     """
-    from ..adapt import AdaptParams, run_adapt, validate
+    from ..adapt import AdaptParams, run_adapt, told_amputated, validate
     from ..episode import write_run
 
     params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
-    amputated = validate(legs, params)
+    injury = damage_from(damage)
+    told = told_amputated(legs, injury, policy)
+    validate(told, params, injury is not None and not injury.is_identity)
+    amputated = walkable_legs(legs)
     setup = setup_from(weights, sim)
-    out = out or Path("runs") / "adapt" / f"{leg_tag(amputated)}-seed{seed}"
+    tag = leg_tag(told) if injury is None else f"{injury.spec.replace(':', '')}-{policy}"
+    out = out or Path("runs") / "adapt" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
-    result, data = run_adapt(amputated, seed, setup, params)
+    result, data = run_adapt(amputated, seed, setup, params, injury, policy)
     config = {
         "command": "adapt",
-        "amputated": list(amputated),
+        "amputated": list(told),
+        "damage": injury.spec if injury else "intact",
+        "policy": policy,
         "seed": seed,
         "params": params.as_dict(),
     }

@@ -207,6 +207,24 @@ sim_option = click.option(
 )
 
 
+damage_option = click.option(
+    "--damage",
+    "damage",
+    multiple=True,
+    metavar="SPEC",
+    help="Leg damage (repeatable, or joined with '+'): lost:J, weak:J=F, slow:J=F, "
+    "short:J=F (0 < F <= 1), locked:J.JOINT=ANGLE, free:J.JOINT (JOINT bc|cf|ft). A "
+    "shortened leg is another robot and acts from the start.",
+)
+
+
+def damage_from(specs: tuple[str, ...]):
+    """The parsed ``--damage`` specs, or None when none was given."""
+    from ..damage import Damage
+
+    return Damage.parse(specs) if specs else None
+
+
 def setup_from(weights: str, sim: tuple[str, ...] = ()):
     """The Setup a command runs with: reward weights and ``--sim`` settings."""
     from ..episode import Setup

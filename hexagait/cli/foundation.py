@@ -9,6 +9,8 @@ import click
 
 from .. import logs
 from .base import (
+    damage_from,
+    damage_option,
     emit,
     exit_for_status,
     fmt_phases,
@@ -68,6 +70,7 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 )
 @click.option("--swing", type=float, default=None, help="Swing duration in [pi/3, pi].")
 @leg_option
+@damage_option
 @click.option(
     "--cycles",
     type=int,
@@ -88,18 +91,20 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @sim_option
 @gui_option
 @user_errors
-def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights, sim) -> None:
+def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights, sim) -> None:
     """Score one fixed gait rhythm with the reward function."""
     from ..scoring import rhythm_from_options, score_rhythm, summary
 
-    amputated = walkable_legs(legs)
+    injury = damage_from(damage)
+    amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
     setup = setup_from(weights, sim)
     out = out or Path("runs") / "score" / f"{gait or 'custom'}-{leg_tag(amputated)}"
     logs.ensure_dir(out)
-    result = score_rhythm(rhythm, amputated, cycles, setup)
+    result = score_rhythm(rhythm, amputated, cycles, setup, damage=injury)
     data = summary(result, amputated, cycles, seed, setup.morphology)
     data["gait"] = gait or "custom"
+    data["damage"] = injury.spec if injury else "intact"
     config = {
         "command": "score",
         "gait": gait,
@@ -108,6 +113,7 @@ def score(gait, phases, swing, legs, cycles, seed, out, as_json, weights, sim) -
         "amputated": list(amputated),
         "cycles": cycles,
         "seed": seed,
+        "damage": data["damage"],
     }
     paths = _write(out, "log", result, data, config, setup)
 
