@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from . import logs
-from .episode import SCORE_CYCLES, Setup, environment, simulation
+from .damage import Damage
+from .episode import SCORE_CYCLES, Setup, damaged_setup, environment, simulation
 from .evolution import (
     EvolutionConfig,
     EvolutionState,
@@ -89,14 +90,20 @@ def init_worker(setup: Setup) -> None:
 
 
 def score_batch(
-    setup: Setup, amputated: tuple[int, ...], swing: float, batch: list[tuple[float, ...]]
+    setup: Setup,
+    amputated: tuple[int, ...],
+    swing: float,
+    batch: list[tuple[float, ...]],
+    damage: Damage | None = None,
 ) -> list[Evaluation]:
-    """Score each six-phase rhythm of ``batch`` (top level, so a pool can pickle it)."""
+    """Score each six-phase rhythm of ``batch`` (top level, so a pool can pickle it) on the
+    robot with ``amputated`` legs lost and ``damage`` (joint and geometry damage) from the
+    start."""
     out = []
     with exclusive:
         for phases in batch:
             rhythm = GaitRhythm(tuple(phases), swing, "evolved")
-            res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False)
+            res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
             status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
             steps = (settle_iterations(setup.sim) + res.n) * setup.sim.steps_per_iteration
             out.append(Evaluation(res.r_gp, status, steps))
@@ -105,20 +112,25 @@ def score_batch(
 
 # -- the run ---------------------------------------------------------------------------------
 def identity(
-    config: EvolutionConfig, amputated: Sequence[int], seed: int, setup: Setup
+    config: EvolutionConfig,
+    amputated: Sequence[int],
+    seed: int,
+    setup: Setup,
+    damage: Damage | None = None,
 ) -> dict[str, Any]:
-    """What determines the result; a checkpoint only resumes a run with the same identity."""
-    return json.loads(
-        logs.to_json(
-            {
-                "amputated": sorted(int(i) for i in amputated),
-                "seed": seed,
-                "evolution": config.as_dict(),
-                "cycles": SCORE_CYCLES,
-                "setup": setup.as_dict(),
-            }
-        )
-    )
+    """What determines the result; a checkpoint only resumes a run with the same identity.
+
+    (An undamaged run's identity has no damage entry, as before damage existed.)"""
+    data: dict[str, Any] = {
+        "amputated": sorted(int(i) for i in amputated),
+        "seed": seed,
+        "evolution": config.as_dict(),
+        "cycles": SCORE_CYCLES,
+        "setup": setup.as_dict(),
+    }
+    if damage is not None and damage.injuries:
+        data["damage"] = damage.spec
+    return json.loads(logs.to_json(data))
 
 
 def differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
@@ -226,10 +238,15 @@ class EvolutionRun:
         seed: int,
         setup: Setup,
         out: Path,
+        damage: Damage | None = None,
     ) -> None:
+        """``amputated``: the legs the rhythm has no genes for (lost, or dropped under a
+        damage policy); ``damage``: what else is wrong with the robot in every evaluation."""
         self.amputated = check_walkable(amputated)  # the intact robot () is allowed too
-        self.config, self.seed, self.setup, self.out = config, seed, setup, Path(out)
-        self.identity = identity(config, self.amputated, seed, setup)
+        self.config, self.seed, self.out = config, seed, Path(out)
+        self.damage = damage if damage is not None and damage.injuries else None
+        self.setup = damaged_setup(setup, self.damage)
+        self.identity = identity(config, self.amputated, seed, self.setup, self.damage)
         self.state: EvolutionState = initial_state(config, self.amputated, seed)
         self.rows: dict[str, list[float]] = {c: [] for c in COLUMNS}
         self.progress: list[dict[str, Any]] = []
@@ -296,7 +313,7 @@ class EvolutionRun:
     ) -> dict[str, Any]:
         """Evolve until the last generation, checkpointing after each; returns the summary.
         The directory stays locked until it returns (``open`` takes the lock first)."""
-        fn = partial(score_batch, self.setup, self.amputated, self.config.swing)
+        fn = partial(score_batch, self.setup, self.amputated, self.config.swing, damage=self.damage)
         self._lock.acquire()
         try:
             self._save()  # a resumed run's files come from its checkpoint, whatever was there
@@ -391,6 +408,7 @@ class EvolutionRun:
             "physics_steps": int(np.array(rows["steps"]).sum()),
             "finished": st.done,
             "amputated": list(self.amputated),
+            "damage": self.damage.spec if self.damage else "intact",
             "fixed_leg": st.fixed_leg,
             "free_legs": list(st.free_legs),
             "swing": self.config.swing,
@@ -422,11 +440,13 @@ def run_evolution(
     on_batch: Callable[[int], None] | None = None,
     on_generation: Callable[[dict[str, Any]], None] | None = None,
     note: Callable[[str], None] | None = None,
+    damage: Damage | None = None,
 ) -> dict[str, Any]:
     """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary.
 
-    ``note(message)`` hears that ``resume`` found no checkpoint and starts afresh."""
-    run = EvolutionRun(config, amputated, seed, setup, out)
+    ``note(message)`` hears that ``resume`` found no checkpoint and starts afresh; ``damage``
+    is what else is wrong with the robot in every evaluation."""
+    run = EvolutionRun(config, amputated, seed, setup, out, damage)
     run.open(resume)
     if run.started_fresh and note is not None:
         note(fresh_note([run.out]))

@@ -148,3 +148,21 @@ def test_adapt_keeps_or_drops_a_damaged_leg():
     lost, _ = run_adapt((), 1, damage=Damage.parse(["lost:4"]))
     leg, _ = run_adapt((4,), 1)
     assert lost.r_gp == leg.r_gp  # lost:J is --leg J
+
+
+def test_evolve_keeps_or_drops_the_damaged_legs_genes(tmp_path):
+    from hexagait.episode import Setup
+    from hexagait.evolution import EvolutionConfig
+    from hexagait.evolution_run import EvolutionRun, identity
+    from hexagait.parallel import make_executor
+
+    config = EvolutionConfig(generations=1, population=3, min_population=3)
+    weak = Damage.parse(["weak:4=0.3"])
+    keep = EvolutionRun(config, (), 0, Setup(), tmp_path / "keep", weak)
+    assert keep.state.free_legs == (0, 1, 2, 4, 5) and keep.identity["damage"] == "weak:4=0.3"
+    summary = keep.run(make_executor("inline"))
+    assert summary["damage"] == "weak:4=0.3" and summary["best"]["phases"][4] is not None
+    drop = EvolutionRun(config, (4,), 0, keep.setup, tmp_path / "drop", weak)
+    assert drop.state.free_legs == (0, 1, 2, 5)
+    # an undamaged run's identity is what it was before damage existed
+    assert "damage" not in identity(config, (0,), 0, keep.setup)

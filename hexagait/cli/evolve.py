@@ -11,6 +11,8 @@ import click
 
 from .base import (
     EXIT_RUN_FAILED,
+    damage_from,
+    damage_option,
     emit,
     executor_options,
     fmt_phases,
@@ -33,6 +35,15 @@ _D = dict(show_default=True)
 
 @main.command()
 @leg_option
+@damage_option
+@click.option(
+    "--policy",
+    type=click.Choice(["keep", "drop"]),
+    default="keep",
+    show_default=True,
+    help="With --damage: evolve the damaged legs' phases too (keep), or give the damaged "
+    "legs up and evolve the others (drop).",
+)
 @click.option("--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **_D)
 @click.option("--generations", type=int, default=50, help="g_count.", **_D)
 @click.option("--population", type=int, default=200, help="Size of generation 1 (n).", **_D)
@@ -60,6 +71,8 @@ _D = dict(show_default=True)
 @user_errors
 def evolve(
     legs,
+    damage,
+    policy,
     seed,
     generations,
     population,
@@ -105,9 +118,15 @@ def evolve(
     if batch_size is not None and batch_size < 1:
         raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
     setup = setup_from(weights, sim)
-    if legs:
-        scenarios = [walkable_legs(legs)]
-        base = out or Path("runs") / "evolve" / f"leg{'-'.join(map(str, scenarios[0]))}-seed{seed}"
+    injury = damage_from(damage)
+    if legs or injury is not None:
+        from ..adapt import told_amputated
+
+        scenarios = [walkable_legs(told_amputated(legs, injury, policy))]
+        tag = f"leg{'-'.join(map(str, scenarios[0]))}"
+        if injury is not None:
+            tag = f"{injury.spec.replace(':', '')}-{policy}"
+        base = out or Path("runs") / "evolve" / f"{tag}-seed{seed}"
         dirs = [base]
     else:
         scenarios = [(leg,) for leg in THESIS_LEGS]
@@ -115,7 +134,8 @@ def evolve(
         dirs = [base / f"leg{leg}" for leg in THESIS_LEGS]
     # check every scenario's directory before the first simulation
     runs = [
-        EvolutionRun(config, amp, seed, setup, d) for amp, d in zip(scenarios, dirs, strict=True)
+        EvolutionRun(config, amp, seed, setup, d, injury)
+        for amp, d in zip(scenarios, dirs, strict=True)
     ]
     for run in runs:
         run.open(resume)
@@ -135,7 +155,7 @@ def evolve(
 
     for s, d in zip(summaries, dirs, strict=True):
         s["out"] = str(d)
-    data = summaries[0] if legs else {"scenarios": summaries}
+    data = summaries[0] if len(runs) == 1 else {"scenarios": summaries}
     if as_json:
         emit(data, True, lambda: None)
     if any(s["best"] is None for s in summaries):
