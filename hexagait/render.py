@@ -9,11 +9,13 @@ from __future__ import annotations
 import io
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ._pybullet import pybullet
+from .damage import Damage
 from .episode import JOINT_COLUMNS
 from .legs import LEG_NAMES, N_LEGS
 from .logs import atomic_open, read_columns
@@ -29,7 +31,9 @@ def _morphology(log: Path) -> Morphology:
     try:
         m = dict(json.loads(sidecar.read_text())["setup"]["morphology"])
         m["servo"] = Servo(**m["servo"])
-        for key in ("corner_pivot", "body_size", "body_waist"):
+        for key in ("corner_pivot", "body_size", "body_waist", "tibia_scale"):
+            if key not in m:  # logs written before the key existed
+                continue
             m[key] = tuple(m[key])
         return Morphology(**m)
     except (KeyError, TypeError, ValueError) as e:
@@ -64,10 +68,13 @@ def render_log(
     fps: float = 15.0,
     size: tuple[int, int] = (480, 360),
     max_frames: int = 600,
+    damage: Damage | None = None,
 ) -> Path:
     """Render iterations [start_mc, end_mc) of a run log into an animated GIF at ``out``.
 
-    ``speed`` is simulated seconds per real second.
+    ``speed`` is simulated seconds per real second. The robot model is the run's (from its
+    sidecar); ``damage`` shortens legs on top of it (its other kinds are in the logged
+    joint angles already).
     """
     from PIL import Image, ImageDraw
 
@@ -90,6 +97,11 @@ def render_log(
             "or render fewer MCs (--start/--end)"
         )
     morphology = _morphology(log)
+    if damage is not None and damage.changes_geometry:
+        scale = tuple(
+            a * b for a, b in zip(morphology.tibia_scale, damage.tibia_scale(), strict=True)
+        )
+        morphology = replace(morphology, tibia_scale=scale)
     width, height = size
     client = pybullet.connect(pybullet.DIRECT)
     try:

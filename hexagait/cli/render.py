@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from .base import main, user_errors
+from .base import damage_from, damage_option, main, user_errors
 
 
 @main.command()
@@ -36,13 +36,20 @@ from .base import main, user_errors
 @click.option("--fps", type=click.FloatRange(1, 50), default=15.0, show_default=True)
 @click.option("--size", type=(int, int), default=(480, 360), show_default=True, metavar="W H")
 @click.option("--max-frames", type=click.IntRange(1), default=600, show_default=True)
+@damage_option
 @user_errors
-def render(log, out, start_mc, end_mc, speed, fps, size, max_frames) -> None:
-    """Render a run's CSV log (from score, adapt, miguel) to an animated GIF."""
+def render(log, out, start_mc, end_mc, speed, fps, size, max_frames, damage) -> None:
+    """Render a run's CSV log (from score, adapt, miguel) to an animated GIF.
+
+    The robot is drawn as the run's sidecar describes it; --damage short:J=F draws a leg
+    shortened on top of that (the other kinds are in the logged joint angles).
+    """
     from ..render import render_log
 
     if not log.is_file():
         raise ValueError(f"{log}: no such file")
     out = out or log.with_suffix(".gif")
-    path = render_log(log, out, start_mc, end_mc, speed, fps, tuple(size), max_frames)
+    path = render_log(
+        log, out, start_mc, end_mc, speed, fps, tuple(size), max_frames, damage_from(damage)
+    )
     click.echo(f"gif       {path}")
