@@ -106,9 +106,9 @@ def parse_injury(spec: str) -> Injury:
     if not colon or kind not in KINDS:
         raise _fail(text, f"unknown kind {kind!r}" if colon else "expected KIND:LEG")
     where, eq, value_text = rest.partition("=")
-    leg_text, dot, joint = where.strip().partition(".")
+    leg_text, dot, joint_text = where.strip().partition(".")
     leg = _leg(text, leg_text.strip())
-    joint = joint.strip().lower() or None
+    joint = joint_text.strip().lower() or None
     if kind in ("locked", "free"):
         if not dot or joint not in JOINTS:
             raise _fail(text, f"{kind} needs a joint: {kind}:{leg}.bc, .cf or .ft")

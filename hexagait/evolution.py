@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
 from typing import Any
@@ -202,7 +202,7 @@ def crossover_bounds(a: np.ndarray, b: np.ndarray, alpha: float, epsilon: float)
     return np.minimum(a, b) - alpha * d, np.maximum(a, b) + alpha * d
 
 
-def generator(rng_state: dict[str, Any]) -> np.random.Generator:
+def generator(rng_state: Mapping[str, Any]) -> np.random.Generator:
     """A Generator positioned at ``rng_state`` (a ``bit_generator.state`` dict)."""
     bit = getattr(np.random, rng_state["bit_generator"])()
     bit.state = copy.deepcopy(rng_state)
@@ -226,7 +226,7 @@ class EvolutionState:
     genes: np.ndarray  # (n, k) the last finished generation; k = number of free legs
     rewards: np.ndarray  # (n,) r_GP; NaN for a failed run
     elite: np.ndarray  # (n,) True where the individual was carried over, not simulated
-    rng_state: dict[str, Any] = field(repr=False)
+    rng_state: Mapping[str, Any] = field(repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "amputated", tuple(sorted(int(i) for i in self.amputated)))
@@ -264,7 +264,7 @@ class Candidates:
     parents: np.ndarray  # (m, 2) indices into the previous generation; -1 where none
     source: np.ndarray  # (m,) for an elite its index in the previous generation, else -1
     sigma: float  # the mutation scale used (0 for the first generation)
-    rng_state: dict[str, Any] = field(repr=False)
+    rng_state: Mapping[str, Any] = field(repr=False)
 
     @property
     def pending(self) -> np.ndarray:

@@ -35,7 +35,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -143,7 +143,7 @@ class LocalExecutor(cf.ProcessPoolExecutor):
             with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
                 p.join(5)
 
-    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool:
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> Literal[False]:
         if exc_type is None:
             self.shutdown(wait=True)
         else:
@@ -181,7 +181,7 @@ class DaskExecutor(cf.Executor):
         self._inner.shutdown(wait=wait and not cancel_futures)
         self.client.close()
 
-    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool:
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> Literal[False]:
         # on an error or interrupt cancel our tasks rather than wait for them; the cluster's
         # workers are not ours to stop
         self.shutdown(wait=exc_type is None, cancel_futures=exc_type is not None)

@@ -34,7 +34,9 @@ def chi_prime(chi: float = CHI) -> float:
 CHI_PRIME = chi_prime()
 
 
-def swing_progress(phi_mc: float, phases: np.ndarray, swing: float) -> np.ndarray:
+def swing_progress(
+    phi_mc: float | np.ndarray, phases: np.ndarray, swing: float | np.ndarray
+) -> np.ndarray:
     """Fraction of the swing done, in [0, 1].
 
     The swing indicator is switched by the neurons, which fire RBF_WINDOW before their

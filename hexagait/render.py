@@ -137,18 +137,14 @@ def render_log(
             img = Image.fromarray(
                 np.reshape(np.asarray(rgba, np.uint8), (height, width, 4))[..., :3]
             )
-            lost = [
-                leg
-                for leg in range(N_LEGS)
-                if amputated_cols[leg] is not None and amputated_cols[leg][k] > 0
-            ]
+            lost = [leg for leg, col in enumerate(amputated_cols) if col is not None and col[k] > 0]
             caption = f"MC {k / ITERATIONS_PER_MC + 1:5.1f}   " + (
                 "lost: " + ", ".join(f"{leg} {LEG_NAMES[leg]}" for leg in lost)
                 if lost
                 else "all six legs"
             )
             ImageDraw.Draw(img).text((8, 6), caption, fill=(20, 20, 20))
-            images.append(img.convert("P", palette=Image.ADAPTIVE, colors=128))
+            images.append(img.convert("P", palette=Image.Palette.ADAPTIVE, colors=128))
     finally:
         pybullet.disconnect(client)
     buf = io.BytesIO()

@@ -150,7 +150,7 @@ def apply_sim_options(
     config = config or SimConfig()
     morphology = morphology or Morphology()
     changes: dict[str, dict[str, Any]] = {"sim": {}, "servo": {}, "model": {}}
-    kinds = {
+    kinds: dict[str, dict[str, Any]] = {
         "sim": {f.name: f.type for f in fields(SimConfig)},
         "servo": {f.name: f.type for f in fields(Servo)},
         "model": {n[6:]: float for n in MODEL_FIELDS},

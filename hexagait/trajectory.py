@@ -44,7 +44,7 @@ def mc_phases(n: int, start: int = 0) -> np.ndarray:
 def build(
     phi_mc: np.ndarray,
     phases: np.ndarray,
-    swing: np.ndarray,
+    swing: np.ndarray | float,
     s_sw: np.ndarray,
     amputated: np.ndarray,
     init: PrimitiveState,
