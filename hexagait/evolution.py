@@ -30,13 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from .legs import N_LEGS
+from .legs import N_LEGS, reference_leg
 from .rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
-
-#: Preference order for the leg held at phase 0: hind right as in the thesis, then its mirror
-#: (the thesis's rule when leg 3 is amputated), then the others; only a multi-leg amputation
-#: that takes both hind legs reaches past the second entry.
-FIXED_LEG_ORDER = (3, 2, 5, 4, 1, 0)
 
 
 def _exact(x: float) -> Fraction:
@@ -139,12 +134,8 @@ class EvolutionConfig:
 
 
 def fixed_leg(amputated: Iterable[int]) -> int:
-    """The leg whose swing start is held at 0 (5.3.1): leg 3, or leg 2 when 3 is amputated."""
-    amp = set(amputated)
-    for leg in FIXED_LEG_ORDER:
-        if leg not in amp:
-            return leg
-    raise ValueError("every leg is amputated")
+    """The leg whose swing start is held at 0 (5.3.1): :func:`hexagait.legs.reference_leg`."""
+    return reference_leg(amputated)
 
 
 def free_legs(amputated: Iterable[int]) -> tuple[int, ...]:

@@ -45,10 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .legs import reference_leg
 from .rhythm import P, ominus
-
-#: The leg whose swing start is fixed at 0 in every map of Appendix B.
-FIXED_LEG = 3
 
 PI = math.pi
 THIRD = 2 * math.pi / 3  # P/3, the offset of consecutive legs in a three-leg chain
@@ -133,7 +131,7 @@ def expected_value(lost: int, pair: tuple[int, int], phi_i, phi_k) -> np.ndarray
             f"no corollaries for legs {pair} with leg {lost} lost; pairs: {list(table)}"
         )
     phi_i, phi_k = np.broadcast_arrays(np.asarray(phi_i, float), np.asarray(phi_k, float))
-    phases = {pair[0]: phi_i, pair[1]: phi_k, FIXED_LEG: np.zeros_like(phi_i)}
+    phases = {pair[0]: phi_i, pair[1]: phi_k, reference_leg((lost,)): np.zeros_like(phi_i)}
     terms = [c.closeness(phases) for c in table[pair]]
     return np.mean(terms, axis=0)
 

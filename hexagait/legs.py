@@ -42,6 +42,10 @@ MIRROR = (1, 0, 3, 2, 5, 4)
 #: Joint names, per leg: body-coxa, coxa-femur, femur-tibia.
 JOINTS = ("bc", "cf", "ft")
 
+#: Preference order of the reference leg: hind-right, its mirror hind-left, then middle and
+#: front legs, right before left (thesis 5.3.1 for the single losses; docs/deviations.md).
+FIXED_LEG_ORDER = (3, 2, 5, 4, 1, 0)
+
 
 def parse_legs(values: Iterable[int | str]) -> tuple[int, ...]:
     """Validate leg labels and return them sorted and without duplicates.
@@ -58,6 +62,20 @@ def parse_legs(values: Iterable[int | str]) -> tuple[int, ...]:
             raise ValueError(f"leg {leg} does not exist; legs are labelled 0..5")
         legs.add(leg)
     return tuple(sorted(legs))
+
+
+def reference_leg(amputated: Iterable[int]) -> int:
+    """The leg whose swing start is fixed at 0 to remove the phase-shift symmetry.
+
+    The first functional leg of :data:`FIXED_LEG_ORDER`: leg 3, leg 2 when 3 is lost, leg 5
+    when both hind legs are lost, and so on. The one definition for every method, the study
+    and the plots.
+    """
+    amp = {int(leg) for leg in amputated}
+    for leg in FIXED_LEG_ORDER:
+        if leg not in amp:
+            return leg
+    raise ValueError("every leg is amputated")
 
 
 def damage_vector(amputated: Iterable[int]) -> np.ndarray:

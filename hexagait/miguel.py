@@ -62,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from .episode import SCORE_CYCLES, RunResult, Setup, score, simulation
-from .legs import N_LEGS, damage_vector
+from .legs import N_LEGS, damage_vector, reference_leg
 from .rhythm import ITERATIONS_PER_MC, P
 from .rules import check_walkable
 from .trajectory import Trajectory, mc_phases
@@ -328,16 +328,14 @@ class DerivedRhythm:
     periods: np.ndarray  # (6,) each leg's oscillator period in iterations (NaN: stalled)
     locking: np.ndarray  # (6,) resultant length of the lift-off phases: 1 = perfectly regular
     reference: int  # the leg whose swing start is 0
+    #: (6,) True where the swing start is the commanded one: the foot never lifted off in the
+    #: window (always up or always down), so the feet give no phase (locking is then NaN)
+    commanded: np.ndarray = field(default_factory=lambda: np.zeros(N_LEGS, bool))
 
     @property
     def swing(self) -> float:
         d = self.durations[np.isfinite(self.durations)]
         return float(np.mean(d)) if len(d) else math.nan
-
-
-def reference_leg(amputated: np.ndarray) -> int:
-    """Leg 3, or its mirror leg 2 when leg 3 is amputated (the evolution's convention)."""
-    return 2 if amputated[3] else 3
 
 
 def oscillator_phase(o: np.ndarray) -> np.ndarray:
@@ -349,22 +347,30 @@ def oscillator_phase(o: np.ndarray) -> np.ndarray:
 
 
 def derive_rhythm(
-    lifted: np.ndarray, phase: np.ndarray, amputated: np.ndarray, start: int, stop: int
+    lifted: np.ndarray,
+    phase: np.ndarray,
+    amputated: np.ndarray,
+    start: int,
+    stop: int,
+    commanded: np.ndarray | None = None,
 ) -> DerivedRhythm:
     """Rhythm expressed over iterations [start, stop) by a debounced lifted-foot mask (n, 6).
 
     ``phase`` (n, 6) is the unwrapped oscillator phase, which gives the time base: a leg's
     period is the window length over the cycles its oscillator made in it. Lift-offs are
     weighted by the length of the lift they start, so a brief passive lift (the body rolling
-    off a foot) counts for little next to a real swing.
+    off a foot) counts for little next to a real swing. ``commanded`` (n, 6), the commanded
+    lift (CF command above its midpoint), stands in for a leg whose foot made no lift-off in
+    the window, so every leg whose oscillator runs gets a swing start.
     """
     amputated = np.asarray(amputated, dtype=bool)
-    ref = reference_leg(amputated)
+    ref = reference_leg(np.flatnonzero(amputated))
     nan6 = np.full(N_LEGS, np.nan)
     phases, durations, periods, locking = (nan6.copy() for _ in range(4))
+    from_command = np.zeros(N_LEGS, bool)
     length = stop - start
     if length < 2:
-        return DerivedRhythm(phases, durations, math.nan, periods, locking, ref)
+        return DerivedRhythm(phases, durations, math.nan, periods, locking, ref, from_command)
     turns = (phase[stop - 1] - phase[start]) / P
     for leg in range(N_LEGS):
         if not amputated[leg] and turns[leg] > 0.5:
@@ -372,7 +378,7 @@ def derive_rhythm(
     ok = np.isfinite(periods)
     period = float(np.mean(periods[ok])) if ok.any() else math.nan
     if not math.isfinite(period):
-        return DerivedRhythm(phases, durations, period, periods, locking, ref)
+        return DerivedRhythm(phases, durations, period, periods, locking, ref, from_command)
     for leg in range(N_LEGS):
         if amputated[leg]:
             continue
@@ -382,24 +388,38 @@ def derive_rhythm(
         if length >= own:
             span = int(round(own * math.floor(length / own)))
             durations[leg] = P * float(np.mean(lifted[stop - span : stop, leg]))
-        starts, runs, values = _runs(lifted[:, leg])
-        # a lift-off needs the stance before it on record and must lie in the window
-        pick = values & (starts > 0) & (starts >= start) & (starts < stop)
-        if not pick.any():
+        z = _lift_off_mean(lifted[:, leg], start, stop, period)
+        if z is None and commanded is not None:
+            z = _lift_off_mean(commanded[:, leg], start, stop, period)
+            from_command[leg] = z is not None
+        if z is None:
             continue
-        weights = runs[pick].astype(float)
-        z = np.sum(weights * np.exp(1j * P * starts[pick] / period)) / np.sum(weights)
         phases[leg] = np.angle(z)
-        locking[leg] = abs(z)
+        locking[leg] = math.nan if from_command[leg] else abs(z)
     if math.isfinite(phases[ref]):
         phases = np.mod(phases - phases[ref], P)
     else:  # the reference leg never lifted: no common origin
         phases[:] = np.nan
-    return DerivedRhythm(phases, durations, period, periods, locking, ref)
+    return DerivedRhythm(phases, durations, period, periods, locking, ref, from_command)
+
+
+def _lift_off_mean(column: np.ndarray, start: int, stop: int, period: float) -> complex | None:
+    """Lift-length-weighted mean of exp(i 2 pi t / period) over the lift-offs in the window."""
+    starts, runs, values = _runs(column)
+    # a lift-off needs the stance before it on record and must lie in the window
+    pick = values & (starts > 0) & (starts >= start) & (starts < stop)
+    if not pick.any():
+        return None
+    weights = runs[pick].astype(float)
+    return complex(np.sum(weights * np.exp(1j * P * starts[pick] / period)) / np.sum(weights))
 
 
 def rhythm_per_mc(
-    lifted: np.ndarray, phase: np.ndarray, amputated: np.ndarray, cycles: int
+    lifted: np.ndarray,
+    phase: np.ndarray,
+    amputated: np.ndarray,
+    cycles: int,
+    commanded: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, DerivedRhythm]:
     """Per-iteration phases (n, 6) and swing (n,): MC m's rows carry the rhythm of the window
     of up to ``cycles`` MCs ending with MC m. Also returns the rhythm of the final window."""
@@ -407,11 +427,11 @@ def rhythm_per_mc(
     phases = np.full((n, N_LEGS), np.nan)
     swing = np.full(n, np.nan)
     window = cycles * ITERATIONS_PER_MC
-    last = derive_rhythm(lifted, phase, amputated, max(0, n - window), n)
+    last = derive_rhythm(lifted, phase, amputated, max(0, n - window), n, commanded)
     for m in range(-(-n // ITERATIONS_PER_MC)):
         stop = min(n, (m + 1) * ITERATIONS_PER_MC)
         start = max(0, stop - window)
-        r = last if stop == n else derive_rhythm(lifted, phase, amputated, start, stop)
+        r = last if stop == n else derive_rhythm(lifted, phase, amputated, start, stop, commanded)
         rows = slice(m * ITERATIONS_PER_MC, stop)
         phases[rows] = r.phases
         swing[rows] = r.swing
@@ -502,7 +522,8 @@ def run_miguel(
     s_sw[:played] = lifted
     s_sw |= amp
     phase = oscillator_phase(log.per_iteration("o")[:played])
-    phases, swing, rhythm = rhythm_per_mc(lifted, phase, amp, params.rhythm_cycles)
+    commanded = commands[:played, :, 1] > 0.0  # CF above its midpoint: the commanded lift
+    phases, swing, rhythm = rhythm_per_mc(lifted, phase, amp, params.rhythm_cycles, commanded)
     full_phases = np.full((done, N_LEGS), np.nan)
     full_swing = np.full(done, np.nan)
     full_phases[:played], full_swing[:played] = phases, swing
@@ -538,6 +559,16 @@ def _method_summary(
         "period_iterations": None if not math.isfinite(rhythm.period) else rhythm.period,
         "oscillator_periods": _leg_values(rhythm.periods, amp),
         "phase_reference_leg": rhythm.reference,
+        # "command" where the foot made no lift-off in the window and the commanded lift
+        # gave the swing start instead
+        "phase_source": [
+            None
+            if amp[i] or not math.isfinite(rhythm.phases[i])
+            else "command"
+            if rhythm.commanded[i]
+            else "feet"
+            for i in range(N_LEGS)
+        ],
         "alpha": _leg_values(state.alpha, amp),
         # like r_GP, a failed run gets no speed
         "speed_m_per_mc": result.speed,

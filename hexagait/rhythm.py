@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .legs import N_LEGS
+from .legs import N_LEGS, reference_leg
 
 P = 2.0 * math.pi
 ITERATIONS_PER_MC = 222
@@ -105,12 +105,6 @@ def swing_from_phase(phi_mc: float, phases: np.ndarray, swing: float) -> np.ndar
     A leg swings on [phi_i - w, phi_i + dphi - w), w = RBF_WINDOW.
     """
     return leg_phase(phi_mc + RBF_WINDOW, phases) < swing
-
-
-def reference_leg(amputated) -> int:
-    """The leg whose swing start is fixed at 0 to remove the phase-shift symmetry (thesis
-    5.3.1): the hind-right leg 3, or its mirror, the hind-left leg 2, when 3 is lost."""
-    return 2 if 3 in set(amputated) else 3
 
 
 def aligned(phases: np.ndarray, amputated=()) -> np.ndarray:

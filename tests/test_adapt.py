@@ -263,3 +263,16 @@ def test_mirrored_amputations_adapt_as_mirror_images(leg):
 def test_half_cycle_differences_wrap_the_same_way_wherever_the_cycle_is_cut():
     assert ominus(0.0, math.pi) == ominus(math.pi, 0.0) == pytest.approx(math.pi)
     assert ominus(1.0, 1.0 + math.pi) == pytest.approx(math.pi)
+
+
+def test_both_hind_legs_lost_aligns_to_a_functional_leg(tmp_path):
+    from hexagait.legs import reference_leg
+
+    args = ["adapt", "--leg", "2", "--leg", "3", "--max-cycles", "8", "--no-plot", "--json"]
+    r = CliRunner().invoke(main, [*args, "--out", str(tmp_path)])
+    assert r.exit_code in (0, 3), r.stderr
+    data = json.loads(r.stdout)
+    ref = reference_leg((2, 3))
+    assert ref == 5 and data["phases_aligned"][ref] == 0.0
+    assert data["phases_aligned"][2] is None and data["phases_aligned"][3] is None
+    assert all(math.isfinite(data["phases_aligned"][leg]) for leg in (0, 1, 4, 5))

@@ -294,3 +294,11 @@ def test_cli_bad_input_gets_one_line(args, needle, tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("hexagait: error: ") and needle in lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_both_hind_legs_lost_gives_finite_phases_for_every_functional_leg():
+    _, data = run_miguel((2, 3), seed=0, cycles=5)
+    assert data["phase_reference_leg"] == 5 and data["phases"][5] == 0.0
+    assert data["phases"][2] is None and data["phases"][3] is None
+    assert all(math.isfinite(data["phases"][leg]) for leg in (0, 1, 4, 5))
+    assert data["swing"] is not None and data["swing"] < P / 2 + 1.0

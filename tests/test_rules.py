@@ -105,3 +105,22 @@ def test_violation_cases_and_over_safe_state():
     s[0] = True
     assert over_safe(s, rel0) and not in_violation(s, rel0).any()
     assert danger(np.zeros((7, 6), bool), rel0).shape == (7, 6)
+
+
+# -- the reference leg --------------------------------------------------------------------------
+def test_one_reference_leg_for_every_module():
+    from hexagait import evolution, expected, rhythm
+    from hexagait.legs import FIXED_LEG_ORDER, reference_leg
+
+    assert reference_leg(()) == 3 and reference_leg((0,)) == 3 and reference_leg((3,)) == 2
+    assert reference_leg((2, 3)) == 5 and reference_leg((3, 2, 5)) == 4
+    assert rhythm.reference_leg is reference_leg
+    for amp in ((), (0,), (3,), (2, 3), (1, 3)):
+        assert evolution.fixed_leg(amp) == reference_leg(amp)
+        assert reference_leg(amp) not in amp
+        assert reference_leg(amp) == next(leg for leg in FIXED_LEG_ORDER if leg not in amp)
+    assert not hasattr(expected, "FIXED_LEG")
+    # both hind legs lost: the alignment is to a functional leg
+    phases = np.array([0.5, 1.0, 0.0, 0.0, 2.0, 3.0])
+    out = rhythm.aligned(phases, (2, 3))
+    assert out[5] == 0.0 and out[0] == pytest.approx(np.mod(0.5 - 3.0, 2 * np.pi))

@@ -66,6 +66,7 @@ def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, plot)
     """
     from ..adapt import AdaptParams, run_adapt, validate
     from ..episode import write_run
+    from ..legs import reference_leg
 
     params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
     amputated = validate(legs, params)
@@ -98,9 +99,7 @@ def adapt(legs, seed, max_cycles, settle_tolerance, out, as_json, weights, plot)
         click.echo(f"amputation  at MC phase {data['amputation_phase']:.3f} of MC 3")
         click.echo(f"swing       {data['swing']:.3f}  ({data['swing'] / 3.141592653589793:.3f} pi)")
         click.echo(f"phases      {fmt_phases(data['phases'])}")
-        click.echo(
-            f"  (leg {3 if 3 not in amputated else 2} at 0) {fmt_phases(data['phases_aligned'])}"
-        )
+        click.echo(f"  (leg {reference_leg(amputated)} at 0) {fmt_phases(data['phases_aligned'])}")
         click.echo(f"violations  {data['violation_fraction'] * 100:.1f} % of the final 5 MCs")
         click.echo(f"log         {paths['csv']}")
         for f in data.get("figures", []):
