@@ -4,8 +4,8 @@ Every functional leg has its own two-neuron SO(2) oscillator. The oscillators ar
 to each other: legs interact only through the body and the ground, via a load signal fed back
 into each leg's own oscillator (Tegotae-style phase modulation). A forward model predicts the
 load from an efference copy of the oscillator, and the prediction error drives a fast and a
-slow learner whose sum is the leg's feedback weight alpha. SPEC section 11 gives the
-equations; the constants are in :class:`MiguelParams`.
+slow learner whose sum is the leg's feedback weight alpha. The equations are below; the
+constants are in :class:`MiguelParams`.
 
 One CPG step, per leg (``t`` counts CPG steps, not control iterations)::
 
@@ -18,6 +18,13 @@ One CPG step, per leg (``t`` counts CPG steps, not control iterations)::
     fwd     = 0.5 G + 0.5 fwd                            expected contact
     e       = clip(F~(t), 0, 1) - fwd                    signed error
     slow    = A_s slow + B_s e,   fast = A_f fast + B_f e,   alpha(t+1) = slow + fast
+
+The default learner (``learner="rescaled"``) rectifies the error (|e| drives both learners)
+and keeps alpha in [0, 1], as the lab's later dual-rate learners do, and runs with constants
+rescaled to our CPG rate: A' = A^(N_orig/N), B' = B (1 - A')/(1 - A), N_orig = 44.7 CPG steps
+per period at the original's MI = 0.1, N = 12.33 ours, so each learner forgets and gains the
+same per gait cycle as the original (:func:`learner_constants`). ``learner="original"`` keeps
+the literal constants, the signed error and an unbounded alpha (docs/deviations.md).
 
 The thesis's changes: the command is the mean of two consecutive outputs,
 o^(t) = (o(t) + o(t-1)) / 2, with o1 -> BC and o2 -> CF as relative amplitudes through the
@@ -54,9 +61,10 @@ MCs ending with MC m, so the final row holds the rhythm of the scored window.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -68,6 +76,8 @@ from .rules import check_walkable
 from .trajectory import Trajectory, mc_phases
 
 DEFAULT_CYCLES = 25
+#: The learner variants (``MiguelParams.learner``); the first is the default.
+LEARNERS = ("rescaled", "original")
 
 
 @dataclass(frozen=True)
@@ -93,11 +103,18 @@ class MiguelParams:
     load_scale: float = 4.0
     # forward model
     fwd_decay: float = 0.5  # fwd = (1 - decay) G + decay fwd
-    # dual-rate learner
+    # dual-rate learner: the original's constants, made for its MI (``original_mi``)
     a_fast: float = 0.59
     b_fast: float = 0.005
     a_slow: float = 0.9972
     b_slow: float = 0.0005
+    #: "rescaled" (default): the error is rectified (|e|), alpha is kept in [0, 1] as in the
+    #: lab's later dual-rate learners, and the constants are rescaled so that the learners'
+    #: time constants per gait cycle are the original's at its CPG rate (:func:`learner_constants`).
+    #: "original": the literal constants, signed error, unbounded alpha (an ablation).
+    learner: str = "rescaled"
+    #: The original's frequency parameter, from which its CPG steps per period are derived.
+    original_mi: float = 0.1
     #: Ablation, as the original's switch that stops the learners from setting the weight:
     #: alpha held at this value (the learners still run and are logged). None = learn.
     fixed_alpha: float | None = None
@@ -112,6 +129,9 @@ class MiguelParams:
             raise ValueError("load_window must be at least 1")
         if self.min_run < 1 or self.rhythm_cycles < 1:
             raise ValueError("min_run and rhythm_cycles must be at least 1")
+        if self.learner not in LEARNERS:
+            choices = ", ".join(LEARNERS)
+            raise ValueError(f"--learner must be one of {choices}, got {self.learner!r}")
 
     @property
     def weights(self) -> np.ndarray:
@@ -215,17 +235,66 @@ def forward_model(
 
 
 def prediction_error(load: np.ndarray, expected: np.ndarray) -> np.ndarray:
-    """e = clip(F~, 0, 1) - fwd."""
+    """e = clip(F~, 0, 1) - fwd (signed; the rescaled learner rectifies it)."""
     return np.clip(load, 0.0, 1.0) - expected
+
+
+@dataclass(frozen=True)
+class LearnerConstants:
+    """The dual-rate learner's effective constants: x(t+1) = a x(t) + b e(t)."""
+
+    a_fast: float
+    b_fast: float
+    a_slow: float
+    b_slow: float
+    rectified: bool  # e -> |e| and alpha clipped to [0, 1]
+    #: the exponent N_orig / N (original's CPG steps per period over ours); 1 for "original"
+    rate_ratio: float
+
+
+def rescale(a: float, b: float, ratio: float) -> tuple[float, float]:
+    """A' = A^ratio, B' = B (1 - A') / (1 - A): the same decay and the same steady-state gain
+    B / (1 - A) per gait cycle when a cycle has 1/ratio as many steps."""
+    a_new = a**ratio
+    return a_new, b * (1.0 - a_new) / (1.0 - a)
+
+
+@functools.lru_cache(maxsize=32)
+def learner_constants(params: MiguelParams) -> LearnerConstants:
+    """The constants the learner runs with for ``params.learner``.
+
+    "rescaled": ratio = N_orig / N with N_orig the free period (CPG steps) of the oscillator at
+    the original's MI and N ours, both measured by :func:`oscillator_period`.
+    """
+    if params.learner == "original":
+        return LearnerConstants(
+            params.a_fast, params.b_fast, params.a_slow, params.b_slow, False, 1.0
+        )
+    ours = oscillator_period(params)
+    theirs = oscillator_period(replace(params, mi=params.original_mi))
+    if ours is None or theirs is None:
+        raise ValueError("the rescaled learner needs an oscillating CPG at both MI values")
+    ratio = theirs / ours
+    a_f, b_f = rescale(params.a_fast, params.b_fast, ratio)
+    a_s, b_s = rescale(params.a_slow, params.b_slow, ratio)
+    return LearnerConstants(a_f, b_f, a_s, b_s, True, ratio)
 
 
 def learner_step(
     slow: np.ndarray, fast: np.ndarray, error: np.ndarray, params: MiguelParams
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Dual-rate learner: returns (slow, fast, alpha = slow + fast)."""
-    slow = params.a_slow * slow + params.b_slow * error
-    fast = params.a_fast * fast + params.b_fast * error
-    return slow, fast, slow + fast
+    """Dual-rate learner: returns (slow, fast, alpha = slow + fast).
+
+    The rescaled learner feeds |error| and keeps alpha in [0, 1]; the original feeds the
+    signed error and leaves alpha unbounded.
+    """
+    c = learner_constants(params)
+    if c.rectified:
+        error = np.abs(error)
+    slow = c.a_slow * slow + c.b_slow * error
+    fast = c.a_fast * fast + c.b_fast * error
+    alpha = slow + fast
+    return slow, fast, np.clip(alpha, 0.0, 1.0) if c.rectified else alpha
 
 
 def step(
@@ -609,9 +678,12 @@ def config(params: MiguelParams, amputated: Iterable[int], seed: int, cycles: in
         "params": params.as_dict(),
         "free_period_cpg_steps": period,
         "free_period_iterations": None if period is None else period * params.steps_per_cpg,
+        "learner_constants": asdict(learner_constants(params)),
         "timing_choice": (
             "MI and steps_per_cpg are chosen together so that the free oscillator's period is "
-            "one MC of 222 iterations while keeping the original's ~45 CPG steps per period, "
-            "for which its learner and filter constants were made"
+            "one MC of 222 iterations: 12.33 CPG steps of 18 iterations per period, where the "
+            "original's MI = 0.1 gives about 44.7 steps per period, for which its learner "
+            "constants were made; the 'rescaled' learner rescales them to 12.33 steps "
+            "(learner_constants), the 'original' learner keeps them as they are"
         ),
     }

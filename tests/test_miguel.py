@@ -21,6 +21,7 @@ from hexagait.miguel import (
     forward_model,
     initial_state,
     interpolate,
+    learner_constants,
     learner_step,
     load_signal,
     measured_load,
@@ -104,22 +105,64 @@ def test_error_is_clipped_load_minus_expectation():
 
 
 # -- learners -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("learner", ["rescaled", "original"])
 @pytest.mark.parametrize("error", [0.3, -0.45])
-def test_constant_error_drives_alpha_to_the_dual_rate_steady_state(error):
-    p = PARAMS
+def test_constant_error_drives_alpha_to_the_dual_rate_steady_state(error, learner):
+    p = MiguelParams(learner=learner)
+    c = learner_constants(p)
     slow = fast = np.zeros(2)
     e = np.full(2, error)
     for _ in range(6000):  # 6000 >> 1 / (1 - A_s) = 357 steps
         slow, fast, alpha = learner_step(slow, fast, e, p)
-    slow_ss = p.b_slow * error / (1.0 - p.a_slow)
-    fast_ss = p.b_fast * error / (1.0 - p.a_fast)
+    drive = abs(error) if learner == "rescaled" else error  # the rescaled learner rectifies
+    slow_ss = c.b_slow * drive / (1.0 - c.a_slow)
+    fast_ss = c.b_fast * drive / (1.0 - c.a_fast)
     assert np.allclose(slow, slow_ss, rtol=1e-6)
     assert np.allclose(fast, fast_ss, rtol=1e-6)
     assert np.allclose(alpha, slow_ss + fast_ss, rtol=1e-6)
+    # the rescaling keeps each learner's steady-state gain B / (1 - A)
+    assert c.b_slow / (1 - c.a_slow) == pytest.approx(p.b_slow / (1 - p.a_slow), rel=1e-12)
+    assert c.b_fast / (1 - c.a_fast) == pytest.approx(p.b_fast / (1 - p.a_fast), rel=1e-12)
+
+
+def test_rescaled_alpha_stays_in_zero_one_and_the_original_goes_negative():
+    e = np.array([-1.0, 1.0])
+    slow = fast = np.zeros(2)
+    for _ in range(3000):
+        slow, fast, alpha = learner_step(slow, fast, e, PARAMS)
+    assert np.all(alpha >= 0.0) and np.all(alpha <= 1.0) and alpha[0] == alpha[1]
+    big = MiguelParams(b_slow=0.05)  # a gain that would carry alpha past 1
+    slow = fast = np.zeros(1)
+    for _ in range(3000):
+        slow, fast, alpha = learner_step(slow, fast, np.ones(1), big)
+    assert alpha[0] == 1.0
+    orig = MiguelParams(learner="original")
+    slow = fast = np.zeros(1)
+    for _ in range(100):
+        slow, fast, alpha = learner_step(slow, fast, -np.ones(1), orig)
+    assert alpha[0] < 0.0
+
+
+def test_rescaled_time_constants_per_mc_match_the_originals_at_its_cpg_rate():
+    c = learner_constants(PARAMS)
+    n_ours = oscillator_period(PARAMS)
+    n_orig = oscillator_period(MiguelParams(mi=PARAMS.original_mi))
+    # derived, not copied: the original's MI = 0.1 gives about 45 CPG steps per period
+    assert n_orig == pytest.approx(44.7, abs=0.3) and n_ours == pytest.approx(12.33, abs=0.05)
+    assert c.rate_ratio == pytest.approx(n_orig / n_ours, rel=1e-12)
+    for a, a_new in ((PARAMS.a_fast, c.a_fast), (PARAMS.a_slow, c.a_slow)):
+        tau_orig = -1.0 / (n_orig * math.log(a))  # gait cycles to decay by 1/e
+        tau_ours = -1.0 / (n_ours * math.log(a_new))
+        assert tau_ours == pytest.approx(tau_orig, rel=0.05)
+    # the literal constants at our rate are 3.6 times slower per MC: the slow one ~29 MCs
+    slow_literal = -1.0 / (n_ours * math.log(PARAMS.a_slow))
+    assert slow_literal == pytest.approx(29.0, abs=1.0)
+    orig = learner_constants(MiguelParams(learner="original"))
+    assert (orig.a_slow, orig.b_slow, orig.rectified) == (PARAMS.a_slow, PARAMS.b_slow, False)
 
 
 def test_fast_learner_adapts_faster_and_forgets_faster_than_the_slow_one():
-    p = PARAMS
+    p = MiguelParams(learner="original")
     slow = fast = np.zeros(1)
     for _ in range(5):  # a short burst of error
         slow, fast, _ = learner_step(slow, fast, np.ones(1), p)
@@ -130,6 +173,11 @@ def test_fast_learner_adapts_faster_and_forgets_faster_than_the_slow_one():
     for _ in range(10):  # then none: the fast learner forgets, the slow one remembers
         slow, fast, _ = learner_step(slow, fast, np.zeros(1), p)
     assert fast[0] < 0.01 * fast_peak and slow[0] > 0.95 * slow_peak
+
+
+def test_bad_learner_is_refused_naming_the_option():
+    with pytest.raises(ValueError, match="--learner"):
+        MiguelParams(learner="fast")
 
 
 # -- commands -----------------------------------------------------------------------------------
@@ -302,3 +350,21 @@ def test_both_hind_legs_lost_gives_finite_phases_for_every_functional_leg():
     assert data["phases"][2] is None and data["phases"][3] is None
     assert all(math.isfinite(data["phases"][leg]) for leg in (0, 1, 4, 5))
     assert data["swing"] is not None and data["swing"] < P / 2 + 1.0
+
+
+def _final_alpha_is_non_negative(seeds: range, cycles: int) -> None:
+    for leg in (0, 4, 2):
+        for seed in seeds:
+            _, data = run_miguel((leg,), seed, cycles)
+            alphas = [a for i, a in enumerate(data["alpha"]) if i != leg]
+            assert all(a is not None and 0.0 <= a <= 1.0 for a in alphas), (leg, seed, alphas)
+            assert data["alpha"][leg] is None
+
+
+def test_final_alpha_of_every_functional_leg_is_non_negative():
+    _final_alpha_is_non_negative(range(1), 10)
+
+
+@pytest.mark.slow
+def test_final_alpha_of_every_functional_leg_is_non_negative_over_five_seeds():
+    _final_alpha_is_non_negative(range(5), 25)

@@ -48,12 +48,21 @@ from .base import (
     metavar="A",
     help="Ablation: hold the feedback weight alpha at A instead of learning it.",
 )
+@click.option(
+    "--learner",
+    type=click.Choice(["rescaled", "original"]),
+    default="rescaled",
+    show_default=True,
+    help="The alpha learner: 'rescaled' (rectified error, alpha in [0, 1], constants "
+    "rescaled to our CPG rate) or 'original' (the literal constants, signed error, "
+    "unbounded alpha; an ablation).",
+)
 @out_option
 @json_option
 @weights_option
 @gui_option
 @user_errors
-def miguel(legs, seed, cycles, fixed_alpha, out, as_json, weights) -> None:
+def miguel(legs, seed, cycles, fixed_alpha, learner, out, as_json, weights) -> None:
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
 
     Prints r_GP over the final five MCs and the rhythm the feet expressed there (swing starts
@@ -66,7 +75,7 @@ def miguel(legs, seed, cycles, fixed_alpha, out, as_json, weights) -> None:
     amputated = walkable_legs(legs)
     if cycles < SCORE_CYCLES:
         raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
-    params = MiguelParams(fixed_alpha=fixed_alpha)
+    params = MiguelParams(fixed_alpha=fixed_alpha, learner=learner)
     setup = setup_from(weights)
     out = out or Path("runs") / "miguel" / f"{leg_tag(amputated)}-seed{seed}"
     logs.ensure_dir(out)
