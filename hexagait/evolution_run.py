@@ -22,7 +22,7 @@ import math
 import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import partial
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +44,7 @@ from .legs import N_LEGS
 from .parallel import exclusive, map_batches
 from .rhythm import GaitRhythm
 from .rules import check_walkable
-from .scoring import score_rhythm
+from .scoring import rhythm_reward_terms, score_rhythm
 from .sim import SimConfig
 
 CHECKPOINT = "checkpoint.json"
@@ -284,8 +284,11 @@ class EvolutionRun:
         simulated = np.array(rows["elite"]) == 0
         failed = simulated & (np.array(rows["failed"]) == 1)
         top = self.top(TOP)
+        best = top[0] if top else None
+        if best is not None and st.done:  # the final best, walked once more for its terms
+            best = {**best, "reward_terms": _best_terms(self, tuple(best["phases"]))}
         return {
-            "best": top[0] if top else None,
+            "best": best,
             "top": top,
             "generations": st.generation,
             "evaluations": int(simulated.sum()),
@@ -309,6 +312,11 @@ class EvolutionRun:
             "files": {"individuals": INDIVIDUALS, "checkpoint": CHECKPOINT},
             "status_codes": STATUS_CODES,
         }
+
+
+@lru_cache(maxsize=4)
+def _best_terms(run: EvolutionRun, phases: tuple[float | None, ...]) -> dict | None:
+    return rhythm_reward_terms(phases, run.config.swing, run.amputated, run.setup)
 
 
 def run_evolution(

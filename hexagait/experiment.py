@@ -41,9 +41,10 @@ from .legs import N_LEGS, damage_vector
 from .miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from .miguel import run_miguel
 from .parallel import exclusive
+from .reward import TERM_COLUMNS, TERM_NAMES
 from .rhythm import REFERENCE_GAITS, GaitRhythm
 from .rules import check_walkable
-from .scoring import score_rhythm
+from .scoring import reward_terms_json, score_rhythm
 
 METHODS = ("adapt", "miguel", "evolve")
 FORMAT = "hexagait-study/1"
@@ -51,6 +52,7 @@ RESULT_COLUMNS = (
     ("method", "legs", "run", "seed", "r_gp", "status")
     + tuple(f"phi{leg}" for leg in range(N_LEGS))
     + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
+    + TERM_COLUMNS  # each reward term's contribution to r_GP (reward.term_contributions)
 )
 PATH_COLUMNS = ("iteration", "mc", "phi_mc", "x", "y", "yaw", "r", "r_cum") + tuple(
     f"sw{leg}" for leg in range(N_LEGS)
@@ -154,6 +156,9 @@ def _row(task: Task, result: RunResult, data: dict[str, Any], method: str) -> di
         "speed": result.speed,
         "path": f"paths/{task.name}.csv",
     }
+    terms = reward_terms_json(result)
+    for name, column in zip(TERM_NAMES, TERM_COLUMNS, strict=True):
+        row[column] = None if terms is None else terms[name]
     return row
 
 

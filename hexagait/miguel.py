@@ -71,13 +71,16 @@ import numpy as np
 
 from .episode import SCORE_CYCLES, RunResult, Setup, score, simulation
 from .legs import N_LEGS, damage_vector, reference_leg
-from .rhythm import ITERATIONS_PER_MC, P
+from .primitives import PrimitiveState, cf_swing, primitive_step
+from .rhythm import ITERATIONS_PER_MC, RBF_WINDOW, P
 from .rules import check_walkable
 from .trajectory import Trajectory, mc_phases
 
 DEFAULT_CYCLES = 25
 #: The learner variants (``MiguelParams.learner``); the first is the default.
 LEARNERS = ("rescaled", "original")
+#: How the oscillators drive the joints (``MiguelParams.drive``); the first is the default.
+DRIVES = ("direct", "primitives")
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,13 @@ class MiguelParams:
     learner: str = "rescaled"
     #: The original's frequency parameter, from which its CPG steps per period are derived.
     original_mi: float = 0.1
+    #: "direct" (default, thesis 5.2): o^1 -> BC, o^2 -> CF. "primitives" (an ablation): each
+    #: leg's oscillator phase is the rhythm and the thesis's motion primitives drive the
+    #: joints (:func:`primitive_block`).
+    drive: str = "direct"
+    #: Swing duration of the primitives drive: pi, the direct drive's commanded swing (its CF
+    #: command is above its midpoint for half of each cycle).
+    primitive_swing: float = math.pi
     #: Ablation, as the original's switch that stops the learners from setting the weight:
     #: alpha held at this value (the learners still run and are logged). None = learn.
     fixed_alpha: float | None = None
@@ -129,6 +139,10 @@ class MiguelParams:
             raise ValueError("load_window must be at least 1")
         if self.min_run < 1 or self.rhythm_cycles < 1:
             raise ValueError("min_run and rhythm_cycles must be at least 1")
+        if self.drive not in DRIVES:
+            raise ValueError(f"--drive must be one of {', '.join(DRIVES)}, got {self.drive!r}")
+        if not 0.0 < self.primitive_swing < P:
+            raise ValueError("primitive_swing must lie in (0, 2 pi)")
         if self.learner not in LEARNERS:
             choices = ", ".join(LEARNERS)
             raise ValueError(f"--learner must be one of {choices}, got {self.learner!r}")
@@ -415,6 +429,87 @@ def oscillator_phase(o: np.ndarray) -> np.ndarray:
     return np.unwrap(-np.arctan2(o[..., 1], o[..., 0]), axis=0)
 
 
+@functools.lru_cache(maxsize=8)
+def _phase_map(params: MiguelParams) -> tuple[np.ndarray, np.ndarray]:
+    """Deviation d(a) of the free limit cycle's angle from its uniform phase, tabulated over
+    the angle a in [0, P): sorted angles and d at them."""
+    o = np.tanh(np.array([[0.5, -0.5]]))
+    none = np.zeros((1, 2))
+    for _ in range(500):  # onto the limit cycle
+        _, o = oscillator_step(o, none, params)
+    steps = 6000
+    trace = np.empty((steps, 2))
+    for t in range(steps):
+        _, o = oscillator_step(o, none, params)
+        trace[t] = o[0]
+    angle = np.unwrap(-np.arctan2(trace[:, 1], trace[:, 0]))
+    k = np.arange(steps)
+    omega = (angle[-1] - angle[0]) / (steps - 1)  # the rotation number: 2 pi / period
+    if omega <= 0.0:
+        raise ValueError("the primitives drive needs an oscillating CPG")
+    d = angle - omega * k
+    d -= np.mean(d)
+    a = np.mod(angle, P)
+    order = np.argsort(a)
+    return a[order], d[order]
+
+
+def uniform_phase(o: np.ndarray, params: MiguelParams) -> np.ndarray:
+    """The oscillators' phase in [0, P): the angle -atan2(o2, o1) mapped through the free
+    limit cycle so that the phase advances by the same 2 pi / period every CPG step.
+
+    The raw angle does not: the tanh oscillator turns 0.34-0.69 rad per step over a cycle.
+    ``o`` is (..., 2).
+    """
+    xp, fp = _phase_map(params)
+    a = np.mod(-np.arctan2(o[..., 1], o[..., 0]), P)
+    return np.mod(a - np.interp(a, xp, fp, period=P), P)
+
+
+def lift_phase(params: MiguelParams) -> float:
+    """Uniform phase at which the direct drive commands the lift: o2 rising through 0."""
+    return float(uniform_phase(np.array([-1.0, 0.0]), params))
+
+
+def primitive_block(
+    pstate: PrimitiveState,
+    theta_from: np.ndarray,
+    theta_to: np.ndarray,
+    k: int,
+    params: MiguelParams,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The primitives drive for one block of ``k`` iterations; returns (bc, cf, swinging),
+    each (k, 6). ``pstate`` is advanced in place (as :func:`primitive_step` does).
+
+    The leg phase moves linearly from ``theta_from`` to ``theta_to`` (unwrapped uniform
+    phases, :func:`uniform_phase`) and reaches it on the block's last iteration; a leg swings
+    while (theta - lift_phase) mod P < primitive_swing. The primitives are those of the
+    fixed rhythms and the rule method, fed each leg's own phase: the leg phase of eq. 4 with
+    phi_MC = 0 and phi_i = RBF_WINDOW - lambda_i, so swing progress is lambda_i / swing.
+    """
+    swing = params.primitive_swing
+    lift = lift_phase(params)
+    f = (np.arange(1, k + 1) / k)[:, None]
+    theta = theta_from[None, :] + f * (theta_to - theta_from)[None, :]
+    lam = np.mod(theta - lift, P)
+    bc = np.empty((k, N_LEGS))
+    cf = np.empty((k, N_LEGS))
+    swinging = lam < swing
+    for j in range(k):
+        bc[j], cf[j] = primitive_step(pstate, 0.0, RBF_WINDOW - lam[j], swing, swinging[j])
+    return bc, cf, swinging
+
+
+def primitive_start(theta: np.ndarray, params: MiguelParams) -> tuple[PrimitiveState, np.ndarray]:
+    """Primitive state of legs that have walked their phases ``theta`` for ever, and their
+    (bc, cf) command there, shape (6, 2)."""
+    swing = params.primitive_swing
+    lam = np.mod(theta - lift_phase(params), P)
+    pstate = PrimitiveState.at_phase(0.0, RBF_WINDOW - lam, swing)
+    cf = np.where(pstate.swinging, cf_swing(np.clip(lam / swing, 0.0, 1.0)), -1.0)
+    return pstate, np.stack([pstate.bc, cf], axis=1)
+
+
 def derive_rhythm(
     lifted: np.ndarray,
     phase: np.ndarray,
@@ -563,10 +658,16 @@ def run_miguel(
     state = random_state(np.random.default_rng(seed), params)
     mapping = setup.mapping
     sim = simulation(setup)
-    command = state.command
+    primitives = params.drive == "primitives"
+    if primitives:
+        theta = uniform_phase(state.o, params)  # unwrapped over the run
+        pstate, command = primitive_start(theta, params)
+    else:
+        command = state.command
     sim.reset(mapping.joint_targets(command[:, 0], command[:, 1], amp))
 
     commands = np.empty((n, N_LEGS, 2))
+    lifting = np.empty((n, N_LEGS), bool)  # the commanded lift
     log = _Log()
     done = 0
     while done < n:
@@ -574,8 +675,16 @@ def run_miguel(
         sample = measured_load(sim.cf_torque_tail(1)[0], params)
         state, sig = step(state, sample, functional, params)
         k = min(k_per, n - done)
-        block = interpolate(command, state.command, k_per)[:k]
-        command = state.command
+        if primitives:
+            turn = np.mod(uniform_phase(state.o, params) - theta + math.pi, P) - math.pi
+            bc, cf, swinging = primitive_block(pstate, theta, theta + turn, k_per, params)
+            theta = theta + turn
+            block = np.stack([bc, cf], axis=-1)[:k]
+            lifting[done : done + k] = swinging[:k]
+        else:
+            block = interpolate(command, state.command, k_per)[:k]
+            command = state.command
+            lifting[done : done + k] = block[..., 1] > 0.0  # CF above its midpoint
         commands[done : done + k] = block
         log.add(k, state, sig)
         status = sim.advance(mapping.joint_targets(block[..., 0], block[..., 1], amp))
@@ -591,8 +700,9 @@ def run_miguel(
     s_sw[:played] = lifted
     s_sw |= amp
     phase = oscillator_phase(log.per_iteration("o")[:played])
-    commanded = commands[:played, :, 1] > 0.0  # CF above its midpoint: the commanded lift
-    phases, swing, rhythm = rhythm_per_mc(lifted, phase, amp, params.rhythm_cycles, commanded)
+    phases, swing, rhythm = rhythm_per_mc(
+        lifted, phase, amp, params.rhythm_cycles, lifting[:played]
+    )
     full_phases = np.full((done, N_LEGS), np.nan)
     full_swing = np.full(done, np.nan)
     full_phases[:played], full_swing[:played] = phases, swing

@@ -41,6 +41,7 @@ import numpy as np  # noqa: E402
 from . import expected  # noqa: E402
 from .legs import LEG_NAMES, N_LEGS, SHORT_NAMES, parse_legs  # noqa: E402
 from .logs import atomic_open, ensure_dir, read_columns, read_header, write_text  # noqa: E402
+from .reward import TERM_COLUMNS, TERM_NAMES  # noqa: E402
 from .rhythm import (  # noqa: E402
     ITERATIONS_PER_MC,
     REFERENCE_GAITS,
@@ -212,6 +213,7 @@ RESULTS_COLUMNS = (
     ("method", "legs", "run", "seed", "r_gp", "status")
     + tuple(f"phi{leg}" for leg in range(N_LEGS))
     + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
+    + TERM_COLUMNS  # optional when reading: studies written before they existed still plot
 )
 PATH_COLUMNS = ("x", "y", "yaw") + tuple(f"sw{leg}" for leg in range(N_LEGS))
 REFERENCE_COLUMNS = ("iteration", "phi_mc", "r", "r_cum")
@@ -252,6 +254,8 @@ class Run:
     cycles: float
     speed: float
     path: Path | None
+    #: (5,) each reward term's contribution to r_GP (TERM_NAMES order); nan when not recorded
+    terms: np.ndarray = field(default_factory=lambda: np.full(len(TERM_NAMES), np.nan))
 
     @property
     def ok(self) -> bool:
@@ -348,9 +352,10 @@ def read_results(path: Path) -> list[Run]:
     """results.csv, every row checked; paths are resolved against the file's directory."""
     path = Path(path)
     header = read_header(path)
-    missing = [c for c in RESULTS_COLUMNS if c not in header]
+    missing = [c for c in RESULTS_COLUMNS if c not in header and c not in TERM_COLUMNS]
     if missing:
         raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")
+    has_terms = all(c in header for c in TERM_COLUMNS)
     runs = []
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
@@ -384,6 +389,9 @@ def read_results(path: Path) -> list[Run]:
                     cycles=_number(row["cycles"], where, "cycles"),
                     speed=_number(row["speed"], where, "speed"),
                     path=(path.parent / rel) if rel else None,
+                    terms=np.array(
+                        [_number(row[c], where, c) if has_terms else math.nan for c in TERM_COLUMNS]
+                    ),
                 )
             )
     return runs
@@ -1203,6 +1211,41 @@ def write_table1(study: Study, out: Path) -> list[Path]:
     return [md, table]
 
 
+def write_table1_terms(study: Study, out: Path) -> Path:
+    """Table 1 by reward term as table1_terms.md: per scenario and method, the median over the
+    scored runs of each term's contribution to r_GP (the terms add up to r_GP run by run, so
+    the medians need not add up to the median r_GP)."""
+    head = " | ".join(f"{n} (r{j + 1})" for j, n in enumerate(TERM_NAMES))
+    lines = [
+        "# Table 1 by reward term: median contribution to r_GP",
+        "",
+        "Each term's contribution is r_GP of that weighted term alone (thesis eq. 33 split into",
+        "its five terms); per run they add up to r_GP. n: scored runs with recorded terms.",
+        "",
+        f"| amputated leg | method | n | median r_GP | {head} |",
+        "| :--- | :--- | ---: | ---: |" + " ---: |" * len(TERM_NAMES),
+    ]
+    previous = None
+    count = 0
+    for legs in study.scenarios():
+        for m in study.methods(legs):
+            runs = [r for r in study.select(legs, m) if r.ok and np.all(np.isfinite(r.terms))]
+            if not runs:
+                continue
+            count += 1
+            terms = np.array([r.terms for r in runs])
+            tag = "+".join(map(str, legs))
+            scenario = ", ".join(f"{LEG_NAMES[leg]} ({leg})" for leg in legs) or "intact"
+            cells = [scenario if tag != previous else "", method_label(m), str(len(runs))]
+            previous = tag
+            cells.append(f"{np.median([r.r_gp for r in runs]):.1f}")
+            cells += [f"{v:.1f}" for v in np.median(terms, axis=0)]
+            lines.append("| " + " | ".join(cells) + " |")
+    if not count:
+        raise NoData("results.csv has no reward terms (written before they were recorded)")
+    return write_text(Path(out) / "table1_terms.md", "\n".join(lines) + "\n")
+
+
 # -- everything ------------------------------------------------------------------------------
 def _stderr_notice(message: str) -> None:
     print(f"hexagait: notice: {message}", file=sys.stderr)
@@ -1234,6 +1277,7 @@ def plot_study(
     say = notice or (lambda _m: None)
     jobs: list[tuple[str, Callable[[], Path | list[Path]]]] = [
         ("Table 1", lambda: write_table1(study, out)),
+        ("Table 1 by term", lambda: write_table1_terms(study, out)),
         ("Fig. 2", lambda: fig02_reference_gaits(out, fmt)),
         ("Fig. 6", lambda: fig06_reference_reward(study.references, out, fmt)),
         ("Fig. 7", lambda: fig07_rewards(study, out, fmt)),

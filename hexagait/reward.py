@@ -26,6 +26,10 @@ from .rhythm import ITERATIONS_PER_MC
 from .sim import Recording, heading
 
 TERMS = ("r1", "r2", "r3", "r4", "r5")
+#: What each term measures, in the order r1..r5 (the keys of ``reward_terms`` in the JSON).
+TERM_NAMES = ("forward", "acceleration", "effort", "heading", "unwanted")
+#: Their columns in the study's results.csv.
+TERM_COLUMNS = tuple(f"r_gp_{name}" for name in TERM_NAMES)
 ALPHA = (5.0, -0.2, -0.5, -1.0, -0.5)
 THESIS_BETA = (1e2, 1e1, 1e0, 1e1, 1e3)
 #: Normalisers derived by ``hexagait calibrate`` for our model (docs/deviations.md).
@@ -149,3 +153,15 @@ def r_gp(reward: np.ndarray, mc: int = ITERATIONS_PER_MC, cycles: int = 5) -> fl
     if len(window) < cycles * mc:
         raise ValueError(f"r_GP needs {cycles} full MCs ({cycles * mc} iterations)")
     return float(np.mean(np.cumsum(window)[-mc:]))
+
+
+def term_contributions(
+    weighted: np.ndarray, mc: int = ITERATIONS_PER_MC, cycles: int = 5
+) -> dict[str, float]:
+    """Each term's share of r_GP: :func:`r_gp` applied to that weighted term alone.
+
+    r_GP is linear in the reward, so the five shares add up to r_GP (to rounding). Keys are
+    :data:`TERM_NAMES`; ``weighted`` is (n, 5), alpha_j beta_j r_j per iteration.
+    """
+    weighted = np.asarray(weighted, dtype=float)
+    return {name: r_gp(weighted[:, j], mc, cycles) for j, name in enumerate(TERM_NAMES)}

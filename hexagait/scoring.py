@@ -14,6 +14,7 @@ import numpy as np
 
 from .episode import SCORE_CYCLES, RunResult, Setup, phases_json, play, score
 from .legs import damage_vector
+from .reward import term_contributions
 from .rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
 from .rules import check_walkable
 from .trajectory import fixed_rhythm
@@ -55,7 +56,28 @@ def summary(
         "status": result.status,
         "failed_at_iteration": rec.failed_at,
         "distance_m": [float(dist[0]), float(dist[1])],
+        "reward_terms": reward_terms_json(result),
     }
+
+
+def reward_terms_json(result: RunResult) -> dict[str, float] | None:
+    """Each reward term's contribution to r_GP (``reward.term_contributions``); None when
+    the run has no r_GP."""
+    if result.r_gp is None:
+        return None
+    return term_contributions(result.weighted, ITERATIONS_PER_MC, SCORE_CYCLES)
+
+
+def rhythm_reward_terms(
+    phases: Iterable[float | None],
+    swing: float,
+    amputated: Iterable[int],
+    setup: Setup,
+) -> dict[str, float] | None:
+    """Walk a fixed rhythm once more (lean sensing, as the evolution scores it) and return
+    its reward terms; ``phases`` may hold None for amputated legs."""
+    rhythm = GaitRhythm(tuple(0.0 if p is None else float(p) for p in phases), swing)
+    return reward_terms_json(score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False))
 
 
 def parse_phases(text: str, amputated: Iterable[int] = ()) -> tuple[float, ...]:

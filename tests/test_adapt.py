@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from test_reward import assert_terms_add_up
 
 from hexagait import logs
 from hexagait.adapt import (
@@ -210,6 +211,7 @@ def test_adapt_cli_json_and_identical_logs(tmp_path):
     ):
         assert key in data
     assert data["phases"][4] is None and data["amputated"] == [4] and data["cycles"] == 10
+    assert_terms_add_up(data["reward_terms"], data["r_gp"])
     assert 0 <= data["amputation_phase"] < P
     assert (out / "log.csv").read_bytes() == (outs[1][1] / "log.csv").read_bytes()
     assert (out / "log.json").read_bytes() == (outs[1][1] / "log.json").read_bytes()

@@ -3,6 +3,7 @@ import os
 
 import pytest
 from click.testing import CliRunner
+from test_reward import assert_terms_add_up
 
 from hexagait.cli import main
 
@@ -73,6 +74,7 @@ def test_score_json_and_files(tmp_path):
         assert key in data
     assert data["phases"][4] is None and len(data["phases"]) == 6
     assert data["amputated"] == [4] and data["r_gp"] > 0
+    assert_terms_add_up(data["reward_terms"], data["r_gp"])
     assert sorted(p.name for p in out.iterdir()) == ["log.csv", "log.json"]
     header = (out / "log.csv").read_text().splitlines()[0].split(",")
     for col in ("time", "mc", "phi_mc", "phi0", "swing", "sw0", "x", "y", "yaw", "r1", "w5", "r"):

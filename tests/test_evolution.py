@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from test_reward import assert_terms_add_up
 
 from hexagait.cli import main
 from hexagait.evolution import (
@@ -326,7 +327,11 @@ def _generation(out: Path) -> int:
 def test_json_summary_and_files(reference):
     out, data = reference
     assert data["generations"] == 5 and data["evaluations"] == 6 + 3 + 2 + 2 + 2
-    assert len(data["top"]) == 15 and data["best"] == data["top"][0]
+    best = {k: v for k, v in data["best"].items() if k != "reward_terms"}
+    terms = data["best"]["reward_terms"]  # the final best, walked once more
+    assert len(data["top"]) == 15 and best == data["top"][0]
+    assert_terms_add_up(terms, data["best"]["r_gp"])
+    assert json.loads((out / "evolve.json").read_text())["summary"]["best"]["reward_terms"] == terms
     rs = [t["r_gp"] for t in data["top"]]
     assert rs == sorted(rs, reverse=True)
     assert data["best"]["phases"][0] is None and data["best"]["phases"][3] == 0.0

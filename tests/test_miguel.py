@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from test_reward import assert_terms_add_up
 
 from hexagait.cli import main
 from hexagait.episode import Setup
@@ -23,15 +24,23 @@ from hexagait.miguel import (
     interpolate,
     learner_constants,
     learner_step,
+    lift_phase,
     load_signal,
     measured_load,
     oscillator_period,
+    oscillator_phase,
+    oscillator_step,
     prediction_error,
+    primitive_block,
+    primitive_start,
     run_miguel,
     step,
+    uniform_phase,
 )
-from hexagait.rhythm import ITERATIONS_PER_MC, TRIPOD, P
+from hexagait.primitives import JointMapping
+from hexagait.rhythm import DT, ITERATIONS_PER_MC, RBF_WINDOW, TRIPOD, GaitRhythm, P
 from hexagait.sim import SimConfig
+from hexagait.trajectory import fixed_rhythm
 
 PARAMS = MiguelParams()
 
@@ -317,6 +326,7 @@ def test_cli_json_contract_and_files(tmp_path):
         assert key in data
     assert data["amputated"] == [2] and data["cycles"] == 5 and data["seed"] == 3
     assert data["phases"][2] is None and data["alpha"][2] is None
+    assert_terms_add_up(data["reward_terms"], data["r_gp"])
     assert len(data["swing_durations"]) == N_LEGS and data["swing_durations"][2] is None
     assert sorted(p.name for p in out.iterdir()) == ["log.csv", "log.json"]
     header = (out / "log.csv").read_text().splitlines()[0].split(",")
@@ -368,3 +378,70 @@ def test_final_alpha_of_every_functional_leg_is_non_negative():
 @pytest.mark.slow
 def test_final_alpha_of_every_functional_leg_is_non_negative_over_five_seeds():
     _final_alpha_is_non_negative(range(5), 25)
+
+
+# -- the primitives drive -----------------------------------------------------------------------
+def test_uniform_phase_advances_evenly_on_the_free_cycle():
+    o = np.tanh(np.array([[0.5, -0.5]]))
+    none = np.zeros((1, 2))
+    for _ in range(300):
+        _, o = oscillator_step(o, none, PARAMS)
+    raw, even = [], []
+    for _ in range(40):
+        _, new = oscillator_step(o, none, PARAMS)
+        raw.append(
+            np.mod(
+                oscillator_phase(np.stack([o, new]))[1, 0]
+                - oscillator_phase(np.stack([o, new]))[0, 0],
+                P,
+            )
+        )
+        even.append(np.mod(uniform_phase(new, PARAMS) - uniform_phase(o, PARAMS), P)[0])
+        o = new
+    step_ = P / oscillator_period(PARAMS)
+    assert np.ptp(raw) > 0.3  # the raw angle does not turn evenly
+    assert np.allclose(even, step_, atol=2e-3)
+
+
+def test_primitives_drive_with_identical_free_oscillators_is_a_fixed_rhythm():
+    """alpha = 0 and six identical oscillators: every leg swings together, and the commands
+    are the primitives of the fixed rhythm whose swing starts all lie at that phase."""
+    p = MiguelParams(drive="primitives", fixed_alpha=0.0)
+    o = np.tanh(np.array([[0.5, -0.5]]))
+    none = np.zeros((1, 2))
+    for _ in range(300):
+        _, o = oscillator_step(o, none, p)
+    o = np.repeat(o, N_LEGS, axis=0)
+    theta = uniform_phase(o, p)
+    pstate, first = primitive_start(theta, p)
+    # the same rhythm as a fixed one: iteration k is at MC phase k DT, so the swing start
+    # phi satisfies lambda_0 = RBF_WINDOW - phi (the neurons fire RBF_WINDOW early)
+    lam0 = np.mod(theta[0] - lift_phase(p), P)
+    phi = float(np.mod(RBF_WINDOW - lam0 - DT, P))  # iteration -1 is the starting pose
+    steps = 3 * 13
+    bc, cf, sw = [], [], []
+    for _ in range(steps):
+        _, o = oscillator_step(o, np.zeros((N_LEGS, 2)), p)
+        turn = np.mod(uniform_phase(o, p) - theta + math.pi, P) - math.pi
+        b, c, s = primitive_block(pstate, theta, theta + turn, p.steps_per_cpg, p)
+        theta = theta + turn
+        bc.append(b), cf.append(c), sw.append(s)
+    bc, cf, sw = (np.concatenate(x) for x in (bc, cf, sw))
+    assert np.all(sw == sw[:, :1]) and np.allclose(bc, bc[:, :1])
+    n = len(bc)
+    tr = fixed_rhythm(
+        GaitRhythm((phi,) * N_LEGS, p.primitive_swing), n, np.zeros(6, bool), JointMapping()
+    )
+    agree = tr.s_sw[:, 0] == sw[:, 0]
+    assert agree.mean() > 0.99  # (measured: every iteration agrees)
+    inside = agree & np.roll(agree, 1) & np.roll(agree, -1)
+    assert np.max(np.abs(tr.cf[inside, 0] - cf[inside, 0])) < 0.01
+    assert np.max(np.abs(tr.bc[inside, 0] - bc[inside, 0])) < 0.01
+    assert first.shape == (N_LEGS, 2)
+
+
+def test_primitives_drive_walks_and_is_refused_with_a_bad_name():
+    _, data = run_miguel((4,), 0, 5, params=MiguelParams(drive="primitives"))
+    assert data["status"] == "ok" and data["r_gp"] is not None
+    with pytest.raises(ValueError, match="--drive"):
+        MiguelParams(drive="legs")

@@ -17,6 +17,7 @@ from click.testing import CliRunner
 from hexagait import expected, logs, plots
 from hexagait.cli import main
 from hexagait.episode import Setup, write_run
+from hexagait.reward import TERM_COLUMNS
 from hexagait.rhythm import DT, ITERATIONS_PER_MC, P, swing_from_phase
 from hexagait.scoring import summary
 
@@ -153,6 +154,16 @@ def build_study(root, *, rewards=None, evolve=True, references=True, scored=None
                 "cycles": "50" if adapt else "25" if method == "miguel" else "5",
                 "speed": "" if r is None else "0.1",
                 "path": name,
+                # the five terms add up to r_GP: forward carries it, the others cost
+                **{
+                    c: "" if r is None else repr(share * r + offset)
+                    for c, share, offset in zip(
+                        TERM_COLUMNS,
+                        (1.0, 0.0, 0.0, 0.0, 0.0),
+                        (40.0, -10.0, -10.0, -10.0, -10.0),
+                        strict=True,
+                    )
+                },
             }
             lines.append([row[c] for c in header])
         if method == "evolve":
@@ -193,7 +204,7 @@ def test_every_figure_and_the_table(study_dir, tmp_path, fmt):
     notices = []
     written = plots.plot_study(study_dir, tmp_path, fmt, notice=notices.append)
     assert notices == []
-    names = [f"{n}.{fmt}" for n in FIGURES] + ["table1.md", "table1.csv"]
+    names = [f"{n}.{fmt}" for n in FIGURES] + ["table1.md", "table1.csv", "table1_terms.md"]
     assert sorted(p.name for p in written) == sorted(names)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)  # no stray temp files
     for name in names:
@@ -251,6 +262,30 @@ def test_table1_matches_a_hand_computation(study_dir, tmp_path):
     assert "|  | proposed (rules) | 4 | 0 | 1.0 | 10.0 | 2.5 | 4.0 | 3.5 |" in md
 
 
+def test_table1_terms_gives_the_median_of_each_terms_contribution(study_dir, tmp_path):
+    plots.write_table1_terms(plots.load_study(study_dir), tmp_path)
+    md = (tmp_path / "table1_terms.md").read_text()
+    assert "forward (r1) | acceleration (r2) | effort (r3) | heading (r4) | unwanted (r5)" in md
+    # leg 0, adapt: r_GP 1, 2, 3, 10 -> forward r + 40 (median 42.5), the others -10 each
+    assert "|  | proposed (rules) | 4 | 2.5 | 42.5 | -10.0 | -10.0 | -10.0 | -10.0 |" in md
+    # a failed run has no terms and is left out
+    assert "| front-left (0) | Miguel | 3 | 0.0 | 40.0 |" in md
+
+
+def test_a_study_without_term_columns_still_loads_and_skips_the_term_table(study_dir, tmp_path):
+    path = study_dir / "results.csv"
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    keep = [i for i, c in enumerate(rows[0]) if c not in TERM_COLUMNS]
+    old = tmp_path / "results.csv"
+    with open(old, "w", newline="") as f:
+        csv.writer(f).writerows([[r[i] for i in keep] for r in rows])
+    runs = plots.read_results(old)
+    assert runs and all(np.isnan(r.terms).all() for r in runs)
+    with pytest.raises(plots.NoData):
+        plots.write_table1_terms(plots.Study(root=tmp_path, runs=runs), tmp_path)
+
+
 # -- absent and malformed data ---------------------------------------------------------------
 def test_absent_parts_are_skipped_with_a_notice(tmp_path):
     # no evolution, no reference logs, and besides leg 0 a scenario the thesis has not
@@ -260,7 +295,7 @@ def test_absent_parts_are_skipped_with_a_notice(tmp_path):
     notices = []
     written = plots.plot_study(tmp_path, tmp_path / "fig", "png", notice=notices.append)
     assert sorted(p.name for p in written) == sorted(
-        ["table1.md", "table1.csv"]
+        ["table1.md", "table1.csv", "table1_terms.md"]
         + [
             f"{name}.png"
             for name in (

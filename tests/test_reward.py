@@ -8,6 +8,7 @@ from hexagait.calibration import beta_for, calibrate
 from hexagait.reward import (
     ALPHA,
     CALIBRATED_BETA,
+    TERM_NAMES,
     THESIS_BETA,
     RewardWeights,
     load_weights,
@@ -18,6 +19,7 @@ from hexagait.reward import (
     r5_unwanted,
     r_gp,
     reward_terms,
+    term_contributions,
     total_reward,
     weighted_terms,
 )
@@ -122,3 +124,22 @@ def test_calibration_reproduces_the_shipped_betas_and_all_reference_gaits_score_
 def test_reference_gaits_rank_by_speed(scored):
     r = {g: scored(g).r_gp for g in ("tripod", "ripple", "wave")}
     assert r["tripod"] > r["ripple"] > 0 and r["tripod"] > r["wave"] > 0
+
+
+def assert_terms_add_up(terms, r):
+    """The JSON's ``reward_terms``: the five names in order r1..r5, adding up to r_GP."""
+    assert tuple(terms) == TERM_NAMES
+    assert abs(sum(terms.values()) - r) < 1e-9
+
+
+def test_term_contributions_add_up_to_r_gp(scored):
+    for gait, amp in (("tripod", ()), ("wave", (4,))):
+        result = scored(gait, amp)
+        terms = term_contributions(result.weighted)
+        assert_terms_add_up(terms, result.r_gp)
+        assert terms["forward"] > 0 > terms["effort"]  # speed earns, torque costs
+        # each is r_GP of its own weighted term
+        assert terms["heading"] == r_gp(result.weighted[:, 3])
+    rng = np.random.default_rng(0)
+    w = rng.normal(0, 50, (2000, 5))
+    assert_terms_add_up(term_contributions(w), r_gp(total_reward(w)))
