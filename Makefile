@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study clean
+.PHONY: install test test-slow demo bench lint study alpha-sweep clean
 
 install: $(STAMP)
 
@@ -32,6 +32,18 @@ study: install
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
+
+# The competitor's sensitivity to its feedback weight alpha (docs/results.md): every fixed
+# alpha and the learned one with both learners, seeds 0-9, intact and legs 0, 4, 2 lost, with
+# the direct drive and (legs 0, 4, 2) the primitives drive. Writes runs/alpha-sweep/.
+ALPHAS := 0,0.01,0.02,0.03,0.05,0.1,0.3
+SWEEP  := $(BIN)/hexagait miguel --fixed-alpha $(ALPHAS) --seeds 0-9 --learner rescaled --learner original
+alpha-sweep: install
+	$(SWEEP) --drive direct --out runs/alpha-sweep/intact-direct
+	for leg in 0 4 2; do \
+	  $(SWEEP) --leg $$leg --drive direct --out runs/alpha-sweep/leg$$leg-direct || exit 1; \
+	  $(SWEEP) --leg $$leg --drive primitives --out runs/alpha-sweep/leg$$leg-primitives || exit 1; \
+	done
 
 bench: install
 	$(BIN)/hexagait bench

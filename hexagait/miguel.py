@@ -797,3 +797,192 @@ def config(params: MiguelParams, amputated: Iterable[int], seed: int, cycles: in
             "(learner_constants), the 'original' learner keeps them as they are"
         ),
     }
+
+
+# -- the feedback-weight sweep ------------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepCondition:
+    """One column of the sweep: alpha held fixed, or learned with one learner."""
+
+    label: str  # "alpha-0.02" or "learned-rescaled": also the subdirectory's name
+    fixed_alpha: float | None
+    learner: str
+
+
+def sweep_conditions(
+    alphas: Iterable[float], learners: Iterable[str] = ("rescaled",)
+) -> list[SweepCondition]:
+    """The fixed weights in the order given, then the learned weight with each learner."""
+    out = []
+    for a in alphas:
+        a = float(a)
+        if not math.isfinite(a):
+            raise ValueError(f"--fixed-alpha: {a} is not a finite number")
+        out.append(SweepCondition(f"alpha-{a:g}", a, "rescaled"))
+    for learner in learners:
+        if learner not in LEARNERS:
+            raise ValueError(f"--learner must be one of {', '.join(LEARNERS)}, got {learner!r}")
+        out.append(SweepCondition(f"learned-{learner}", None, learner))
+    labels = [c.label for c in out]
+    if len(set(labels)) != len(labels):
+        raise ValueError("--fixed-alpha and --learner: each value may appear once")
+    return out
+
+
+def parse_seeds(text: str) -> tuple[int, ...]:
+    """'0-9', '3' or '0,2,5-7' -> seeds in the order given, each at most once."""
+    seeds: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        lo, sep, hi = part.partition("-")
+        try:
+            a, b = (int(lo), int(hi)) if sep else (int(part), int(part))
+        except ValueError:
+            raise ValueError(f"--seeds: {part!r} is not a seed or a range like 0-9") from None
+        if a < 0 or b < a:
+            raise ValueError(f"--seeds: {part!r} is not a range of seeds >= 0 like 0-9")
+        seeds += [s for s in range(a, b + 1) if s not in seeds]
+    return tuple(seeds)
+
+
+def parse_alphas(text: str) -> tuple[float, ...]:
+    """'0,0.01,0.3' -> the fixed feedback weights of a sweep."""
+    try:
+        return tuple(float(p) for p in text.split(",") if p.strip())
+    except ValueError:
+        raise ValueError(f"--fixed-alpha: {text!r} is not a comma list of numbers") from None
+
+
+def _sweep_run(
+    amputated: tuple[int, ...],
+    cycles: int,
+    setup: Setup,
+    params: MiguelParams,
+    out: str | None,
+    batch: list[tuple[SweepCondition, int]],
+) -> list[dict[str, Any]]:
+    """Run a batch of (condition, seed) of a sweep in this process (top level: picklable)."""
+    from pathlib import Path
+
+    from .episode import write_run
+    from .parallel import exclusive
+
+    rows = []
+    with exclusive:
+        for cond, seed in batch:
+            p = replace(params, fixed_alpha=cond.fixed_alpha, learner=cond.learner)
+            result, data = run_miguel(amputated, seed, cycles, setup, p)
+            if out is not None:
+                write_run(
+                    Path(out) / cond.label / f"seed{seed}",
+                    "log",
+                    result,
+                    data,
+                    config(p, amputated, seed, cycles),
+                    setup,
+                )
+            rows.append(
+                {
+                    "condition": cond.label,
+                    "fixed_alpha": cond.fixed_alpha,
+                    "learner": cond.learner,
+                    "seed": seed,
+                    "r_gp": data["r_gp"],
+                    "status": data["status"],
+                    "speed": data["speed_m_per_mc"],
+                    "swing": data["swing"],
+                    "alpha": data["alpha"],
+                    "reward_terms": data["reward_terms"],
+                }
+            )
+    return rows
+
+
+def _median(values: list[float | None]) -> float | None:
+    v = [x for x in values if x is not None]
+    return float(np.median(v)) if v else None
+
+
+def alpha_sweep(
+    amputated: Iterable[int],
+    alphas: Iterable[float],
+    seeds: Iterable[int],
+    cycles: int = DEFAULT_CYCLES,
+    setup: Setup | None = None,
+    params: MiguelParams | None = None,
+    learners: Iterable[str] = ("rescaled",),
+    executor: Any = None,
+    out: Any = None,
+) -> dict[str, Any]:
+    """r_GP of the competitor with alpha held at each of ``alphas`` and learned with each of
+    ``learners``, over ``seeds``; ``params`` gives everything else (e.g. the drive).
+
+    Runs on ``executor`` (``parallel.make_executor``; inline without one); with ``out`` every
+    run's log and sidecar go to ``out/<condition>/seed<S>/`` and the summary to
+    ``out/sweep.json`` and ``out/sweep.csv``. Returns the summary: per condition the runs
+    and the median r_GP and speed over the scored ones.
+    """
+    from functools import partial
+    from pathlib import Path
+
+    from . import logs
+    from .parallel import make_executor, map_batches
+
+    legs = check_walkable(amputated)
+    setup = setup or Setup()
+    params = params or MiguelParams()
+    if cycles < SCORE_CYCLES:
+        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    conds = sweep_conditions(alphas, learners)
+    seeds = tuple(int(s) for s in seeds)
+    if not seeds:
+        raise ValueError("--seeds: give at least one seed")
+    if out is not None:
+        out = logs.ensure_dir(Path(out))
+    tasks = [(c, s) for c in conds for s in seeds]
+    ex = executor if executor is not None else make_executor("inline")
+    fn = partial(_sweep_run, legs, cycles, setup, params, None if out is None else str(out))
+    rows = map_batches(ex, fn, tasks)
+    conditions = []
+    for c in conds:
+        runs = [r for r in rows if r["condition"] == c.label]
+        conditions.append(
+            {
+                "condition": c.label,
+                "fixed_alpha": c.fixed_alpha,
+                "learner": c.learner,
+                "median_r_gp": _median([r["r_gp"] for r in runs]),
+                "median_speed": _median([r["speed"] for r in runs]),
+                "failed": sum(r["r_gp"] is None for r in runs),
+                "runs": runs,
+            }
+        )
+    summary = {
+        "amputated": list(legs),
+        "seeds": list(seeds),
+        "cycles": cycles,
+        "drive": params.drive,
+        "conditions": conditions,
+    }
+    if out is not None:
+        logs.write_json(out / "sweep.json", {"summary": summary, "params": params.as_dict()})
+        logs.write_text(out / "sweep.csv", sweep_csv(summary))
+    return summary
+
+
+def sweep_csv(summary: dict[str, Any]) -> str:
+    """One row per run of a sweep: condition, seed, r_GP, speed and the reward terms."""
+    from .reward import TERM_COLUMNS, TERM_NAMES
+
+    def cell(v: Any) -> str:
+        return "" if v is None else repr(v) if isinstance(v, float) else str(v)
+
+    head = ["condition", "fixed_alpha", "learner", "seed", "r_gp", "status", "speed", "swing"]
+    head += list(TERM_COLUMNS)
+    lines = [",".join(head)]
+    for c in summary["conditions"]:
+        for r in c["runs"]:
+            terms = r["reward_terms"] or {}
+            vals = [r["condition"], r["fixed_alpha"], r["learner"], r["seed"], r["r_gp"]]
+            vals += [r["status"], r["speed"], r["swing"]] + [terms.get(n) for n in TERM_NAMES]
+            lines.append(",".join(cell(v) for v in vals))
+    return "\n".join(lines) + "\n"

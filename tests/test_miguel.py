@@ -445,3 +445,69 @@ def test_primitives_drive_walks_and_is_refused_with_a_bad_name():
     assert data["status"] == "ok" and data["r_gp"] is not None
     with pytest.raises(ValueError, match="--drive"):
         MiguelParams(drive="legs")
+
+
+# -- the alpha sweep ----------------------------------------------------------------------------
+def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path):
+    from hexagait.miguel import alpha_sweep, sweep_conditions
+
+    out = tmp_path / "sweep"
+    data = alpha_sweep((4,), [0.0, 0.03], [1, 2], cycles=5, learners=("original",), out=out)
+    labels = [c["condition"] for c in data["conditions"]]
+    assert labels == ["alpha-0", "alpha-0.03", "learned-original"]
+    for c in data["conditions"]:
+        assert [r["seed"] for r in c["runs"]] == [1, 2]
+        rs = [r["r_gp"] for r in c["runs"]]
+        assert c["median_r_gp"] == pytest.approx(float(np.median(rs))) and c["failed"] == 0
+        for r in c["runs"]:
+            assert_terms_add_up(r["reward_terms"], r["r_gp"])
+            if c["fixed_alpha"] is not None:  # held: every functional leg has that weight
+                assert all(a == c["fixed_alpha"] for a in r["alpha"] if a is not None)
+    # each run is exactly the single run with the same options
+    _, single = run_miguel((4,), 2, 5, params=MiguelParams(fixed_alpha=0.03))
+    assert data["conditions"][1]["runs"][1]["r_gp"] == single["r_gp"]
+    assert (out / "alpha-0.03" / "seed2" / "log.json").is_file()
+    assert (out / "learned-original" / "seed1" / "log.csv").is_file()
+    assert json.loads((out / "sweep.json").read_text())["summary"] == json.loads(json.dumps(data))
+    lines = (out / "sweep.csv").read_text().splitlines()
+    assert lines[0].startswith("condition,fixed_alpha,learner,seed,r_gp") and len(lines) == 7
+    with pytest.raises(ValueError, match="--fixed-alpha"):
+        sweep_conditions([0.1, 0.1])
+    with pytest.raises(ValueError, match="--learner"):
+        sweep_conditions([], ["best"])
+
+
+def test_sweep_cli_prints_one_json_object_and_a_table(tmp_path):
+    args = ["miguel", "--leg", "0", "--fixed-alpha", "0,0.02", "--seeds", "0", "--cycles", "5"]
+    r = CliRunner().invoke(
+        main, [*args, "--executor", "inline", "--json", "--out", str(tmp_path / "a")]
+    )
+    assert r.exit_code == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert [c["condition"] for c in data["conditions"]] == [
+        "alpha-0",
+        "alpha-0.02",
+        "learned-rescaled",
+    ]
+    r = CliRunner().invoke(main, [*args, "--executor", "inline", "--out", str(tmp_path / "b")])
+    assert r.exit_code == 0 and "alpha-0.02" in r.stdout and "median r_GP" in r.stdout
+    assert (tmp_path / "a" / "sweep.csv").read_bytes() == (
+        tmp_path / "b" / "sweep.csv"
+    ).read_bytes()
+    for bad, needle in (
+        (["--seed", "1", "--seeds", "0-2"], "--seeds"),
+        (["--seeds", "x"], "--seeds"),
+        (["--learner", "rescaled", "--learner", "original"], "--learner"),
+        (["--workers", "2"], "--workers"),
+    ):
+        r = CliRunner().invoke(main, ["miguel", "--leg", "0", *bad])
+        assert r.exit_code == 2 and needle in r.stderr and r.stderr.count("\n") == 1, bad
+
+
+def test_parse_seeds():
+    from hexagait.miguel import parse_seeds
+
+    assert parse_seeds("0-3") == (0, 1, 2, 3) and parse_seeds("5,1-2,2") == (5, 1, 2)
+    for bad in ("", "a", "3-1", "-1"):
+        with pytest.raises(ValueError, match="--seeds"):
+            parse_seeds(bad)

@@ -11,6 +11,7 @@ from .. import logs
 from .base import (
     EXIT_RUN_FAILED,
     emit,
+    executor_options,
     fmt_phases,
     gui_option,
     json_option,
@@ -30,9 +31,8 @@ from .base import (
 @click.option(
     "--seed",
     type=click.IntRange(min=0),
-    default=0,
-    show_default=True,
-    help="Seeds the random CPG start states.",
+    default=None,
+    help="Seeds the random CPG start states [default: 0].",
 )
 @click.option(
     "--cycles",
@@ -43,40 +43,110 @@ from .base import (
 )
 @click.option(
     "--fixed-alpha",
-    type=float,
     default=None,
-    metavar="A",
-    help="Ablation: hold the feedback weight alpha at A instead of learning it.",
+    metavar="A[,A...]",
+    help="Ablation: hold the feedback weight alpha at A instead of learning it. A comma "
+    "list (or --seeds) runs a sensitivity sweep: every A, and the learned alpha with each "
+    "--learner, over every seed.",
+)
+@click.option(
+    "--seeds",
+    default=None,
+    metavar="LIST",
+    help="Sweep over these seeds, e.g. 0-9 or 0,3,5-7 (instead of --seed).",
 )
 @click.option(
     "--learner",
+    "learners",
     type=click.Choice(["rescaled", "original"]),
-    default="rescaled",
-    show_default=True,
-    help="The alpha learner: 'rescaled' (rectified error, alpha in [0, 1], constants "
-    "rescaled to our CPG rate) or 'original' (the literal constants, signed error, "
-    "unbounded alpha; an ablation).",
+    multiple=True,
+    help="The alpha learner [default: rescaled]: 'rescaled' (rectified error, alpha in "
+    "[0, 1], constants rescaled to our CPG rate) or 'original' (the literal constants, "
+    "signed error, unbounded alpha; an ablation). A sweep may repeat it.",
 )
+@click.option(
+    "--drive",
+    type=click.Choice(["direct", "primitives"]),
+    default="direct",
+    show_default=True,
+    help="'direct': the oscillator outputs drive BC and CF (thesis 5.2); 'primitives' "
+    "(an ablation): each leg's oscillator phase is its rhythm and the thesis's motion "
+    "primitives drive the joints.",
+)
+@executor_options
 @out_option
 @json_option
 @weights_option
 @gui_option
 @user_errors
-def miguel(legs, seed, cycles, fixed_alpha, learner, out, as_json, weights) -> None:
+def miguel(
+    legs,
+    seed,
+    cycles,
+    fixed_alpha,
+    seeds,
+    learners,
+    drive,
+    workers,
+    executor,
+    scheduler,
+    out,
+    as_json,
+    weights,
+) -> None:
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
 
     Prints r_GP over the final five MCs and the rhythm the feet expressed there (swing starts
     relative to leg 3, or leg 2 when 3 is amputated), the per-leg swing durations and the
     learned feedback weights alpha.
+
+    With a comma list for --fixed-alpha or with --seeds it runs the sensitivity sweep
+    instead, e.g. `hexagait miguel --leg 4 --fixed-alpha 0,0.01,0.03 --seeds 0-9`, and prints
+    the median r_GP per alpha; every run's files go to --out/<condition>/seed<S>/ and the
+    summary to --out/sweep.json and sweep.csv.
     """
-    from ..episode import SCORE_CYCLES, write_run
-    from ..miguel import MiguelParams, config, run_miguel
+    from ..episode import SCORE_CYCLES
+    from ..miguel import MiguelParams, parse_alphas, parse_seeds
 
     amputated = walkable_legs(legs)
     if cycles < SCORE_CYCLES:
         raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
-    params = MiguelParams(fixed_alpha=fixed_alpha, learner=learner)
+    alphas = parse_alphas(fixed_alpha) if fixed_alpha is not None else ()
+    sweep = seeds is not None or len(alphas) > 1
     setup = setup_from(weights)
+    if sweep:
+        if seed is not None:
+            raise ValueError("--seed is for one run; a sweep takes --seeds")
+        _sweep(
+            amputated,
+            alphas,
+            parse_seeds(seeds or "0"),
+            learners or ("rescaled",),
+            drive,
+            cycles,
+            setup,
+            (workers, executor, scheduler),
+            out,
+            as_json,
+        )
+        return
+    if workers is not None or executor != "local" or scheduler is not None:
+        raise ValueError("--workers, --executor and --scheduler are for a sweep (--seeds)")
+    if len(learners) > 1:
+        raise ValueError("--learner: one run takes one learner; a sweep (--seeds) may take both")
+    seed = 0 if seed is None else seed
+    params = MiguelParams(
+        fixed_alpha=alphas[0] if alphas else None,
+        learner=learners[0] if learners else "rescaled",
+        drive=drive,
+    )
+    _single(amputated, seed, cycles, params, setup, out, as_json)
+
+
+def _single(amputated, seed, cycles, params, setup, out, as_json) -> None:
+    from ..episode import write_run
+    from ..miguel import config, run_miguel
+
     out = out or Path("runs") / "miguel" / f"{leg_tag(amputated)}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_miguel(amputated, seed, cycles, setup, params)
@@ -104,3 +174,36 @@ def miguel(legs, seed, cycles, fixed_alpha, learner, out, as_json, weights) -> N
     if result.status != "ok":
         click.echo(f"hexagait: run failed: {result.status}", err=True)
         sys.exit(EXIT_RUN_FAILED)
+
+
+def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:
+    from ..evolution_run import init_worker
+    from ..miguel import MiguelParams, alpha_sweep
+    from ..parallel import make_executor
+
+    workers, executor, scheduler = where
+    params = MiguelParams(drive=drive)
+    out = out or Path("runs") / "miguel-sweep" / f"{leg_tag(amputated)}-{drive}"
+    logs.ensure_dir(out)
+    ex = make_executor(executor, workers, scheduler, initializer=init_worker, initargs=(setup,))
+    try:
+        data = alpha_sweep(amputated, alphas, seeds, cycles, setup, params, learners, ex, out)
+    finally:
+        ex.shutdown()
+    data["out"] = str(out)
+
+    def human() -> None:
+        click.echo(
+            f"amputated {', '.join(map(str, amputated)) or 'none'}, drive {drive}, "
+            f"seeds {len(seeds)}, {cycles} MCs"
+        )
+        click.echo(f"{'condition':<20} {'median r_GP':>12} {'median speed':>13} {'failed':>7}")
+        for c in data["conditions"]:
+            r, v = c["median_r_gp"], c["median_speed"]
+            click.echo(
+                f"{c['condition']:<20} {'-' if r is None else f'{r:.1f}':>12} "
+                f"{'-' if v is None else f'{v:.4f}':>13} {c['failed']:>7}"
+            )
+        click.echo(f"summary   {out / 'sweep.json'}, {out / 'sweep.csv'}")
+
+    emit(data, as_json, human)
