@@ -158,7 +158,7 @@ class MiguelParams:
 
 
 # -- state and pure updates ---------------------------------------------------------------------
-@dataclass
+@dataclass(frozen=True)
 class MiguelState:
     """The controller's state after a CPG step; arrays have one row per leg."""
 
