@@ -986,3 +986,62 @@ def sweep_csv(summary: dict[str, Any]) -> str:
             vals += [r["status"], r["speed"], r["swing"]] + [terms.get(n) for n in TERM_NAMES]
             lines.append(",".join(cell(v) for v in vals))
     return "\n".join(lines) + "\n"
+
+
+def sweep_markdown(summaries: Iterable[dict[str, Any]]) -> str:
+    """Sweeps of several scenarios (``alpha_sweep`` summaries, one drive each) as Markdown:
+    median r_GP per condition and scenario, one table per drive, then the median final alpha
+    of the functional legs for the learned conditions."""
+    by_drive: dict[str, list[dict[str, Any]]] = {}
+    for s in summaries:
+        by_drive.setdefault(s["drive"], []).append(s)
+
+    def scenario(s: dict[str, Any]) -> str:
+        return "intact" if not s["amputated"] else "leg " + "+".join(map(str, s["amputated"]))
+
+    def num(v: float | None, fmt: str) -> str:
+        return "–" if v is None else format(v, fmt)
+
+    lines: list[str] = []
+    for drive, sweeps in by_drive.items():
+        seeds = sorted({len(s["seeds"]) for s in sweeps})
+        lines += [
+            f"Median r_GP, drive `{drive}` ({'/'.join(map(str, seeds))} seeds per cell; "
+            "failed runs, if any, in brackets):",
+            "",
+            "| α | " + " | ".join(scenario(s) for s in sweeps) + " |",
+            "| :--- |" + " ---: |" * len(sweeps),
+        ]
+        labels = [c["condition"] for c in sweeps[0]["conditions"]]
+        for label in labels:
+            cells = []
+            for s in sweeps:
+                c = next((c for c in s["conditions"] if c["condition"] == label), None)
+                if c is None:
+                    cells.append("")
+                    continue
+                failed = f" ({c['failed']})" if c["failed"] else ""
+                cells.append(num(c["median_r_gp"], ".0f") + failed)
+            name = label.removeprefix("alpha-")
+            if name.startswith("learned-"):
+                name = f"learned, {name.removeprefix('learned-')} learner"
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append("")
+        learned = [c for c in sweeps[0]["conditions"] if c["fixed_alpha"] is None]
+        if learned:
+            lines += [
+                f"Median final α of the functional legs (all legs and seeds), drive `{drive}`:",
+                "",
+                "| learner | " + " | ".join(scenario(s) for s in sweeps) + " |",
+                "| :--- |" + " ---: |" * len(sweeps),
+            ]
+            for c0 in learned:
+                cells = []
+                for s in sweeps:
+                    c = next(c for c in s["conditions"] if c["condition"] == c0["condition"])
+                    a = [x for r in c["runs"] for x in r["alpha"] if x is not None]
+                    lo = f" [{min(a):.3f}, {max(a):.3f}]" if a else ""
+                    cells.append(num(float(np.median(a)) if a else None, ".4f") + lo)
+                lines.append(f"| {c0['learner']} | " + " | ".join(cells) + " |")
+            lines.append("")
+    return "\n".join(lines)

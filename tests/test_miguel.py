@@ -471,6 +471,10 @@ def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path
     assert json.loads((out / "sweep.json").read_text())["summary"] == json.loads(json.dumps(data))
     lines = (out / "sweep.csv").read_text().splitlines()
     assert lines[0].startswith("condition,fixed_alpha,learner,seed,r_gp") and len(lines) == 7
+    from hexagait.miguel import sweep_markdown
+
+    md = sweep_markdown([data])
+    assert "| α | leg 4 |" in md and "| learned, original learner |" in md
     with pytest.raises(ValueError, match="--fixed-alpha"):
         sweep_conditions([0.1, 0.1])
     with pytest.raises(ValueError, match="--learner"):
