@@ -97,8 +97,8 @@ def miguel(
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
 
     Prints r_GP over the final five MCs and the rhythm the feet expressed there (swing starts
-    relative to leg 3, or leg 2 when 3 is amputated), the per-leg swing durations and the
-    learned feedback weights alpha.
+    relative to the reference leg: 3, 2 when 3 is amputated, 5 when both hind legs are), the
+    per-leg swing durations and the learned feedback weights alpha.
 
     With a comma list for --fixed-alpha or with --seeds it runs the sensitivity sweep
     instead, e.g. `hexagait miguel --leg 4 --fixed-alpha 0,0.01,0.03 --seeds 0-9`, and prints
