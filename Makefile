@@ -1,10 +1,11 @@
 # hexagait: `make demo` and `make test` work on a fresh clone; both install first.
+SHELL  := /bin/bash
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study robustness fidelity clean
+.PHONY: install test test-slow demo bench lint study robustness fidelity alpha-sweep clean
 
 install: $(STAMP)
 
@@ -51,6 +52,22 @@ robustness: install
 # The convergence study of the physics settings (docs/fidelity.md; about a minute).
 fidelity: install
 	$(BIN)/hexagait fidelity --out runs/fidelity
+
+# The competitor's sensitivity to its feedback weight alpha (docs/results.md): every fixed
+# alpha and the learned one with both learners, seeds 0-9, intact and legs 0, 4, 2 lost, with
+# the direct drive and (legs 0, 4, 2) the primitives drive. Writes runs/alpha-sweep/.
+ALPHAS := 0,0.01,0.02,0.03,0.05,0.1,0.3
+SWEEP  := $(BIN)/hexagait miguel --fixed-alpha $(ALPHAS) --seeds 0-9 --learner rescaled --learner original
+alpha-sweep: install
+	$(SWEEP) --drive direct --out runs/alpha-sweep/intact-direct
+	for leg in 0 4 2; do \
+	  $(SWEEP) --leg $$leg --drive direct --out runs/alpha-sweep/leg$$leg-direct || exit 1; \
+	  $(SWEEP) --leg $$leg --drive primitives --out runs/alpha-sweep/leg$$leg-primitives || exit 1; \
+	done
+	$(BIN)/python -c "import json, sys; from hexagait.miguel import sweep_markdown; \
+	print(sweep_markdown(json.load(open(f))['summary'] for f in sys.argv[1:]))" \
+	  runs/alpha-sweep/{intact,leg0,leg4,leg2}-direct/sweep.json \
+	  runs/alpha-sweep/leg{0,4,2}-primitives/sweep.json | tee runs/alpha-sweep/table.md
 
 bench: install
 	$(BIN)/hexagait bench

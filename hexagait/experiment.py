@@ -40,11 +40,12 @@ from .evolution_run import TOP, differences, run_evolution
 from .legs import N_LEGS, damage_vector
 from .lock import locked
 from .miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
-from .miguel import run_miguel
+from .miguel import MiguelParams, run_miguel
 from .parallel import exclusive
+from .reward import TERM_COLUMNS, TERM_NAMES
 from .rhythm import REFERENCE_GAITS, GaitRhythm
 from .rules import check_walkable
-from .scoring import score_rhythm
+from .scoring import reward_terms_json, score_rhythm
 
 METHODS = ("adapt", "miguel", "evolve")
 FORMAT = "hexagait-study/1"
@@ -52,6 +53,7 @@ RESULT_COLUMNS = (
     ("method", "legs", "run", "seed", "r_gp", "status")
     + tuple(f"phi{leg}" for leg in range(N_LEGS))
     + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
+    + TERM_COLUMNS  # each reward term's contribution to r_GP (reward.term_contributions)
 )
 PATH_COLUMNS = ("iteration", "mc", "phi_mc", "x", "y", "yaw", "r", "r_cum") + tuple(
     f"sw{leg}" for leg in range(N_LEGS)
@@ -75,6 +77,7 @@ class StudyConfig:
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
     adapt: AdaptParams = field(default_factory=AdaptParams)
     miguel_cycles: int = MIGUEL_CYCLES
+    miguel: MiguelParams = field(default_factory=MiguelParams)
 
     def __post_init__(self) -> None:
         if not self.scenarios:
@@ -155,6 +158,9 @@ def _row(task: Task, result: RunResult, data: dict[str, Any], method: str) -> di
         "speed": result.speed,
         "path": f"paths/{task.name}.csv",
     }
+    terms = reward_terms_json(result)
+    for name, column in zip(TERM_NAMES, TERM_COLUMNS, strict=True):
+        row[column] = None if terms is None else terms[name]
     return row
 
 
@@ -164,7 +170,9 @@ def run_task(setup: Setup, params: dict[str, Any], task: Task) -> dict[str, Any]
         result, data = run_adapt(task.legs, task.seed, setup, params["adapt"])
         method = "adapt"
     elif task.kind == "miguel":
-        result, data = run_miguel(task.legs, task.seed, params["miguel_cycles"], setup)
+        result, data = run_miguel(
+            task.legs, task.seed, params["miguel_cycles"], setup, params["miguel"]
+        )
         method = "miguel"
     elif task.kind == "rescore":
         rhythm = GaitRhythm(task.phases, task.swing, "evolved")
@@ -213,7 +221,11 @@ class Study:
 
     @property
     def params(self) -> dict[str, Any]:
-        return {"adapt": self.config.adapt, "miguel_cycles": self.config.miguel_cycles}
+        return {
+            "adapt": self.config.adapt,
+            "miguel_cycles": self.config.miguel_cycles,
+            "miguel": self.config.miguel,
+        }
 
     def tasks(self) -> list[Task]:
         """The online methods' runs and the reference gaits, in a fixed order."""
@@ -266,6 +278,7 @@ class Study:
                     "seed": c.seed,
                     "adapt": c.adapt.as_dict(),
                     "miguel_cycles": c.miguel_cycles,
+                    "miguel": c.miguel.as_dict(),
                     "setup": self.setup.as_dict(),
                 }
             )

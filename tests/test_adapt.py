@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from test_reward import assert_terms_add_up
 
 from hexagait import logs
 from hexagait.adapt import (
@@ -210,6 +211,7 @@ def test_adapt_cli_json_and_identical_logs(tmp_path):
     ):
         assert key in data
     assert data["phases"][4] is None and data["amputated"] == [4] and data["cycles"] == 10
+    assert_terms_add_up(data["reward_terms"], data["r_gp"])
     assert 0 <= data["amputation_phase"] < P
     assert (out / "log.csv").read_bytes() == (outs[1][1] / "log.csv").read_bytes()
     assert (out / "log.json").read_bytes() == (outs[1][1] / "log.json").read_bytes()
@@ -263,3 +265,16 @@ def test_mirrored_amputations_adapt_as_mirror_images(leg):
 def test_half_cycle_differences_wrap_the_same_way_wherever_the_cycle_is_cut():
     assert ominus(0.0, math.pi) == ominus(math.pi, 0.0) == pytest.approx(math.pi)
     assert ominus(1.0, 1.0 + math.pi) == pytest.approx(math.pi)
+
+
+def test_both_hind_legs_lost_aligns_to_a_functional_leg(tmp_path):
+    from hexagait.legs import reference_leg
+
+    args = ["adapt", "--leg", "2", "--leg", "3", "--max-cycles", "8", "--no-plot", "--json"]
+    r = CliRunner().invoke(main, [*args, "--out", str(tmp_path)])
+    assert r.exit_code in (0, 3), r.stderr
+    data = json.loads(r.stdout)
+    ref = reference_leg((2, 3))
+    assert ref == 5 and data["phases_aligned"][ref] == 0.0
+    assert data["phases_aligned"][2] is None and data["phases_aligned"][3] is None
+    assert all(math.isfinite(data["phases_aligned"][leg]) for leg in (0, 1, 4, 5))

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from test_reward import assert_terms_add_up
 
 from hexagait.cli import main
 from hexagait.episode import Setup
@@ -21,16 +22,25 @@ from hexagait.miguel import (
     forward_model,
     initial_state,
     interpolate,
+    learner_constants,
     learner_step,
+    lift_phase,
     load_signal,
     measured_load,
     oscillator_period,
+    oscillator_phase,
+    oscillator_step,
     prediction_error,
+    primitive_block,
+    primitive_start,
     run_miguel,
     step,
+    uniform_phase,
 )
-from hexagait.rhythm import ITERATIONS_PER_MC, TRIPOD, P
+from hexagait.primitives import JointMapping
+from hexagait.rhythm import DT, ITERATIONS_PER_MC, RBF_WINDOW, TRIPOD, GaitRhythm, P
 from hexagait.sim import SimConfig
+from hexagait.trajectory import fixed_rhythm
 
 PARAMS = MiguelParams()
 
@@ -104,22 +114,64 @@ def test_error_is_clipped_load_minus_expectation():
 
 
 # -- learners -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("learner", ["rescaled", "original"])
 @pytest.mark.parametrize("error", [0.3, -0.45])
-def test_constant_error_drives_alpha_to_the_dual_rate_steady_state(error):
-    p = PARAMS
+def test_constant_error_drives_alpha_to_the_dual_rate_steady_state(error, learner):
+    p = MiguelParams(learner=learner)
+    c = learner_constants(p)
     slow = fast = np.zeros(2)
     e = np.full(2, error)
     for _ in range(6000):  # 6000 >> 1 / (1 - A_s) = 357 steps
         slow, fast, alpha = learner_step(slow, fast, e, p)
-    slow_ss = p.b_slow * error / (1.0 - p.a_slow)
-    fast_ss = p.b_fast * error / (1.0 - p.a_fast)
+    drive = abs(error) if learner == "rescaled" else error  # the rescaled learner rectifies
+    slow_ss = c.b_slow * drive / (1.0 - c.a_slow)
+    fast_ss = c.b_fast * drive / (1.0 - c.a_fast)
     assert np.allclose(slow, slow_ss, rtol=1e-6)
     assert np.allclose(fast, fast_ss, rtol=1e-6)
     assert np.allclose(alpha, slow_ss + fast_ss, rtol=1e-6)
+    # the rescaling keeps each learner's steady-state gain B / (1 - A)
+    assert c.b_slow / (1 - c.a_slow) == pytest.approx(p.b_slow / (1 - p.a_slow), rel=1e-12)
+    assert c.b_fast / (1 - c.a_fast) == pytest.approx(p.b_fast / (1 - p.a_fast), rel=1e-12)
+
+
+def test_rescaled_alpha_stays_in_zero_one_and_the_original_goes_negative():
+    e = np.array([-1.0, 1.0])
+    slow = fast = np.zeros(2)
+    for _ in range(3000):
+        slow, fast, alpha = learner_step(slow, fast, e, PARAMS)
+    assert np.all(alpha >= 0.0) and np.all(alpha <= 1.0) and alpha[0] == alpha[1]
+    big = MiguelParams(b_slow=0.05)  # a gain that would carry alpha past 1
+    slow = fast = np.zeros(1)
+    for _ in range(3000):
+        slow, fast, alpha = learner_step(slow, fast, np.ones(1), big)
+    assert alpha[0] == 1.0
+    orig = MiguelParams(learner="original")
+    slow = fast = np.zeros(1)
+    for _ in range(100):
+        slow, fast, alpha = learner_step(slow, fast, -np.ones(1), orig)
+    assert alpha[0] < 0.0
+
+
+def test_rescaled_time_constants_per_mc_match_the_originals_at_its_cpg_rate():
+    c = learner_constants(PARAMS)
+    n_ours = oscillator_period(PARAMS)
+    n_orig = oscillator_period(MiguelParams(mi=PARAMS.original_mi))
+    # derived, not copied: the original's MI = 0.1 gives about 45 CPG steps per period
+    assert n_orig == pytest.approx(44.7, abs=0.3) and n_ours == pytest.approx(12.33, abs=0.05)
+    assert c.rate_ratio == pytest.approx(n_orig / n_ours, rel=1e-12)
+    for a, a_new in ((PARAMS.a_fast, c.a_fast), (PARAMS.a_slow, c.a_slow)):
+        tau_orig = -1.0 / (n_orig * math.log(a))  # gait cycles to decay by 1/e
+        tau_ours = -1.0 / (n_ours * math.log(a_new))
+        assert tau_ours == pytest.approx(tau_orig, rel=0.05)
+    # the literal constants at our rate are 3.6 times slower per MC: the slow one ~29 MCs
+    slow_literal = -1.0 / (n_ours * math.log(PARAMS.a_slow))
+    assert slow_literal == pytest.approx(29.0, abs=1.0)
+    orig = learner_constants(MiguelParams(learner="original"))
+    assert (orig.a_slow, orig.b_slow, orig.rectified) == (PARAMS.a_slow, PARAMS.b_slow, False)
 
 
 def test_fast_learner_adapts_faster_and_forgets_faster_than_the_slow_one():
-    p = PARAMS
+    p = MiguelParams(learner="original")
     slow = fast = np.zeros(1)
     for _ in range(5):  # a short burst of error
         slow, fast, _ = learner_step(slow, fast, np.ones(1), p)
@@ -130,6 +182,11 @@ def test_fast_learner_adapts_faster_and_forgets_faster_than_the_slow_one():
     for _ in range(10):  # then none: the fast learner forgets, the slow one remembers
         slow, fast, _ = learner_step(slow, fast, np.zeros(1), p)
     assert fast[0] < 0.01 * fast_peak and slow[0] > 0.95 * slow_peak
+
+
+def test_bad_learner_is_refused_naming_the_option():
+    with pytest.raises(ValueError, match="--learner"):
+        MiguelParams(learner="fast")
 
 
 # -- commands -----------------------------------------------------------------------------------
@@ -269,6 +326,7 @@ def test_cli_json_contract_and_files(tmp_path):
         assert key in data
     assert data["amputated"] == [2] and data["cycles"] == 5 and data["seed"] == 3
     assert data["phases"][2] is None and data["alpha"][2] is None
+    assert_terms_add_up(data["reward_terms"], data["r_gp"])
     assert len(data["swing_durations"]) == N_LEGS and data["swing_durations"][2] is None
     assert sorted(p.name for p in out.iterdir()) == ["log.csv", "log.json"]
     header = (out / "log.csv").read_text().splitlines()[0].split(",")
@@ -294,3 +352,166 @@ def test_cli_bad_input_gets_one_line(args, needle, tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("hexagait: error: ") and needle in lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_both_hind_legs_lost_gives_finite_phases_for_every_functional_leg():
+    _, data = run_miguel((2, 3), seed=0, cycles=5)
+    assert data["phase_reference_leg"] == 5 and data["phases"][5] == 0.0
+    assert data["phases"][2] is None and data["phases"][3] is None
+    assert all(math.isfinite(data["phases"][leg]) for leg in (0, 1, 4, 5))
+    assert data["swing"] is not None and data["swing"] < P / 2 + 1.0
+
+
+def _final_alpha_is_non_negative(seeds: range, cycles: int) -> None:
+    for leg in (0, 4, 2):
+        for seed in seeds:
+            _, data = run_miguel((leg,), seed, cycles)
+            alphas = [a for i, a in enumerate(data["alpha"]) if i != leg]
+            assert all(a is not None and 0.0 <= a <= 1.0 for a in alphas), (leg, seed, alphas)
+            assert data["alpha"][leg] is None
+
+
+def test_final_alpha_of_every_functional_leg_is_non_negative():
+    _final_alpha_is_non_negative(range(1), 10)
+
+
+@pytest.mark.slow
+def test_final_alpha_of_every_functional_leg_is_non_negative_over_five_seeds():
+    _final_alpha_is_non_negative(range(5), 25)
+
+
+# -- the primitives drive -----------------------------------------------------------------------
+def test_uniform_phase_advances_evenly_on_the_free_cycle():
+    o = np.tanh(np.array([[0.5, -0.5]]))
+    none = np.zeros((1, 2))
+    for _ in range(300):
+        _, o = oscillator_step(o, none, PARAMS)
+    raw, even = [], []
+    for _ in range(40):
+        _, new = oscillator_step(o, none, PARAMS)
+        raw.append(
+            np.mod(
+                oscillator_phase(np.stack([o, new]))[1, 0]
+                - oscillator_phase(np.stack([o, new]))[0, 0],
+                P,
+            )
+        )
+        even.append(np.mod(uniform_phase(new, PARAMS) - uniform_phase(o, PARAMS), P)[0])
+        o = new
+    step_ = P / oscillator_period(PARAMS)
+    assert np.ptp(raw) > 0.3  # the raw angle does not turn evenly
+    assert np.allclose(even, step_, atol=2e-3)
+
+
+def test_primitives_drive_with_identical_free_oscillators_is_a_fixed_rhythm():
+    """alpha = 0 and six identical oscillators: every leg swings together, and the commands
+    are the primitives of the fixed rhythm whose swing starts all lie at that phase."""
+    p = MiguelParams(drive="primitives", fixed_alpha=0.0)
+    o = np.tanh(np.array([[0.5, -0.5]]))
+    none = np.zeros((1, 2))
+    for _ in range(300):
+        _, o = oscillator_step(o, none, p)
+    o = np.repeat(o, N_LEGS, axis=0)
+    theta = uniform_phase(o, p)
+    pstate, first = primitive_start(theta, p)
+    # the same rhythm as a fixed one: iteration k is at MC phase k DT, so the swing start
+    # phi satisfies lambda_0 = RBF_WINDOW - phi (the neurons fire RBF_WINDOW early)
+    lam0 = np.mod(theta[0] - lift_phase(p), P)
+    phi = float(np.mod(RBF_WINDOW - lam0 - DT, P))  # iteration -1 is the starting pose
+    steps = 3 * 13
+    bc, cf, sw = [], [], []
+    for _ in range(steps):
+        _, o = oscillator_step(o, np.zeros((N_LEGS, 2)), p)
+        turn = np.mod(uniform_phase(o, p) - theta + math.pi, P) - math.pi
+        b, c, s = primitive_block(pstate, theta, theta + turn, p.steps_per_cpg, p)
+        theta = theta + turn
+        bc.append(b), cf.append(c), sw.append(s)
+    bc, cf, sw = (np.concatenate(x) for x in (bc, cf, sw))
+    assert np.all(sw == sw[:, :1]) and np.allclose(bc, bc[:, :1])
+    n = len(bc)
+    tr = fixed_rhythm(
+        GaitRhythm((phi,) * N_LEGS, p.primitive_swing), n, np.zeros(6, bool), JointMapping()
+    )
+    agree = tr.s_sw[:, 0] == sw[:, 0]
+    assert agree.mean() > 0.99  # (measured: every iteration agrees)
+    inside = agree & np.roll(agree, 1) & np.roll(agree, -1)
+    assert np.max(np.abs(tr.cf[inside, 0] - cf[inside, 0])) < 0.01
+    assert np.max(np.abs(tr.bc[inside, 0] - bc[inside, 0])) < 0.01
+    assert first.shape == (N_LEGS, 2)
+
+
+def test_primitives_drive_walks_and_is_refused_with_a_bad_name():
+    _, data = run_miguel((4,), 0, 5, params=MiguelParams(drive="primitives"))
+    assert data["status"] == "ok" and data["r_gp"] is not None
+    with pytest.raises(ValueError, match="--drive"):
+        MiguelParams(drive="legs")
+
+
+# -- the alpha sweep ----------------------------------------------------------------------------
+def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path):
+    from hexagait.miguel import alpha_sweep, sweep_conditions
+
+    out = tmp_path / "sweep"
+    data = alpha_sweep((4,), [0.0, 0.03], [1, 2], cycles=5, learners=("original",), out=out)
+    labels = [c["condition"] for c in data["conditions"]]
+    assert labels == ["alpha-0", "alpha-0.03", "learned-original"]
+    for c in data["conditions"]:
+        assert [r["seed"] for r in c["runs"]] == [1, 2]
+        rs = [r["r_gp"] for r in c["runs"]]
+        assert c["median_r_gp"] == pytest.approx(float(np.median(rs))) and c["failed"] == 0
+        for r in c["runs"]:
+            assert_terms_add_up(r["reward_terms"], r["r_gp"])
+            if c["fixed_alpha"] is not None:  # held: every functional leg has that weight
+                assert all(a == c["fixed_alpha"] for a in r["alpha"] if a is not None)
+    # each run is exactly the single run with the same options
+    _, single = run_miguel((4,), 2, 5, params=MiguelParams(fixed_alpha=0.03))
+    assert data["conditions"][1]["runs"][1]["r_gp"] == single["r_gp"]
+    assert (out / "alpha-0.03" / "seed2" / "log.json").is_file()
+    assert (out / "learned-original" / "seed1" / "log.csv").is_file()
+    assert json.loads((out / "sweep.json").read_text())["summary"] == json.loads(json.dumps(data))
+    lines = (out / "sweep.csv").read_text().splitlines()
+    assert lines[0].startswith("condition,fixed_alpha,learner,seed,r_gp") and len(lines) == 7
+    from hexagait.miguel import sweep_markdown
+
+    md = sweep_markdown([data])
+    assert "| α | leg 4 |" in md and "| learned, original learner |" in md
+    with pytest.raises(ValueError, match="--fixed-alpha"):
+        sweep_conditions([0.1, 0.1])
+    with pytest.raises(ValueError, match="--learner"):
+        sweep_conditions([], ["best"])
+
+
+def test_sweep_cli_prints_one_json_object_and_a_table(tmp_path):
+    args = ["miguel", "--leg", "0", "--fixed-alpha", "0,0.02", "--seeds", "0", "--cycles", "5"]
+    r = CliRunner().invoke(
+        main, [*args, "--executor", "inline", "--json", "--out", str(tmp_path / "a")]
+    )
+    assert r.exit_code == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert [c["condition"] for c in data["conditions"]] == [
+        "alpha-0",
+        "alpha-0.02",
+        "learned-rescaled",
+    ]
+    r = CliRunner().invoke(main, [*args, "--executor", "inline", "--out", str(tmp_path / "b")])
+    assert r.exit_code == 0 and "alpha-0.02" in r.stdout and "median r_GP" in r.stdout
+    assert (tmp_path / "a" / "sweep.csv").read_bytes() == (
+        tmp_path / "b" / "sweep.csv"
+    ).read_bytes()
+    for bad, needle in (
+        (["--seed", "1", "--seeds", "0-2"], "--seeds"),
+        (["--seeds", "x"], "--seeds"),
+        (["--learner", "rescaled", "--learner", "original"], "--learner"),
+        (["--workers", "2"], "--workers"),
+    ):
+        r = CliRunner().invoke(main, ["miguel", "--leg", "0", *bad])
+        assert r.exit_code == 2 and needle in r.stderr and r.stderr.count("\n") == 1, bad
+
+
+def test_parse_seeds():
+    from hexagait.miguel import parse_seeds
+
+    assert parse_seeds("0-3") == (0, 1, 2, 3) and parse_seeds("5,1-2,2") == (5, 1, 2)
+    for bad in ("", "a", "3-1", "-1"):
+        with pytest.raises(ValueError, match="--seeds"):
+            parse_seeds(bad)
