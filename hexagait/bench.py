@@ -1,9 +1,10 @@
 """``hexagait bench``: how much the scoring loop costs on top of bare physics.
 
-In one process: time bare ``stepSimulation`` calls on a fresh world with the same engine
-settings, then the full scoring loop (world reset, trajectory, commands, sensing, reward) of
-the intact tripod for the same number of physics steps. Repeated and interleaved, so slow
-drift of the machine affects both sides alike; the reported overhead is the median ratio.
+In one process: time bare engine steps (PyBullet's ``stepSimulation``, MuJoCo's ``mj_step``)
+on a fresh world with the same engine settings, then the full scoring loop (world reset,
+trajectory, servo torques, sensing, reward) of the intact tripod for the same number of
+physics steps. Repeated and interleaved, so slow drift of the machine affects both sides
+alike; the reported overhead is the median ratio.
 """
 
 from __future__ import annotations
@@ -24,6 +25,13 @@ def _bare(setup: Setup, steps: int) -> float:
     sim = simulation(setup)
     tr = fixed_rhythm(TRIPOD, 1, np.zeros(6, bool), setup.mapping)
     sim.reset(tr.targets[0])
+    if setup.sim.engine == "mujoco":
+        m, d, n = sim.model, sim.data, setup.sim.engine_substeps
+        mj_step = sim._mj.mj_step
+        t = time.perf_counter()
+        for _ in range(steps):
+            mj_step(m, d, n)
+        return time.perf_counter() - t
     c = sim.client
     step = pybullet.stepSimulation
     t = time.perf_counter()
@@ -53,6 +61,7 @@ def run_bench(setup: Setup | None = None, cycles: int = 5, repeats: int = 5) -> 
         loop.append(_loop(setup, cycles))
     ratios = np.array(loop) / np.array(bare)
     return {
+        "engine": cfg.engine,
         "physics_steps": steps,
         "repeats": repeats,
         "physics_steps_per_s": steps / float(np.median(bare)),

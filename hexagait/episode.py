@@ -62,14 +62,19 @@ def use_gui(on: bool = True) -> None:
 
 
 def simulation(setup: Setup) -> Simulation:
-    """The process's simulation for this setup: one PyBullet client per process, reused."""
+    """The process's simulation for this setup: one engine instance per process, reused.
+
+    ``setup.sim.engine`` picks the class; MuJoCo's is imported only when asked for."""
     key = (setup.sim, setup.morphology, _GUI)
     sim = _SIMS.get(key)
     if sim is None:
         for old in _SIMS.values():
             old.close()
         _SIMS.clear()
-        sim = _SIMS[key] = Simulation(setup.sim, setup.morphology, gui=_GUI)
+        cls = Simulation
+        if setup.sim.engine == "mujoco":
+            from .sim_mujoco import MujocoSimulation as cls
+        sim = _SIMS[key] = cls(setup.sim, setup.morphology, gui=_GUI)
     return sim
 
 
@@ -191,13 +196,18 @@ def phases_json(phases: np.ndarray, amputated: np.ndarray) -> list[float | None]
     return [None if amputated[i] else float(phases[i]) for i in range(N_LEGS)]
 
 
-def environment() -> dict[str, str]:
-    return {
+def environment(engine: str = "pybullet") -> dict[str, str]:
+    env = {
         "hexagait": logs.package_version(),
         "python": platform.python_version(),
         "numpy": np.__version__,
         "pybullet_api": str(pybullet.getAPIVersion()),
     }
+    if engine == "mujoco":
+        from .sim_mujoco import mujoco_version
+
+        env["mujoco"] = mujoco_version()
+    return env
 
 
 def write_run(
@@ -215,7 +225,7 @@ def write_run(
         "summary": summary,
         "config": config,
         "setup": setup.as_dict(),
-        "environment": environment(),
+        "environment": environment(setup.sim.engine),
         "log": csv_path.name,
     }
     json_path = logs.write_json(out / f"{name}.json", sidecar)

@@ -41,6 +41,8 @@ TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
 _JOINT_AXIS = tuple((2, 1, 1)[j % 3] for j in range(N_JOINTS))
 #: A physics step must divide the control step once both are rounded to this many decimals.
 _DT_DECIMALS = 8
+#: The engines a SimConfig may name; MuJoCo's simulation lives in ``hexagait.sim_mujoco``.
+ENGINES = ("pybullet", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -64,8 +66,12 @@ class SimConfig:
     settle_seconds: float = 0.4  # standing still before the first logged iteration
     tip_over_cos: float = 0.5  # body up-axis z below cos 60 deg counts as tipped over
     blow_up_speed: float = 20.0  # m/s; faster means the integration exploded
+    #: The physics engine (``--engine``): PyBullet, or MuJoCo from the optional extra.
+    engine: str = "pybullet"
 
     def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise ValueError(f"--engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")
         positive = ("mc_seconds", "physics_dt", "gravity", "foot_stiffness", "start_height")
         for name in positive:
             value = getattr(self, name)
@@ -119,6 +125,8 @@ SERVO_FIELDS = tuple(f"servo.{f.name}" for f in fields(Servo))
 
 
 def _parse_value(name: str, text: str, kind: type) -> Any:
+    if kind is str:
+        return text
     try:
         if kind is int:
             value = float(text)
@@ -169,6 +177,8 @@ def apply_sim_options(
 
 
 def _type_of(annotation: Any) -> type:
+    if annotation in (str, "str"):
+        return str
     return int if annotation in (int, "int") else float
 
 
@@ -449,22 +459,30 @@ class Simulation:
                     time.sleep(lag)
 
     def _check(self, first: int) -> tuple[str, int | None]:
-        """Detect blow-up (non-finite or absurd speed) and tip-over from iteration ``first`` on."""
-        # positions/orientations hold one more row than iterations (the pre-start state)
-        pos = np.asarray(self._buf["pos"][first:], dtype=float)
-        orn = np.asarray(self._buf["orn"][first + 1 :], dtype=float)
-        if len(orn) == 0:
-            return "ok", None
-        bad = ~np.isfinite(pos[1:]).all(axis=1) | ~np.isfinite(orn).all(axis=1)
-        speed = np.linalg.norm(np.diff(pos, axis=0), axis=1)
-        bad |= ~(speed <= self.config.blow_up_speed * self.config.control_dt)
-        if bad.any():
-            return "blew_up", first + int(np.argmax(bad))
-        up_z = 1.0 - 2.0 * (orn[:, 0] ** 2 + orn[:, 1] ** 2)
-        tipped = up_z < self.config.tip_over_cos
-        if tipped.any():
-            return "tipped_over", first + int(np.argmax(tipped))
+        return check_failure(self._buf["pos"], self._buf["orn"], first, self.config)
+
+
+def check_failure(
+    positions: list, orientations: list, first: int, config: SimConfig
+) -> tuple[str, int | None]:
+    """Detect blow-up (non-finite or absurd speed) and tip-over from iteration ``first`` on.
+
+    ``positions`` and ``orientations`` hold one more row than iterations (the pre-start
+    state), orientations as (x, y, z, w); shared by every engine's simulation."""
+    pos = np.asarray(positions[first:], dtype=float)
+    orn = np.asarray(orientations[first + 1 :], dtype=float)
+    if len(orn) == 0:
         return "ok", None
+    bad = ~np.isfinite(pos[1:]).all(axis=1) | ~np.isfinite(orn).all(axis=1)
+    speed = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+    bad |= ~(speed <= config.blow_up_speed * config.control_dt)
+    if bad.any():
+        return "blew_up", first + int(np.argmax(bad))
+    up_z = 1.0 - 2.0 * (orn[:, 0] ** 2 + orn[:, 1] ** 2)
+    tipped = up_z < config.tip_over_cos
+    if tipped.any():
+        return "tipped_over", first + int(np.argmax(tipped))
+    return "ok", None
 
 
 def heading(quaternion: np.ndarray) -> np.ndarray:

@@ -150,7 +150,7 @@ weights_option = click.option(
 )
 
 
-sim_option = click.option(
+_sim = click.option(
     "--sim",
     "sim",
     multiple=True,
@@ -159,6 +159,31 @@ sim_option = click.option(
     "ground_friction=1.5, servo.armature=0.005 (repeatable; every SimConfig field and "
     "servo.* constant; recorded in the sidecar).",
 )
+
+_ENGINE_KEY = "hexagait.engine"
+
+
+def _engine(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    if value is not None:
+        ctx.meta[_ENGINE_KEY] = value
+    return value
+
+
+# Not passed to the command: ``setup_from`` reads it, so every command with --sim has it.
+_engine_option = click.option(
+    "--engine",
+    type=click.Choice(["pybullet", "mujoco"]),
+    default=None,
+    expose_value=False,
+    callback=_engine,
+    help="Physics engine [default: pybullet]; mujoco needs pip install 'hexagait[mujoco]' "
+    "(recorded in the sidecar as sim.engine).",
+)
+
+
+def sim_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--sim NAME=VALUE (repeatable) and --engine pybullet|mujoco."""
+    return _sim(_engine_option(fn))
 
 
 def setup_from(weights: str, sim: tuple[str, ...] = ()):
@@ -170,7 +195,11 @@ def setup_from(weights: str, sim: tuple[str, ...] = ()):
     from ..robot import Morphology
     from ..sim import apply_sim_options
 
-    config, servo = apply_sim_options(sim)
+    ctx = click.get_current_context(silent=True)
+    engine = ctx.meta.get(_ENGINE_KEY) if ctx is not None else None
+    # --engine is --sim engine=NAME, applied first so that an explicit --sim still wins
+    options = (f"engine={engine}", *sim) if engine else tuple(sim)
+    config, servo = apply_sim_options(options)
     return Setup(
         sim=config,
         morphology=replace(Morphology(), servo=servo),

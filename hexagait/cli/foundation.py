@@ -147,15 +147,18 @@ def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
     help="Write the weights JSON here (default: runs/calibration.json).",
 )
 @json_option
+@sim_option
 @user_errors
-def calibrate(out: Path | None, as_json: bool) -> None:
+def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     """Derive the reward normalisers beta from the intact reference gaits."""
     from ..calibration import calibrate as run
     from ..reward import CALIBRATED_BETA
 
     out = out or Path("runs") / "calibration.json"
     logs.ensure_dir(out.parent)
-    data = run()
+    setup = setup_from("calibrated", sim)
+    data = run(setup)
+    data["sim"] = setup.sim.as_dict()
     data["matches_shipped_default"] = tuple(data["beta"]) == CALIBRATED_BETA
     logs.write_json(out, data)
     data["file"] = str(out)
@@ -174,14 +177,16 @@ def calibrate(out: Path | None, as_json: bool) -> None:
 @main.command()
 @click.option("--repeats", type=click.IntRange(1, 100), default=5, show_default=True)
 @json_option
+@sim_option
 @user_errors
-def bench(repeats: int, as_json: bool) -> None:
+def bench(repeats: int, as_json: bool, sim: tuple[str, ...]) -> None:
     """Bare physics rate vs. the full scoring loop (overhead = loop time / bare time)."""
     from ..bench import run_bench
 
-    data = run_bench(repeats=repeats)
+    data = run_bench(setup_from("calibrated", sim), repeats=repeats)
 
     def human() -> None:
+        click.echo(f"engine         {data['engine']}")
         click.echo(f"bare physics   {data['physics_steps_per_s']:8.0f} steps/s")
         click.echo(f"scoring loop   {data['loop_steps_per_s']:8.0f} steps/s")
         lo, hi = data["overhead_range"]
