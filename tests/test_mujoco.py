@@ -1,0 +1,161 @@
+"""The MuJoCo engine (issue 15): same model, same servo, same measurements as PyBullet.
+
+A MuJoCo episode of 5 MCs takes about 0.05 s, so these run in the default suite; they are
+skipped where the optional extra is not installed, except the check of its error message.
+"""
+
+import hashlib
+import json
+import math
+import multiprocessing as mp
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from hexagait.cli import main
+from hexagait.episode import Setup, simulation
+from hexagait.legs import MIRROR
+from hexagait.mjcf import REPO_MJCF, to_mjcf
+from hexagait.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
+from hexagait.robot import Morphology
+from hexagait.scoring import score_rhythm
+from hexagait.sim import SimConfig, apply_sim_options
+
+MUJOCO = Setup(sim=SimConfig(engine="mujoco"))
+needs_mujoco = pytest.mark.skipif(
+    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
+)
+
+
+def test_committed_mjcf_is_the_generator_output():
+    assert REPO_MJCF.read_text() == to_mjcf(Morphology(), SimConfig())
+
+
+@needs_mujoco
+def test_mjcf_has_the_urdf_masses_armature_and_contact_settings():
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_path(str(REPO_MJCF))
+    assert m.nq == 7 + 18 and m.nu == 18
+    assert m.body_subtreemass[1] == pytest.approx(Morphology().total_mass)
+    np.testing.assert_allclose(m.dof_armature[6:], Morphology().servo.armature)
+    foot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "leg0_foot")
+    np.testing.assert_allclose(m.geom_solref[foot], [-1e4, -100.0])
+    assert m.geom_friction[foot][0] == 1.0 and m.opt.timestep == SimConfig().step_dt
+    # joint order in qpos is the URDF's: 3*leg + k
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(1, m.njnt)]
+    assert names[:4] == ["leg0_bc", "leg0_cf", "leg0_ft", "leg1_bc"]
+
+
+@needs_mujoco
+def test_mujoco_tripod_walks_forward_and_straight():
+    run = score_rhythm(TRIPOD, (), 5, MUJOCO)
+    p = run.recording.position
+    forward, lateral = p[-1, 0] - p[0, 0], p[-1, 1] - p[0, 1]
+    assert run.status == "ok" and run.r_gp > 0
+    assert forward / 5 >= 0.05 and abs(lateral) < 0.1 * forward
+    assert not run.recording.body_contact.any()
+
+
+@needs_mujoco
+def test_mujoco_recording_has_pybullets_shapes_and_conventions():
+    run = score_rhythm(WAVE, (4,), 5, MUJOCO)
+    rec = run.recording
+    n = 5 * ITERATIONS_PER_MC
+    assert rec.position.shape == (n + 1, 3) and rec.quaternion.shape == (n + 1, 4)
+    assert rec.cf_torque.shape == (n, 6) and rec.joint_positions.shape == (n, 18)
+    np.testing.assert_allclose(np.linalg.norm(rec.quaternion, axis=1), 1.0, atol=1e-9)
+    assert rec.quaternion[0, 3] > 0.99  # (x, y, z, w): spawned upright, w last
+    # the amputated leg never touches; a foot's contact point exists exactly when it touches
+    assert not rec.contacts[:, 4].any() and rec.contacts[:, [0, 1, 2, 3, 5]].mean() > 0.5
+    touching = ~np.isnan(rec.foot_contact_xy).any(axis=2)
+    np.testing.assert_array_equal(touching, rec.contacts)
+    assert np.abs(rec.cf_torque).max() <= Morphology().servo.stall_torque
+
+
+def _hash(_=None) -> str:
+    run = score_rhythm(WAVE, (0,), 5, MUJOCO)
+    h = hashlib.sha256()
+    for a in (run.recording.position, run.recording.quaternion, run.recording.cf_torque):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+@needs_mujoco
+def test_mujoco_same_inputs_give_identical_trajectories_here_and_in_a_spawned_process():
+    here = [_hash(), _hash()]
+    with mp.get_context("spawn").Pool(1) as pool:
+        there = pool.map(_hash, [0])
+    assert here[0] == here[1] == there[0]
+
+
+@needs_mujoco
+@pytest.mark.parametrize("leg", [0, 4, 2])
+def test_mujoco_mirror_pairs_agree(leg):
+    left = score_rhythm(WAVE, (leg,), 5, MUJOCO).r_gp
+    right = score_rhythm(WAVE.mirrored(), (MIRROR[leg],), 5, MUJOCO).r_gp
+    assert left > 0 and right > 0
+    assert abs(right - left) / left < 0.02
+
+
+@needs_mujoco
+def test_mujoco_tip_over_and_blow_up_are_detected():
+    tipped = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(engine="mujoco", tip_over_cos=1.1)))
+    assert tipped.status == "tipped_over" and tipped.r_gp is None
+    blown = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(engine="mujoco", blow_up_speed=0.0)))
+    assert blown.status == "blew_up" and blown.r_gp is None
+
+
+@needs_mujoco
+def test_mujoco_lean_sensing_scores_the_same_and_sim_is_cached():
+    full = score_rhythm(REFERENCE_GAITS["ripple"], (), 5, MUJOCO)
+    lean = score_rhythm(REFERENCE_GAITS["ripple"], (), 5, MUJOCO, full=False)
+    assert lean.r_gp == full.r_gp and lean.recording.contacts is None
+    assert simulation(MUJOCO) is simulation(MUJOCO)
+
+
+def test_engine_is_validated_and_settable_with_sim():
+    with pytest.raises(ValueError, match="--engine must be one of pybullet, mujoco"):
+        SimConfig(engine="ode")
+    cfg, _ = apply_sim_options(["engine=mujoco"])
+    assert cfg.engine == "mujoco" and cfg.as_dict()["engine"] == "mujoco"
+    assert Setup().as_dict()["sim"]["engine"] == "pybullet"
+
+
+def test_without_the_extra_engine_mujoco_is_one_line_naming_it(monkeypatch, tmp_path):
+    from hexagait import episode
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # ``import mujoco`` raises ImportError
+    monkeypatch.setattr(episode, "_SIMS", {})
+    args = ["score", "--gait", "tripod", "--engine", "mujoco", "--out", str(tmp_path)]
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2
+    lines = r.output.strip().splitlines()
+    assert lines == [
+        "hexagait: error: --engine mujoco needs the MuJoCo extra: pip install 'hexagait[mujoco]'"
+    ]
+
+
+@needs_mujoco
+def test_score_engine_mujoco_json_and_sidecar(tmp_path):
+    args = ["score", "--gait", "tripod", "--engine", "mujoco", "--json", "--out", str(tmp_path)]
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.output)
+    forward, lateral = data["distance_m"]
+    assert forward / 5 >= 0.05 and abs(lateral) < 0.1 * forward
+    sidecar = json.loads((tmp_path / "log.json").read_text())
+    assert sidecar["setup"]["sim"]["engine"] == "mujoco"
+    assert "mujoco" in sidecar["environment"]
+    assert math.isclose(sidecar["summary"]["r_gp"], data["r_gp"])
+
+
+@needs_mujoco
+def test_bench_engine_mujoco_reports_rate_and_overhead():
+    from hexagait.bench import run_bench
+
+    data = run_bench(MUJOCO, cycles=5, repeats=1)
+    assert data["engine"] == "mujoco"
+    assert data["physics_steps_per_s"] > 0 and data["overhead"] > 0
