@@ -36,6 +36,10 @@ BULLET_LINK_FRICTION = 0.5
 INTEGRATOR = "implicitfast"
 CONE = "pyramidal"
 SOLVER = "Newton"
+#: MuJoCo's friction is soft: a stance foot under a steady sideways load creeps, so standing
+#: legs splay until the servos carry the weight alone (body 2.4 mm lower, CF torques 2.7x
+#: PyBullet's). The noslip pass enforces dry friction as Bullet's solver does (docs/sim2sim.md).
+NOSLIP_ITERATIONS = 10
 #: Robot geoms collide with the ground only (contype & conaffinity), as in PyBullet, where
 #: self-collision is off.
 _ROBOT_BITS = 'contype="2" conaffinity="1"'
@@ -79,7 +83,8 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
         '  <compiler angle="radian" autolimits="true"/>\n',
         f'  <option timestep="{_f(cfg.step_dt / cfg.engine_substeps)}" '
         f'gravity="0 0 {_f(-cfg.gravity)}" integrator="{INTEGRATOR}" cone="{CONE}" '
-        f'solver="{SOLVER}" iterations="{cfg.solver_iterations}"/>\n',
+        f'solver="{SOLVER}" iterations="{cfg.solver_iterations}" '
+        f'noslip_iterations="{NOSLIP_ITERATIONS}"/>\n',
         "  <default>\n",
         # condim 3: sliding friction only, as Bullet without spinning or rolling friction
         f'    <geom condim="3" {_ROBOT_BITS} priority="1" friction="{_f(mu_link)} 0 0"/>\n',
