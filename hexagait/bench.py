@@ -28,6 +28,8 @@ def _bare(setup: Setup, steps: int) -> float:
     if setup.sim.engine == "mujoco":
         m, d, n = sim.model, sim.data, setup.sim.engine_substeps
         mj_step = sim._mj.mj_step
+        # unpowered, as PyBullet's bare steps (its torques last one step): both collapse alike
+        d.ctrl[:] = 0.0
         t = time.perf_counter()
         for _ in range(steps):
             mj_step(m, d, n)
