@@ -159,3 +159,20 @@ def test_bench_engine_mujoco_reports_rate_and_overhead():
     data = run_bench(MUJOCO, cycles=5, repeats=1)
     assert data["engine"] == "mujoco"
     assert data["physics_steps_per_s"] > 0 and data["overhead"] > 0
+
+
+@needs_mujoco
+def test_every_method_runs_unchanged_on_mujoco():
+    """The rules' rhythm does not depend on the engine (it reads no sensor); the competitor
+    reads cf_torque_tail every 18 iterations and walks."""
+    from hexagait.adapt import AdaptParams, run_adapt
+    from hexagait.miguel import run_miguel
+
+    params = AdaptParams(max_cycles=9)
+    pb, _ = run_adapt([4], 5, Setup(), params)
+    mj, _ = run_adapt([4], 5, MUJOCO, params)
+    assert np.array_equal(pb.trajectory.targets, mj.trajectory.targets)
+    assert mj.status == "ok" and mj.r_gp is not None
+    competitor, data = run_miguel([4], 3, 5, MUJOCO)
+    assert competitor.status == "ok" and competitor.recording.n == 5 * ITERATIONS_PER_MC
+    assert data["r_gp"] is not None
