@@ -32,8 +32,11 @@ from .sim import SimConfig
 REPO_MJCF = Path(__file__).resolve().parent.parent / "urdf" / "hexapod.xml"
 #: Bullet's default lateral friction of a link the model does not set (everything but feet).
 BULLET_LINK_FRICTION = 0.5
-#: Measured choices (docs/sim2sim.md): the integrator, the friction cone, the solver.
-INTEGRATOR = "implicitfast"
+#: Measured choices (docs/sim2sim.md): the integrator, the friction cone, the solver. RK4 at
+#: the default 5 ms step is within 1 % of the 0.625 ms r_GP of all three reference gaits, where
+#: implicitfast (half the cost) is 8 % off for the wave; the pyramidal cone is Bullet's kind of
+#: friction cone (two friction directions, each bounded).
+INTEGRATOR = "RK4"
 CONE = "pyramidal"
 SOLVER = "Newton"
 #: MuJoCo's friction is soft: a stance foot under a steady sideways load creeps, so standing
