@@ -32,11 +32,9 @@ from .sim import SimConfig
 REPO_MJCF = Path(__file__).resolve().parent.parent / "urdf" / "hexapod.xml"
 #: Bullet's default lateral friction of a link the model does not set (everything but feet).
 BULLET_LINK_FRICTION = 0.5
-#: Measured choices (docs/sim2sim.md): the integrator, the friction cone, the solver. RK4 at
-#: the default 5 ms step is within 1 % of the 0.625 ms r_GP of all three reference gaits, where
-#: implicitfast (half the cost) is 8 % off for the wave; the pyramidal cone is Bullet's kind of
-#: friction cone (two friction directions, each bounded).
-INTEGRATOR = "RK4"
+#: Measured choices (docs/sim2sim.md): the friction cone and the solver; the integrator is
+#: ``SimConfig.mujoco_integrator``. The pyramidal cone is Bullet's kind of friction cone (two
+#: friction directions, each bounded).
 CONE = "pyramidal"
 SOLVER = "Newton"
 #: MuJoCo's friction is soft: a stance foot under a steady sideways load creeps, so standing
@@ -85,7 +83,7 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
         '<mujoco model="hexagait_phantomx_like">\n',
         '  <compiler angle="radian" autolimits="true"/>\n',
         f'  <option timestep="{_f(cfg.step_dt / cfg.engine_substeps)}" '
-        f'gravity="0 0 {_f(-cfg.gravity)}" integrator="{INTEGRATOR}" cone="{CONE}" '
+        f'gravity="0 0 {_f(-cfg.gravity)}" integrator="{cfg.mujoco_integrator}" cone="{CONE}" '
         f'solver="{SOLVER}" iterations="{cfg.solver_iterations}" '
         f'noslip_iterations="{NOSLIP_ITERATIONS}"/>\n',
         "  <default>\n",

@@ -43,6 +43,7 @@ _JOINT_AXIS = tuple((2, 1, 1)[j % 3] for j in range(N_JOINTS))
 _DT_DECIMALS = 8
 #: The engines a SimConfig may name; MuJoCo's simulation lives in ``hexagait.sim_mujoco``.
 ENGINES = ("pybullet", "mujoco")
+MUJOCO_INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 
 
 @dataclass(frozen=True)
@@ -68,10 +69,18 @@ class SimConfig:
     blow_up_speed: float = 20.0  # m/s; faster means the integration exploded
     #: The physics engine (``--engine``): PyBullet, or MuJoCo from the optional extra.
     engine: str = "pybullet"
+    #: MuJoCo's integrator: RK4 is within 1 % of the converged gaits at 5 ms, implicitfast
+    #: costs half as much (docs/sim2sim.md). PyBullet ignores it.
+    mujoco_integrator: str = "RK4"
 
     def __post_init__(self) -> None:
         if self.engine not in ENGINES:
             raise ValueError(f"--engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")
+        if self.mujoco_integrator not in MUJOCO_INTEGRATORS:
+            raise ValueError(
+                f"--sim mujoco_integrator must be one of {', '.join(MUJOCO_INTEGRATORS)}, "
+                f"got {self.mujoco_integrator!r}"
+            )
         positive = ("mc_seconds", "physics_dt", "gravity", "foot_stiffness", "start_height")
         for name in positive:
             value = getattr(self, name)

@@ -119,6 +119,8 @@ def test_mujoco_lean_sensing_scores_the_same_and_sim_is_cached():
 def test_engine_is_validated_and_settable_with_sim():
     with pytest.raises(ValueError, match="--engine must be one of pybullet, mujoco"):
         SimConfig(engine="ode")
+    with pytest.raises(ValueError, match="--sim mujoco_integrator must be one of RK4"):
+        apply_sim_options(["mujoco_integrator=rk5"])
     cfg, _ = apply_sim_options(["engine=mujoco"])
     assert cfg.engine == "mujoco" and cfg.as_dict()["engine"] == "mujoco"
     assert Setup().as_dict()["sim"]["engine"] == "pybullet"
@@ -176,3 +178,13 @@ def test_every_method_runs_unchanged_on_mujoco():
     competitor, data = run_miguel([4], 3, 5, MUJOCO)
     assert competitor.status == "ok" and competitor.recording.n == 5 * ITERATIONS_PER_MC
     assert data["r_gp"] is not None
+
+
+@needs_mujoco
+def test_mujoco_integrator_is_a_setting():
+    import mujoco
+
+    cfg, _ = apply_sim_options(["engine=mujoco", "mujoco_integrator=implicitfast"])
+    sim = simulation(Setup(sim=cfg))
+    assert sim.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert simulation(MUJOCO).model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
