@@ -188,3 +188,14 @@ def test_mujoco_integrator_is_a_setting():
     sim = simulation(Setup(sim=cfg))
     assert sim.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert simulation(MUJOCO).model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+
+
+@needs_mujoco
+@pytest.mark.slow
+def test_mujoco_rk4_at_the_default_step_is_within_one_percent_of_a_fine_step():
+    """docs/sim2sim.md, the ladder: RK4 at 5 ms against 0.625 ms, all three reference gaits."""
+    fine = Setup(sim=SimConfig(engine="mujoco", physics_dt=0.000625))
+    for gait in REFERENCE_GAITS.values():
+        coarse_r = score_rhythm(gait, (), 5, MUJOCO, full=False).r_gp
+        fine_r = score_rhythm(gait, (), 5, fine, full=False).r_gp
+        assert abs(coarse_r - fine_r) / fine_r < 0.01
