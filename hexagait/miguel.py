@@ -88,7 +88,7 @@ DRIVES = ("direct", "primitives")
 class MiguelParams:
     """Every constant of the method; recorded in the sidecar."""
 
-    # SO(2) oscillator (SPEC 11)
+    # SO(2) oscillator (Miguel-Blanco & Manoonpong 2020; the module docstring)
     w_self: float = 1.4  # w11 = w22
     w_cross: float = 0.18  # w12 = w_cross + mi, w21 = -(w_cross + mi)
     #: Frequency parameter, chosen with ``steps_per_cpg`` so that the free period is one MC.

@@ -4,7 +4,8 @@ Primitives produce relative amplitudes in [-1, 1] for the BC joint (-1 most post
 +1 most anterior) and the CF joint (-1 foot down, +1 highest lift). The FT joint is held.
 The joint mapping turns relative amplitudes into joint angles of our URDF.
 
-The shapes follow SPEC 3, which corrects typesetting slips of eqs. 23-24:
+The shapes follow the text of thesis 5.1, correcting typesetting slips of eqs. 23-24
+(docs/deviations.md):
 
 * BC in swing: a half cosine from the value at lift-off to +1 at swing end;
   BC in stance: linear from +1 towards -1 over the stance duration P - dphi.
