@@ -75,6 +75,7 @@ bench: install
 lint: install
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy hexagait
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

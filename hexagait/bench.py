@@ -26,8 +26,9 @@ def _bare(setup: Setup, steps: int) -> float:
     tr = fixed_rhythm(TRIPOD, 1, np.zeros(6, bool), setup.mapping)
     sim.reset(tr.targets[0])
     if setup.sim.engine == "mujoco":
-        m, d, n = sim.model, sim.data, setup.sim.engine_substeps
-        mj_step = sim._mj.mj_step
+        mj: Any = sim  # a MujocoSimulation
+        m, d, n = mj.model, mj.data, setup.sim.engine_substeps
+        mj_step = mj._mj.mj_step
         # unpowered, as PyBullet's bare steps (its torques last one step): both collapse alike
         d.ctrl[:] = 0.0
         t = time.perf_counter()

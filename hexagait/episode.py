@@ -77,15 +77,20 @@ def simulation(setup: Setup) -> Simulation:
 
     ``setup.sim.engine`` picks the class; MuJoCo's is imported only when asked for."""
     key = (setup.sim, setup.morphology, _GUI)
-    sim = _SIMS.get(key)
-    if sim is None:
-        for old in _SIMS.values():
-            old.close()
-        _SIMS.clear()
-        cls = Simulation
-        if setup.sim.engine == "mujoco":
-            from .sim_mujoco import MujocoSimulation as cls
-        sim = _SIMS[key] = cls(setup.sim, setup.morphology, gui=_GUI)
+    cached = _SIMS.get(key)
+    if cached is not None:
+        return cached
+    for old in _SIMS.values():
+        old.close()
+    _SIMS.clear()
+    sim: Simulation
+    if setup.sim.engine == "mujoco":
+        from .sim_mujoco import MujocoSimulation
+
+        sim = MujocoSimulation(setup.sim, setup.morphology, gui=_GUI)  # type: ignore[assignment]
+    else:
+        sim = Simulation(setup.sim, setup.morphology, gui=_GUI)
+    _SIMS[key] = sim
     return sim
 
 

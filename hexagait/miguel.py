@@ -697,6 +697,7 @@ def run_miguel(
             break
     commands = commands[:done]
     recording = sim.recording()
+    assert recording.contacts is not None  # the competitor runs with full sensing
 
     lifted = debounce(~recording.contacts, params.min_run)
     played = recording.n

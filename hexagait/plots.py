@@ -22,7 +22,7 @@ import csv
 import io
 import math
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -213,7 +213,11 @@ GAIT_METHODS = ("adapt", "miguel", "evolve")
 
 #: The thesis's scenarios in its order, and their figure numbers (measured, expected, gaits).
 THESIS_SCENARIOS = ((0,), (4,), (2,))
-SCENARIO_FIGURES = {(0,): (11, 12, 17), (4,): (13, 14, 18), (2,): (15, 16, 19)}
+SCENARIO_FIGURES: dict[tuple[int, ...], tuple[int, int, int]] = {
+    (0,): (11, 12, 17),
+    (4,): (13, 14, 18),
+    (2,): (15, 16, 19),
+}
 FORMATS = ("png", "svg", "pdf")
 
 RESULTS_COLUMNS = (
@@ -296,8 +300,11 @@ class Study:
         present = {r.method for r in self.runs if legs is None or r.legs == legs}
         return [m for m in order if m in present] + sorted(present - set(order))
 
-    def path_of(self, run: Run) -> dict[str, np.ndarray] | None:
-        return None if run.path is None else self.paths[run.path]
+    def path_of(self, run: Run) -> dict[str, np.ndarray]:
+        """The run's path file (the callers pick runs that have one)."""
+        if run.path is None:
+            raise NoData(f"run {run.method} {run.run} has no path file")
+        return self.paths[run.path]
 
 
 def method_label(method: str) -> str:
@@ -864,7 +871,7 @@ def _pair_points(runs: list[Run], a: int, b: int) -> tuple[np.ndarray, np.ndarra
 def _pair_figure(
     study: Study,
     legs: tuple[int, ...],
-    backgrounds: list[np.ndarray | None],
+    backgrounds: Sequence[np.ndarray | None],
     norm_for,
     colour_label: str,
     title: str,
@@ -1060,7 +1067,7 @@ def fig_gaits(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png") 
 def generation_stats(ind: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Per generation: generation, max, mean, min of the finite r_GP (failed runs left out)."""
     gen = ind["generation"].astype(int)
-    out = {"generation": [], "max": [], "mean": [], "min": []}
+    out: dict[str, list[float]] = {"generation": [], "max": [], "mean": [], "min": []}
     for g in np.unique(gen):
         r = ind["r_gp"][gen == g]
         r = r[np.isfinite(r)]

@@ -30,7 +30,7 @@ from .base import (
 #: The thesis's scenarios (5.5): the right side mirrors them.
 THESIS_LEGS = (0, 4, 2)
 
-_D = dict(show_default=True)
+_D: dict[str, Any] = {"show_default": True}
 
 
 @main.command()

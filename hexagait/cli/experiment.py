@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -19,7 +20,7 @@ from .base import (
     weights_option,
 )
 
-_D = dict(show_default=True)
+_D: dict[str, Any] = {"show_default": True}
 
 
 def _note(message: str) -> None:
