@@ -11,7 +11,7 @@ install: $(STAMP)
 # Re-install only when the project metadata changes (idempotent).
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev,dask]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev,dask,ite]'
 	touch $(STAMP)
 
 test: install

@@ -14,6 +14,7 @@ from . import (
     experiment,  # noqa: F401
     fidelity,  # noqa: F401
     foundation,  # noqa: F401
+    ite,  # noqa: F401
     miguel,  # noqa: F401
     plot,  # noqa: F401
     render,  # noqa: F401

@@ -1,0 +1,196 @@
+"""``hexagait map`` and ``hexagait ite``: Intelligent Trial and Error (Cully et al. 2015)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+
+from .base import (
+    EXIT_RUN_FAILED,
+    emit,
+    executor_options,
+    json_option,
+    main,
+    out_option,
+    setup_from,
+    sim_option,
+    user_errors,
+    weights_option,
+)
+
+_D = dict(show_default=True)
+
+
+def need_extra() -> None:
+    """The commands need pyribs and scikit-learn: one line naming the extra otherwise."""
+    try:
+        import ribs  # noqa: F401
+        import sklearn  # noqa: F401
+    except ImportError:
+        raise ValueError(
+            "hexagait map and ite need the optional extra: pip install 'hexagait[ite]'"
+        ) from None
+
+
+@main.command("map")
+@click.option("--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **_D)
+@click.option(
+    "--genome",
+    type=click.Choice(["rhythm", "rhythm+amplitudes"]),
+    default="rhythm+amplitudes",
+    help="rhythm: five swing starts and the swing duration; rhythm+amplitudes adds per-leg "
+    "stride (BC) and lift (CF) scales (docs/ite.md).",
+    **_D,
+)
+@click.option("--evaluations", type=int, default=10000, help="Episodes in all.", **_D)
+@click.option(
+    "--batch", type=int, default=50, help="Solutions per ask (checkpoint interval).", **_D
+)
+@click.option("--initial", type=int, default=200, help="Random genomes before Iso+LineDD.", **_D)
+@click.option("--emitters", type=int, default=2, help="IsoLineEmitters.", **_D)
+@click.option("--iso-sigma", type=float, default=0.01, help="Iso+LineDD sigma_iso.", **_D)
+@click.option("--line-sigma", type=float, default=0.2, help="Iso+LineDD sigma_line.", **_D)
+@executor_options
+@click.option(
+    "--batch-size",
+    type=int,
+    default=None,
+    help="Episodes per task [default: each ask split evenly, 4 tasks per worker].",
+)
+@click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
+@click.option("--no-plot", is_flag=True, help="Do not draw map.png.")
+@out_option
+@json_option
+@weights_option
+@sim_option
+@user_errors
+def map_command(
+    seed,
+    genome,
+    evaluations,
+    batch,
+    initial,
+    emitters,
+    iso_sigma,
+    line_sigma,
+    workers,
+    executor,
+    scheduler,
+    batch_size,
+    resume,
+    no_plot,
+    out,
+    as_json,
+    weights,
+    sim,
+) -> None:
+    """Build the behaviour-performance map on the intact robot with MAP-Elites (pyribs).
+
+    Descriptor: the six duty factors; performance: r_GP of the 5-MC episode. Writes map.csv,
+    map.json, map.png and checkpoint.pkl (after every batch) into --out; --resume continues
+    an interrupted run with the same result as an uninterrupted one.
+    """
+    need_extra()
+    from ..behaviour_map import MapConfig, MapRun
+    from ..evolution_run import init_worker
+    from ..parallel import make_executor
+
+    config = MapConfig(
+        genome=genome,
+        evaluations=evaluations,
+        batch=batch,
+        emitters=emitters,
+        initial=initial,
+        iso_sigma=iso_sigma,
+        line_sigma=line_sigma,
+    )
+    if batch_size is not None and batch_size < 1:
+        raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
+    setup = setup_from(weights, sim)
+    out = out or Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}"
+    run = MapRun(config, seed, setup, out)
+    run.open(resume)
+    pool = make_executor(executor, workers, scheduler, init_worker, (setup,))
+    show = not as_json and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    try:
+        summary = _run_map(run, pool, batch_size, show)
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
+        sys.exit(130)
+    pool.shutdown()
+    seconds = time.perf_counter() - t0
+    if not no_plot and summary["elites"]:
+        _plot_map(out)
+    summary["out"] = str(out)
+    emit(summary, as_json, lambda: _report_map(summary, run, seconds))
+    if summary["best"] is None:
+        click.echo("hexagait: run failed: no episode walked without failing", err=True)
+        sys.exit(EXIT_RUN_FAILED)
+
+
+def _run_map(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=run.config.evaluations,
+        initial=run.evaluated,
+        unit="eval",
+        desc="map",
+        disable=not show,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def on_step(p: dict[str, Any]) -> None:
+        best = p["best"]
+        bar.set_postfix_str(
+            f"elites {p['elites']} best {best:.1f}" if best is not None else "no elite"
+        )
+
+    try:
+        return run.run(pool, batch_size, bar.update, on_step)
+    finally:
+        bar.close()
+
+
+def _plot_map(out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..behaviour_map import plot_map, read_map
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    im = plot_map(read_map(out), ax)
+    fig.colorbar(im, ax=ax, label="r_GP")
+    fig.tight_layout()
+    fig.savefig(out / "map.png", dpi=120, metadata={"Software": None})
+    plt.close(fig)
+
+
+def _report_map(s: dict[str, Any], run, seconds: float) -> None:
+    if run.resumed_from:
+        click.echo(f"resumed from  {run.resumed_from} evaluations")
+    click.echo(
+        f"map           {s['elites']} elites of {s['cells']} cells "
+        f"(coverage {100 * s['coverage']:.2f} %), genome {s['genome']}"
+    )
+    best = s["best"]
+    if best is not None:
+        duty = ", ".join(f"{d:.2f}" for d in best["duty"])
+        click.echo(
+            f"best r_GP     {best['r_gp']:.2f}  (speed {best['speed']:.4f} m/MC, duty {duty})"
+        )
+        click.echo(f"mean r_GP     {s['mean_r_gp']:.2f}")
+    click.echo(
+        f"evaluations   {s['evaluations']} ({s['failed_evaluations']} failed), "
+        f"{s['physics_steps']} physics steps, {seconds:.1f} s"
+    )
+    click.echo(f"output        {run.out}")
