@@ -14,11 +14,13 @@ from .base import (
     emit,
     executor_options,
     json_option,
+    leg_option,
     main,
     out_option,
     setup_from,
     sim_option,
     user_errors,
+    walkable_legs,
     weights_option,
 )
 
@@ -194,3 +196,90 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
         f"{s['physics_steps']} physics steps, {seconds:.1f} s"
     )
     click.echo(f"output        {run.out}")
+
+
+@main.command("ite")
+@leg_option
+@click.option(
+    "--map",
+    "map_path",
+    type=click.Path(path_type=Path),
+    required=True,
+    help="map.csv from `hexagait map` (or its directory).",
+)
+@click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
+@click.option("--max-trials", type=int, default=20, help="Trial cap.", **_D)
+@click.option("--kappa", type=float, default=0.05, help="UCB weight (normalised r_GP).", **_D)
+@click.option("--rho", type=float, default=0.4, help="Matern 5/2 length-scale.", **_D)
+@click.option("--noise", type=float, default=0.001, help="GP observation noise variance.", **_D)
+@click.option(
+    "--stop-fraction",
+    type=float,
+    default=0.9,
+    help="Stop when the best trial reaches this fraction of the best prediction.",
+    **_D,
+)
+@out_option
+@json_option
+@weights_option
+@sim_option
+@user_errors
+def ite_command(
+    legs, map_path, seed, max_trials, kappa, rho, noise, stop_fraction, out, as_json, weights, sim
+) -> None:
+    """Adapt to a lost leg with M-BOA over a behaviour map (Cully et al. 2015).
+
+    Each trial walks one of the map's gaits for 5 MCs on the damaged robot; a Gaussian
+    process whose prior mean is the map picks the next by its upper confidence bound.
+    Writes trials.csv and ite.json into --out.
+    """
+    need_extra()
+    from ..behaviour_map import read_map
+    from ..ite import IteParams, run_ite, write_ite
+
+    if not legs:
+        raise ValueError("--leg J is required (the leg that is lost)")
+    amputated = walkable_legs(legs)
+    params = IteParams(
+        kappa=kappa, rho=rho, noise=noise, stop_fraction=stop_fraction, max_trials=max_trials
+    )
+    bmap = read_map(map_path)
+    setup = setup_from(weights, sim)
+    tag = "-".join(map(str, amputated))
+    out = out or Path("runs") / "ite" / f"leg{tag}-seed{seed}"
+    summary, history = run_ite(bmap, amputated, seed, setup, params)
+    config = {
+        "amputated": list(amputated),
+        "seed": seed,
+        "ite": params.as_dict(),
+        "map": str(map_path),
+        "map_config": bmap.config,
+    }
+    write_ite(out, summary, history, config, setup)
+    summary["out"] = str(out)
+    emit(summary, as_json, lambda: _report_ite(summary, history))
+    if summary["r_gp"] is None:
+        click.echo("hexagait: run failed: no trial walked without failing", err=True)
+        sys.exit(EXIT_RUN_FAILED)
+
+
+def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
+    click.echo(f"amputated     {', '.join(map(str, s['amputated']))}")
+    for h in history:
+        r = "failed" if h["r_gp"] is None else f"{h['r_gp']:8.2f}"
+        click.echo(
+            f"trial {h['trial']:2d}      cell {h['cell']:5d}  predicted {h['predicted']:8.2f}  "
+            f"r_GP {r}  best {h['best_r_gp'] or float('nan'):8.2f}"
+        )
+    click.echo(
+        f"stopped       {s['stop']} after {s['trials']} trials "
+        f"({s['damaged_seconds']:.1f} s on the damaged robot)"
+    )
+    if s["r_gp"] is not None:
+        pct = s["speed_percent"]
+        click.echo(
+            f"best r_GP     {s['r_gp']:.2f}  (trial {s['best']['trial']}), speed "
+            f"{s['speed']:.4f} m/MC"
+            + ("" if pct is None else f" = {pct:.1f} % of the intact map best")
+        )
+    click.echo(f"output        {s['out']}")

@@ -1,0 +1,262 @@
+"""Intelligent Trial and Error: the descriptor, the GP of M-BOA and its stopping rule without
+simulating; then tiny simulated maps for worker-count independence, kill -9 + resume and the
+determinism of ``ite``."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+pytest.importorskip("ribs")
+pytest.importorskip("sklearn")
+
+from hexagait.behaviour_map import (  # noqa: E402
+    Gait,
+    decode,
+    duty_factors,
+    genome_dim,
+    read_map,
+    score_gait,
+)
+from hexagait.cli import main  # noqa: E402
+from hexagait.ite import (  # noqa: E402
+    IteParams,
+    Outcome,
+    ask,
+    best_predicted,
+    initial_state,
+    posterior,
+    run_ite,
+    stop_reason,
+    tell,
+)
+from hexagait.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
+from hexagait.scoring import score_rhythm  # noqa: E402
+
+
+# -- the descriptor ------------------------------------------------------------------------------
+def test_tripod_contact_pattern_gives_duty_factor_one_half_each():
+    """A synthetic contact record of the ideal tripod: each leg on the ground exactly when it
+    is not swinging, the swing lasting half the cycle."""
+    n = 5 * ITERATIONS_PER_MC
+    phi = (np.arange(n) % ITERATIONS_PER_MC) * (2 * math.pi / ITERATIONS_PER_MC)
+    contacts = np.array([~swing_from_phase(p, TRIPOD.array, TRIPOD.swing) for p in phi])
+    assert np.allclose(duty_factors(contacts), 0.5)
+    # from a later start (the scored window) too, and a wave-like pattern: one leg in six up
+    assert np.allclose(duty_factors(contacts, ITERATIONS_PER_MC), 0.5)
+    wave = np.ones((600, 6), bool)
+    for leg in range(6):
+        wave[leg * 100 : (leg + 1) * 100, leg] = False
+    assert np.allclose(duty_factors(wave), 5 / 6)
+    with pytest.raises(ValueError):
+        duty_factors(np.ones((10, 5), bool))
+
+
+def test_genome_decoding_and_unit_scales_change_nothing():
+    g = decode(np.full(genome_dim("rhythm"), 0.5), "rhythm")
+    assert g.rhythm.phases[3] == 0.0 and g.stride == (1.0,) * 6 and g.lift == (1.0,) * 6
+    g = decode(np.zeros(genome_dim("rhythm+amplitudes")), "rhythm+amplitudes")
+    assert g.rhythm.swing == pytest.approx(math.pi / 3) and g.stride == (0.25,) * 6
+    assert score_gait(Gait(TRIPOD), (0,)).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
+
+
+# -- the GP -----------------------------------------------------------------------------------
+def _line_map(n: int = 21):
+    """Elites on a line in descriptor space, prior mean rising along it."""
+    t = np.linspace(0.0, 1.0, n)
+    d = np.column_stack([t, np.full(n, 0.5), np.full(n, 0.5), t, np.full(n, 0.5), 0.5 + 0 * t])
+    return d, 0.5 + 0.5 * t
+
+
+def test_prior_mean_is_the_map_and_an_observation_pulls_its_neighbourhood():
+    d, prior = _line_map()
+    s = initial_state(d, prior, IteParams(), 0)
+    mu, sigma = posterior(s)
+    assert np.array_equal(mu, prior) and np.allclose(sigma, 1.0)
+    s1 = tell(s, 10, 0.1)  # the middle elite does far worse than the map says
+    mu1, sigma1 = posterior(s1)
+    assert mu1[10] == pytest.approx(0.1, abs=0.01)  # up to the noise
+    assert sigma1[10] < 0.05
+    moved = prior - mu1
+    assert (moved[[9, 11]] > 0).all() and moved[9] > moved[5] > moved[0] > 0  # nearer: more
+    assert abs(moved[0]) < abs(moved[9])
+    # the same numbers as scikit-learn's GP with the fixed kernel on the residuals
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern
+
+    s2 = tell(s1, 20, 0.3)
+    kernel = ConstantKernel(1.0, "fixed") * Matern(0.4, "fixed", nu=2.5)
+    gp = GaussianProcessRegressor(kernel, alpha=0.001, optimizer=None)
+    gp.fit(d[[10, 20]], np.array([0.1, 0.3]) - prior[[10, 20]])
+    m, sd = gp.predict(d, return_std=True)
+    mu2, sigma2 = posterior(s2)
+    assert np.allclose(mu2, prior + m, atol=1e-12) and np.allclose(sigma2, sd, atol=1e-10)
+
+
+def test_ask_takes_the_highest_ucb_and_breaks_exact_ties_by_seed():
+    d, prior = _line_map()
+    j, _ = ask(initial_state(d, prior))
+    assert j == 20  # no observation: the map's best
+    flat = np.full(len(prior), 0.7)
+    picks = {ask(initial_state(d, flat, seed=seed))[0] for seed in range(12)}
+    assert len(picks) > 1  # ties go to the generator...
+    assert ask(initial_state(d, flat, seed=3))[0] == ask(initial_state(d, flat, seed=3))[0]
+
+
+# -- the stopping rule ------------------------------------------------------------------------
+def _fake_map(r_gp, duty):
+    from hexagait.behaviour_map import BehaviourMap
+
+    n = len(r_gp)
+    gaits = tuple(Gait(TRIPOD) for _ in range(n))
+    return BehaviourMap(
+        np.arange(n), "rhythm", gaits, np.asarray(duty, float), np.asarray(r_gp, float), np.ones(n)
+    )
+
+
+def test_stops_when_the_best_trial_reaches_90_percent_of_the_best_prediction():
+    d, prior = _line_map()
+    bmap = _fake_map(1000 * prior, d)
+    # the damaged robot: the better half of the map collapses, the rest keeps 70 % of its value
+    truth = np.where(np.arange(21) >= 14, 50.0, 700 * prior)
+    calls = []
+
+    def evaluate(j):
+        calls.append(j)
+        return Outcome(float(truth[j]), speed=0.1)
+
+    summary, history = run_ite(bmap, (0,), 0, params=IteParams(), evaluate=evaluate)
+    assert summary["stop"] == "target" and summary["trials"] == len(history) == len(calls)
+    assert len(set(calls)) == len(calls)  # never the same elite twice
+    last = history[-1]
+    assert last["best_r_gp"] >= 0.9 * last["max_predicted"]
+    for h in history[:-1]:  # it did not stop earlier: the rule did not hold after those trials
+        assert h["best_r_gp"] < 0.9 * h["max_predicted"]
+    assert summary["r_gp"] == max(truth[calls])
+    assert summary["damaged_seconds"] == pytest.approx(summary["trials"] * 5 * 1.11)
+
+    # a robot on which everything fails: the cap ends it
+    summary, history = run_ite(
+        bmap, (0,), 0, params=IteParams(max_trials=4), evaluate=lambda j: Outcome(None, None, "x")
+    )
+    assert summary["stop"] == "cap" and summary["trials"] == 4 and summary["r_gp"] is None
+
+
+def test_stop_reason_is_pure():
+    d, prior = _line_map()
+    s = initial_state(d, prior)
+    assert stop_reason(s) is None
+    s1 = tell(s, 20, 1.0)  # the map's best, as good as predicted
+    assert stop_reason(s1) == "target" and best_predicted(s1) == pytest.approx(1.0, abs=0.01)
+    assert s.tried == () and stop_reason(s) is None  # the old state is unchanged
+
+
+# -- simulated: tiny maps ---------------------------------------------------------------------
+TINY = ["--evaluations", "30", "--batch", "10", "--initial", "10", "--no-plot"]
+
+
+def cli(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def _files(out: Path) -> dict[str, bytes]:
+    return {n: (out / n).read_bytes() for n in ("map.csv", "map.json")}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("map") / "ref"
+    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    assert r.stderr == ""
+    return out, json.loads(r.stdout)
+
+
+def test_map_files_and_two_workers_give_the_inline_result(reference, tmp_path):
+    ref, data = reference
+    assert data["evaluations"] == 30 and data["elites"] == len(read_map(ref)) > 0
+    bmap = read_map(ref)
+    assert bmap.genome == "rhythm+amplitudes" and bmap.duty.shape == (len(bmap), 6)
+    assert list(bmap.cell) == sorted(bmap.cell) and data["best"]["r_gp"] == bmap.r_gp.max()
+    out = tmp_path / "two"
+    r = cli("map", *TINY, "--workers", "2", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    assert _files(out) == _files(ref)
+    # an existing run is not overwritten
+    r = CliRunner().invoke(main, ["map", *TINY, "--executor", "inline", "--out", str(out)])
+    assert r.exit_code == 2 and "--resume" in r.stderr
+
+
+def _evaluated(out: Path) -> int:
+    try:
+        return json.loads((out / "map.json").read_text())["summary"]["evaluations"]
+    except (OSError, ValueError, KeyError):
+        return -1
+
+
+def test_kill_9_and_resume_gives_the_uninterrupted_map(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "killed"
+    cmd = [str(Path(sys.executable).parent / "hexagait"), "map", *TINY, "--workers", "1"]
+    cmd += ["--out", str(out)]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 180
+        while _evaluated(out) < 10 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert proc.poll() is None, proc.stderr.read().decode()
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert 10 <= _evaluated(out) < 30
+    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert "resumed from" in r.stdout
+    assert _files(out) == _files(ref)
+    # other settings are refused
+    r = CliRunner().invoke(main, ["map", *TINY, "--seed", "1", "--out", str(out), "--resume"])
+    assert r.exit_code == 2 and "seed" in r.stderr
+
+
+def test_ite_is_deterministic_for_a_seed(reference, tmp_path):
+    ref, _ = reference
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"ite{k}"
+        args = ["ite", "--leg", "4", "--map", str(ref / "map.csv"), "--max-trials", "3"]
+        r = cli(*args, "--seed", "5", "--out", str(out), "--json")
+        assert r.exit_code == 0, r.stderr
+        outs.append(out)
+    a = {n: (outs[0] / n).read_bytes() for n in ("trials.csv", "ite.json")}
+    b = {n: (outs[1] / n).read_bytes() for n in ("trials.csv", "ite.json")}
+    assert a == b
+    data = json.loads(a["ite.json"])
+    s = data["summary"]
+    assert 1 <= s["trials"] <= 3 and s["amputated"] == [4]
+    assert len(data["history"]) == s["trials"]
+    # the best trial scores the same when its gait is walked alone
+    bmap = read_map(ref)
+    j = s["best"]["map_row"]
+    assert score_gait(bmap.gaits[j], (4,)).r_gp == s["r_gp"]
+
+
+def test_ite_user_errors(reference, tmp_path):
+    ref, _ = reference
+    r = CliRunner().invoke(main, ["ite", "--map", str(ref)])
+    assert r.exit_code == 2 and "--leg" in r.stderr
+    r = CliRunner().invoke(main, ["ite", "--leg", "0", "--map", str(tmp_path / "none.csv")])
+    assert r.exit_code == 2 and "no such file" in r.stderr
+    r = CliRunner().invoke(main, ["ite", "--leg", "0", "--map", str(ref), "--max-trials", "0"])
+    assert r.exit_code == 2 and "--max-trials" in r.stderr
