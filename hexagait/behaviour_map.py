@@ -183,7 +183,7 @@ def evaluate_batch(setup: Setup, genome: str, batch: list[tuple[float, ...]]) ->
 class MapConfig:
     """MAP-Elites settings; defaults in docs/ite.md."""
 
-    genome: str = "rhythm+amplitudes"
+    genome: str = "rhythm"
     evaluations: int = 6000  # total episodes, the random initial batch included
     batch: int = 50  # solutions per ask: the checkpoint interval
     emitters: int = 2  # IsoLineEmitters, each batch/emitters solutions per ask
@@ -520,7 +520,7 @@ def read_map(path: Path) -> BehaviourMap:
             config = json.loads(side.read_text()).get("config", {})
         except (OSError, ValueError):
             config = {}
-    genome = config.get("map", {}).get("genome", "rhythm+amplitudes")
+    genome = config.get("map", {}).get("genome", "unknown")
     gaits = []
     for j in range(len(cols["cell"])):
         rhythm = GaitRhythm(

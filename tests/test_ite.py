@@ -162,7 +162,17 @@ def test_stop_reason_is_pure():
 
 
 # -- simulated: tiny maps ---------------------------------------------------------------------
-TINY = ["--evaluations", "30", "--batch", "10", "--initial", "10", "--no-plot"]
+TINY = [
+    "--genome",
+    "rhythm+amplitudes",
+    "--evaluations",
+    "30",
+    "--batch",
+    "10",
+    "--initial",
+    "10",
+    "--no-plot",
+]
 
 
 def cli(*args):

@@ -43,9 +43,10 @@ def need_extra() -> None:
 @click.option(
     "--genome",
     type=click.Choice(["rhythm", "rhythm+amplitudes"]),
-    default="rhythm+amplitudes",
+    default="rhythm",
     help="rhythm: five swing starts and the swing duration; rhythm+amplitudes adds per-leg "
-    "stride (BC) and lift (CF) scales (docs/ite.md).",
+    "stride (BC) and lift (CF) scales (docs/ite.md: the default by measured coverage and "
+    "quality).",
     **_D,
 )
 @click.option("--evaluations", type=int, default=10000, help="Episodes in all.", **_D)
