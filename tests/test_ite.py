@@ -270,3 +270,20 @@ def test_ite_user_errors(reference, tmp_path):
     assert r.exit_code == 2 and "no such file" in r.stderr
     r = CliRunner().invoke(main, ["ite", "--leg", "0", "--map", str(ref), "--max-trials", "0"])
     assert r.exit_code == 2 and "--max-trials" in r.stderr
+
+
+def test_plot_map_draws_every_elite_on_a_given_ax(reference):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hexagait.behaviour_map import plot_map
+
+    bmap = read_map(reference[0])
+    fig, ax = plt.subplots()
+    im = plot_map(bmap, ax)
+    grid = im.get_array()
+    assert grid.shape == (125, 125) and np.isfinite(grid).sum() == len(bmap)
+    assert np.nanmax(grid) == bmap.r_gp.max()
+    plt.close(fig)
