@@ -184,7 +184,7 @@ class MapConfig:
     """MAP-Elites settings; defaults in docs/ite.md."""
 
     genome: str = "rhythm"
-    evaluations: int = 6000  # total episodes, the random initial batch included
+    evaluations: int = 5000  # total episodes, the random initial batch included
     batch: int = 50  # solutions per ask: the checkpoint interval
     emitters: int = 2  # IsoLineEmitters, each batch/emitters solutions per ask
     initial: int = 200  # random genomes (uniform in the unit cube) before Iso+LineDD
@@ -251,8 +251,15 @@ def make_scheduler(config: MapConfig, seed: int):
     return Scheduler(archive, emitters)
 
 
+def _without_budget(ident: dict[str, Any]) -> dict[str, Any]:
+    """The identity less the budget: the budget only decides when to stop, so a map resumed
+    with a larger ``--evaluations`` is the map a run with that budget gives from the start."""
+    return {**ident, "map": {k: v for k, v in ident.get("map", {}).items() if k != "evaluations"}}
+
+
 def identity(config: MapConfig, seed: int, setup: Setup) -> dict[str, Any]:
-    """What determines the map; a checkpoint only resumes a run with the same identity."""
+    """What determines the map; a checkpoint only resumes a run with the same identity (the
+    budget may grow)."""
     return json.loads(
         logs.to_json(
             {
@@ -331,11 +338,17 @@ class MapRun:
             AttributeError,
         ) as e:
             raise ValueError(f"{path}: not a readable map checkpoint ({e})") from None
-        if saved != self.identity:
-            diff = sorted(k for k in self.identity if saved.get(k) != self.identity[k])
+        mine, theirs = _without_budget(self.identity), _without_budget(saved)
+        if theirs != mine:
+            diff = sorted(k for k in mine if theirs.get(k) != mine[k])
             raise ValueError(
                 f"{path} was written with other settings ({', '.join(diff)} differ); "
                 "resume with the same options or choose another --out"
+            )
+        if evaluated > self.config.evaluations:
+            raise ValueError(
+                f"--evaluations {self.config.evaluations} is below the {evaluated} episodes "
+                f"already in {self.out}; a map can be extended, not shrunk"
             )
         self.scheduler, self.progress = scheduler, progress
         self.evaluated, self.failed, self.steps = evaluated, failed, steps

@@ -287,3 +287,16 @@ def test_plot_map_draws_every_elite_on_a_given_ax(reference):
     assert grid.shape == (125, 125) and np.isfinite(grid).sum() == len(bmap)
     assert np.nanmax(grid) == bmap.r_gp.max()
     plt.close(fig)
+
+
+def test_a_map_resumed_with_a_larger_budget_is_the_map_of_that_budget(reference, tmp_path):
+    ref, _ = reference
+    out = tmp_path / "grown"
+    small = [a if a != "30" else "20" for a in TINY]
+    r = cli("map", *small, "--executor", "inline", "--out", str(out))
+    assert r.exit_code == 0, r.stderr
+    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert _files(out) == _files(ref)
+    r = CliRunner().invoke(main, ["map", *small, "--out", str(out), "--resume"])
+    assert r.exit_code == 2 and "extended, not shrunk" in r.stderr

@@ -49,7 +49,13 @@ def need_extra() -> None:
     "quality).",
     **_D,
 )
-@click.option("--evaluations", type=int, default=10000, help="Episodes in all.", **_D)
+@click.option(
+    "--evaluations",
+    type=int,
+    default=5000,
+    help="Episodes in all (--resume with a larger value extends a map).",
+    **_D,
+)
 @click.option(
     "--batch", type=int, default=50, help="Solutions per ask (checkpoint interval).", **_D
 )
