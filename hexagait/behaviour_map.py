@@ -178,6 +178,13 @@ def evaluate_batch(setup: Setup, genome: str, batch: list[tuple[float, ...]]) ->
         return [evaluate_gait(decode(x, genome), (), setup) for x in batch]
 
 
+def evaluate_gaits(setup: Setup, amputated: tuple[int, ...], batch: list[Gait]) -> list:
+    """Score each gait of ``batch`` with ``amputated`` lost (top level: picklable), e.g. every
+    elite of a map on the damaged robot, the best ITE could find in that map."""
+    with exclusive:
+        return [evaluate_gait(g, amputated, setup) for g in batch]
+
+
 # -- the MAP-Elites run ----------------------------------------------------------------------
 @dataclass(frozen=True)
 class MapConfig:
