@@ -172,13 +172,17 @@ def evaluate_gait(gait: Gait, amputated: Sequence[int], setup: Setup) -> MapEval
     return MapEvaluation(res.r_gp, status, tuple(map(float, duty)), res.speed, steps)
 
 
-def evaluate_batch(setup: Setup, genome: str, batch: list[tuple[float, ...]]) -> list:
+def evaluate_batch(
+    setup: Setup, genome: str, batch: list[tuple[float, ...]]
+) -> list[MapEvaluation]:
     """Score each unit-cube genome of ``batch`` on the intact robot (top level: picklable)."""
     with exclusive:
         return [evaluate_gait(decode(x, genome), (), setup) for x in batch]
 
 
-def evaluate_gaits(setup: Setup, amputated: tuple[int, ...], batch: list[Gait]) -> list:
+def evaluate_gaits(
+    setup: Setup, amputated: tuple[int, ...], batch: list[Gait]
+) -> list[MapEvaluation]:
     """Score each gait of ``batch`` with ``amputated`` lost (top level: picklable), e.g. every
     elite of a map on the damaged robot, the best ITE could find in that map."""
     with exclusive:

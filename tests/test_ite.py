@@ -300,3 +300,11 @@ def test_a_map_resumed_with_a_larger_budget_is_the_map_of_that_budget(reference,
     assert _files(out) == _files(ref)
     r = CliRunner().invoke(main, ["map", *small, "--out", str(out), "--resume"])
     assert r.exit_code == 2 and "extended, not shrunk" in r.stderr
+
+
+def test_without_the_extra_both_commands_name_it(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "ribs", None)  # import ribs now raises ImportError
+    for args in (["map", "--out", str(tmp_path)], ["ite", "--leg", "0", "--map", str(tmp_path)]):
+        r = CliRunner().invoke(main, args)
+        assert r.exit_code == 2 and "pip install 'hexagait[ite]'" in r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
