@@ -15,6 +15,7 @@ from . import (
     fidelity,  # noqa: F401
     findings,  # noqa: F401
     foundation,  # noqa: F401
+    ite,  # noqa: F401
     miguel,  # noqa: F401
     plot,  # noqa: F401
     render,  # noqa: F401

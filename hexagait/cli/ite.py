@@ -1,0 +1,292 @@
+"""``hexagait map`` and ``hexagait ite``: Intelligent Trial and Error (Cully et al. 2015)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+
+from .base import (
+    EXIT_RUN_FAILED,
+    emit,
+    executor_options,
+    json_option,
+    leg_option,
+    main,
+    out_option,
+    setup_from,
+    sim_option,
+    user_errors,
+    walkable_legs,
+    weights_option,
+)
+
+_D: dict[str, Any] = {"show_default": True}
+
+
+def need_extra() -> None:
+    """The commands need pyribs and scikit-learn: one line naming the extra otherwise."""
+    try:
+        import ribs  # noqa: F401
+        import sklearn  # noqa: F401
+    except ImportError:
+        raise ValueError(
+            "hexagait map and ite need the optional extra: pip install 'hexagait[ite]'"
+        ) from None
+
+
+@main.command("map")
+@click.option("--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **_D)
+@click.option(
+    "--genome",
+    type=click.Choice(["rhythm", "rhythm+amplitudes"]),
+    default="rhythm",
+    help="rhythm: five swing starts and the swing duration; rhythm+amplitudes adds per-leg "
+    "stride (BC) and lift (CF) scales (docs/ite.md: the default by measured coverage and "
+    "quality).",
+    **_D,
+)
+@click.option(
+    "--evaluations",
+    type=int,
+    default=5000,
+    help="Episodes in all (--resume with a larger value extends a map).",
+    **_D,
+)
+@click.option(
+    "--batch", type=int, default=50, help="Solutions per ask (checkpoint interval).", **_D
+)
+@click.option("--initial", type=int, default=200, help="Random genomes before Iso+LineDD.", **_D)
+@click.option("--emitters", type=int, default=2, help="IsoLineEmitters.", **_D)
+@click.option("--iso-sigma", type=float, default=0.01, help="Iso+LineDD sigma_iso.", **_D)
+@click.option("--line-sigma", type=float, default=0.2, help="Iso+LineDD sigma_line.", **_D)
+@executor_options
+@click.option(
+    "--batch-size",
+    type=int,
+    default=None,
+    help="Episodes per task [default: each ask split evenly, 4 tasks per worker].",
+)
+@click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
+@click.option("--no-plot", is_flag=True, help="Do not draw map.png.")
+@out_option
+@json_option
+@weights_option
+@sim_option
+@user_errors
+def map_command(
+    seed,
+    genome,
+    evaluations,
+    batch,
+    initial,
+    emitters,
+    iso_sigma,
+    line_sigma,
+    workers,
+    executor,
+    scheduler,
+    batch_size,
+    resume,
+    no_plot,
+    out,
+    as_json,
+    weights,
+    sim,
+) -> None:
+    """Build the behaviour-performance map on the intact robot with MAP-Elites (pyribs).
+
+    Descriptor: the six duty factors; performance: r_GP of the 5-MC episode. Writes map.csv,
+    map.json, map.png and checkpoint.pkl (after every batch) into --out; --resume continues
+    an interrupted run with the same result as an uninterrupted one.
+    """
+    need_extra()
+    from ..behaviour_map import MapConfig, MapRun
+    from ..evolution_run import init_worker
+    from ..parallel import make_executor
+
+    config = MapConfig(
+        genome=genome,
+        evaluations=evaluations,
+        batch=batch,
+        emitters=emitters,
+        initial=initial,
+        iso_sigma=iso_sigma,
+        line_sigma=line_sigma,
+    )
+    if batch_size is not None and batch_size < 1:
+        raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
+    setup = setup_from(weights, sim)
+    out = out or Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}"
+    run = MapRun(config, seed, setup, out)
+    run.open(resume)
+    pool = make_executor(executor, workers, scheduler, init_worker, (setup,))
+    show = not as_json and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    try:
+        summary = _run_map(run, pool, batch_size, show)
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
+        sys.exit(130)
+    pool.shutdown()
+    seconds = time.perf_counter() - t0
+    if not no_plot and summary["elites"]:
+        _plot_map(out)
+    summary["out"] = str(out)
+    emit(summary, as_json, lambda: _report_map(summary, run, seconds))
+    if summary["best"] is None:
+        click.echo("hexagait: run failed: no episode walked without failing", err=True)
+        sys.exit(EXIT_RUN_FAILED)
+
+
+def _run_map(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=run.config.evaluations,
+        initial=run.evaluated,
+        unit="eval",
+        desc="map",
+        disable=not show,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def on_step(p: dict[str, Any]) -> None:
+        best = p["best"]
+        bar.set_postfix_str(
+            f"elites {p['elites']} best {best:.1f}" if best is not None else "no elite"
+        )
+
+    try:
+        return run.run(pool, batch_size, bar.update, on_step)
+    finally:
+        bar.close()
+
+
+def _plot_map(out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..behaviour_map import plot_map, read_map
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    im = plot_map(read_map(out), ax)
+    fig.colorbar(im, ax=ax, label="r_GP")
+    fig.tight_layout()
+    fig.savefig(out / "map.png", dpi=120, metadata={"Software": None})
+    plt.close(fig)
+
+
+def _report_map(s: dict[str, Any], run, seconds: float) -> None:
+    if run.resumed_from is not None:  # 0 too: a checkpoint was there, its first batch not yet
+        click.echo(f"resumed from  {run.resumed_from} evaluations")
+    click.echo(
+        f"map           {s['elites']} elites of {s['cells']} cells "
+        f"(coverage {100 * s['coverage']:.2f} %), genome {s['genome']}"
+    )
+    best = s["best"]
+    if best is not None:
+        duty = ", ".join(f"{d:.2f}" for d in best["duty"])
+        click.echo(
+            f"best r_GP     {best['r_gp']:.2f}  (speed {best['speed']:.4f} m/MC, duty {duty})"
+        )
+        click.echo(f"mean r_GP     {s['mean_r_gp']:.2f}")
+    click.echo(
+        f"evaluations   {s['evaluations']} ({s['failed_evaluations']} failed), "
+        f"{s['physics_steps']} physics steps, {seconds:.1f} s"
+    )
+    click.echo(f"output        {run.out}")
+
+
+@main.command("ite")
+@leg_option
+@click.option(
+    "--map",
+    "map_path",
+    type=click.Path(path_type=Path),
+    required=True,
+    help="map.csv from `hexagait map` (or its directory).",
+)
+@click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
+@click.option("--max-trials", type=int, default=20, help="Trial cap.", **_D)
+@click.option("--kappa", type=float, default=0.05, help="UCB weight (normalised r_GP).", **_D)
+@click.option("--rho", type=float, default=0.4, help="Matern 5/2 length-scale.", **_D)
+@click.option("--noise", type=float, default=0.001, help="GP observation noise variance.", **_D)
+@click.option(
+    "--stop-fraction",
+    type=float,
+    default=0.9,
+    help="Stop when the best trial reaches this fraction of the best prediction.",
+    **_D,
+)
+@out_option
+@json_option
+@weights_option
+@sim_option
+@user_errors
+def ite_command(
+    legs, map_path, seed, max_trials, kappa, rho, noise, stop_fraction, out, as_json, weights, sim
+) -> None:
+    """Adapt to a lost leg with M-BOA over a behaviour map (Cully et al. 2015).
+
+    Each trial walks one of the map's gaits for 5 MCs on the damaged robot; a Gaussian
+    process whose prior mean is the map picks the next by its upper confidence bound.
+    Writes trials.csv and ite.json into --out.
+    """
+    need_extra()
+    from ..behaviour_map import read_map
+    from ..ite import IteParams, run_ite, write_ite
+
+    if not legs:
+        raise ValueError("--leg J is required (the leg that is lost)")
+    amputated = walkable_legs(legs)
+    params = IteParams(
+        kappa=kappa, rho=rho, noise=noise, stop_fraction=stop_fraction, max_trials=max_trials
+    )
+    bmap = read_map(map_path)
+    setup = setup_from(weights, sim)
+    tag = "-".join(map(str, amputated))
+    out = out or Path("runs") / "ite" / f"leg{tag}-seed{seed}"
+    summary, history = run_ite(bmap, amputated, seed, setup, params)
+    config = {
+        "amputated": list(amputated),
+        "seed": seed,
+        "ite": params.as_dict(),
+        "map": str(map_path),
+        "map_config": bmap.config,
+    }
+    write_ite(out, summary, history, config, setup)
+    summary["out"] = str(out)
+    emit(summary, as_json, lambda: _report_ite(summary, history))
+    if summary["r_gp"] is None:
+        click.echo("hexagait: run failed: no trial walked without failing", err=True)
+        sys.exit(EXIT_RUN_FAILED)
+
+
+def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
+    click.echo(f"amputated     {', '.join(map(str, s['amputated']))}")
+    for h in history:
+        r = "failed" if h["r_gp"] is None else f"{h['r_gp']:8.2f}"
+        click.echo(
+            f"trial {h['trial']:2d}      cell {h['cell']:5d}  predicted {h['predicted']:8.2f}  "
+            f"r_GP {r}  best {h['best_r_gp'] or float('nan'):8.2f}"
+        )
+    click.echo(
+        f"stopped       {s['stop']} after {s['trials']} trials "
+        f"({s['damaged_seconds']:.1f} s on the damaged robot)"
+    )
+    if s["r_gp"] is not None:
+        pct = s["speed_percent"]
+        click.echo(
+            f"best r_GP     {s['r_gp']:.2f}  (trial {s['best']['trial']}), speed "
+            f"{s['speed']:.4f} m/MC"
+            + ("" if pct is None else f" = {pct:.1f} % of the intact map best")
+        )
+    click.echo(f"output        {s['out']}")
