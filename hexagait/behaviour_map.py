@@ -479,7 +479,7 @@ class MapRun:
                 "bins": BINS,
                 "range": list(DUTY_RANGE),
             },
-            "environment": {**environment(), **_library_versions()},
+            "environment": {**environment(self.setup.sim.engine), **_library_versions()},
             "progress": self.progress,
             "files": {"map": MAP_CSV, "checkpoint": CHECKPOINT},
         }

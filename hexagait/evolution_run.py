@@ -423,7 +423,7 @@ class EvolutionRun:
         return {
             "summary": self.summary(),
             "config": {"command": "evolve", **self.identity},
-            "environment": environment(),
+            "environment": environment(self.setup.sim.engine),
             "progress": self.progress,
             "files": {"individuals": INDIVIDUALS, "checkpoint": CHECKPOINT},
             "status_codes": STATUS_CODES,

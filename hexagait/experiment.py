@@ -545,7 +545,7 @@ def _run_study(
             "format": FORMAT,
             "config": config.as_dict(),
             "setup": setup.as_dict(),
-            "environment": environment(),
+            "environment": environment(setup.sim.engine),
             "evolutions": evolutions,
             "summary": summary,
             "timings_s": study.timings,

@@ -307,7 +307,7 @@ def write_ite(
             "history": history,
             "config": {"command": "ite", **config},
             "setup": setup.as_dict(),
-            "environment": environment(),
+            "environment": environment(setup.sim.engine),
             "status_codes": STATUS_CODES,
             "files": {"trials": TRIALS_CSV},
         },

@@ -268,6 +268,11 @@ class Simulation:
     gui: bool = False
 
     def __post_init__(self) -> None:
+        if self.config.engine != "pybullet":
+            raise ValueError(
+                f"Simulation is the PyBullet engine; for --engine {self.config.engine} use "
+                "episode.simulation(setup), which picks the engine's class"
+            )
         self.client = pybullet.connect(pybullet.GUI if self.gui else pybullet.DIRECT)
         if self.client < 0:
             raise RuntimeError("PyBullet could not open its window (no display?)")
