@@ -19,6 +19,7 @@ from .base import (
     leg_tag,
     main,
     out_option,
+    policy_option,
     setup_from,
     sim_option,
     user_errors,
@@ -30,14 +31,7 @@ from .base import (
 @main.command()
 @leg_option
 @damage_option
-@click.option(
-    "--policy",
-    type=click.Choice(["keep", "drop"]),
-    default="keep",
-    show_default=True,
-    help="With --damage: keep walking on a damaged leg, or drop it (lift it to the "
-    "amputation pose and adapt as for a loss).",
-)
+@policy_option
 @click.option(
     "--seed",
     type=int,

@@ -243,6 +243,16 @@ damage_option = click.option(
 )
 
 
+policy_option = click.option(
+    "--policy",
+    type=click.Choice(["keep", "drop"]),
+    default="keep",
+    show_default=True,
+    help="With --damage: keep the damaged leg working (keep), or give it up: lift it to the "
+    "amputation pose and treat it as lost (drop).",
+)
+
+
 def damage_from(specs: tuple[str, ...]):
     """The parsed ``--damage`` specs, or None when none was given."""
     from ..damage import Damage

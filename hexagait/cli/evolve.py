@@ -20,6 +20,7 @@ from .base import (
     leg_option,
     main,
     out_option,
+    policy_option,
     setup_from,
     sim_option,
     user_errors,
@@ -36,14 +37,7 @@ _D: dict[str, Any] = {"show_default": True}
 @main.command()
 @leg_option
 @damage_option
-@click.option(
-    "--policy",
-    type=click.Choice(["keep", "drop"]),
-    default="keep",
-    show_default=True,
-    help="With --damage: evolve the damaged legs' phases too (keep), or give the damaged "
-    "legs up and evolve the others (drop).",
-)
+@policy_option
 @click.option("--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **_D)
 @click.option("--generations", type=int, default=50, help="g_count.", **_D)
 @click.option("--population", type=int, default=200, help="Size of generation 1 (n).", **_D)
