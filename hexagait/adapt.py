@@ -396,7 +396,9 @@ def run_adapt(
     """
     params = params or AdaptParams()
     setup = damaged_setup(setup or Setup(), damage)
-    injured = damage is not None and not damage.is_identity
+    # any --damage, an identity one included (the first point of a severity ladder), lets the
+    # method run without a lost leg: it then walks on, told of nothing
+    injured = damage is not None and bool(damage.injuries)
     amp = validate(told_amputated(amputated, damage, policy), params, injured)
     rng = np.random.default_rng(seed)
     at = amputation_iteration(rng, params)

@@ -166,3 +166,11 @@ def test_evolve_keeps_or_drops_the_damaged_legs_genes(tmp_path):
     assert drop.state.free_legs == (0, 1, 2, 5)
     # an undamaged run's identity is what it was before damage existed
     assert "damage" not in identity(config, (0,), 0, keep.setup)
+
+
+def test_adapt_runs_at_the_identity_point_of_a_severity_ladder():
+    """weak:J=1 is a ladder's first point: the method is told of nothing and walks on."""
+    from hexagait.adapt import run_adapt
+
+    _, data = run_adapt((), 1, damage=Damage.parse(["weak:4=1"]), policy="drop")
+    assert data["amputated"] == [] and data["damage"] == "weak:4=1"

@@ -83,7 +83,7 @@ def adapt(
     params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
     injury = damage_from(damage)
     told = told_amputated(legs, injury, policy)
-    validate(told, params, injury is not None and not injury.is_identity)
+    validate(told, params, injury is not None and bool(injury.injuries))
     amputated = walkable_legs(legs)
     setup = setup_from(weights, sim)
     tag = leg_tag(told) if injury is None else f"{injury.spec.replace(':', '')}-{policy}"
