@@ -39,7 +39,6 @@ import numpy as np
 
 from . import logs
 from .episode import SCORE_CYCLES, RunResult, Setup, environment, play, score, window_start
-from .evolution_run import settle_iterations
 from .legs import N_LEGS, damage_vector
 from .parallel import exclusive, map_batches
 from .rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
@@ -169,7 +168,7 @@ def evaluate_gait(gait: Gait, amputated: Sequence[int], setup: Setup) -> MapEval
     assert rec.contacts is not None  # map episodes sense the feet
     duty = duty_factors(rec.contacts, window_start(rec.n)) if rec.n else np.zeros(N_LEGS)
     status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
-    steps = (settle_iterations(setup.sim) + res.n) * setup.sim.steps_per_iteration
+    steps = (setup.sim.settle_iterations + res.n) * setup.sim.steps_per_iteration
     return MapEvaluation(res.r_gp, status, tuple(map(float, duty)), res.speed, steps)
 
 

@@ -55,7 +55,7 @@ def _loop(setup: Setup, cycles: int) -> float:
 def run_bench(setup: Setup | None = None, cycles: int = 5, repeats: int = 5) -> dict[str, Any]:
     setup = setup or Setup()
     cfg = setup.sim
-    settle = max(1, round(cfg.settle_seconds / cfg.control_dt))
+    settle = cfg.settle_iterations
     steps = (settle + cycles * ITERATIONS_PER_MC) * cfg.steps_per_iteration
     _loop(setup, cycles)  # warm-up: imports, first world, caches
     bare, loop = [], []

@@ -48,7 +48,6 @@ from .parallel import exclusive, map_batches
 from .rhythm import GaitRhythm
 from .rules import check_walkable
 from .scoring import rhythm_reward_terms, score_rhythm
-from .sim import SimConfig
 
 CHECKPOINT = "checkpoint.json"
 INDIVIDUALS = "individuals.csv"
@@ -73,11 +72,6 @@ class Evaluation:
     r_gp: float | None  # None: the run failed
     status: str  # "ok", "tipped_over", "blew_up" (as Recording.status) or "incomplete"
     steps: int  # physics steps simulated, the settling included
-
-
-def settle_iterations(cfg: SimConfig) -> int:
-    """Control iterations of standing still before an episode (as ``Simulation.reset``)."""
-    return max(1, round(cfg.settle_seconds / cfg.control_dt))
 
 
 def init_worker(setup: Setup) -> None:
@@ -105,7 +99,7 @@ def score_batch(
             rhythm = GaitRhythm(tuple(phases), swing, "evolved")
             res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
             status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
-            steps = (settle_iterations(setup.sim) + res.n) * setup.sim.steps_per_iteration
+            steps = (setup.sim.settle_iterations + res.n) * setup.sim.steps_per_iteration
             out.append(Evaluation(res.r_gp, status, steps))
     return out
 

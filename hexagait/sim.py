@@ -112,6 +112,11 @@ class SimConfig:
         return self.mc_seconds / ITERATIONS_PER_MC
 
     @property
+    def settle_iterations(self) -> int:
+        """Control iterations of standing still before an episode's first logged one."""
+        return max(1, round(self.settle_seconds / self.control_dt))
+
+    @property
     def steps_per_iteration(self) -> int:
         """Physics steps per control iteration."""
         return round(self.control_dt / self.physics_dt)
@@ -357,19 +362,28 @@ class Simulation:
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
         self.damage = Damage()  # a new world holds no lock yet
         self.set_damage(damage or Damage())
-        settle = np.broadcast_to(
-            start, (max(1, round(cfg.settle_seconds / cfg.control_dt)), N_JOINTS)
+        self._settle(start, full)
+
+    def _settle(self, start: np.ndarray, full: bool) -> None:
+        """Stand in the ``start`` pose (readings thrown away), then start a new recording.
+
+        Shared by the engines; each gives ``_pose`` and ``_drive``."""
+        self._full = False
+        self._drive(
+            np.broadcast_to(start, (self.config.settle_iterations, N_JOINTS)), _empty_buffers()
         )
-        self._full = False  # the settling readings are thrown away
-        self._drive(settle, _empty_buffers())
         self._full = full
-        pos, orn = pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+        pos, orn = self._pose()
         self._buf = _empty_buffers()
         self._buf["pos"].append(pos)
         self._buf["orn"].append(orn)
         self._targets: list[np.ndarray] = []
         self.status = "ok"
         self.failed_at: int | None = None
+
+    def _pose(self) -> tuple[Any, Any]:
+        """Body position and (x, y, z, w) orientation now."""
+        return pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
 
     def set_damage(self, damage: Damage) -> None:
         """Weaken, slow, free or lock joints from now on (``hexagait.damage``).

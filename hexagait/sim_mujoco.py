@@ -33,7 +33,6 @@ from .sim import (
     N_JOINTS,
     SimConfig,
     Simulation,
-    _empty_buffers,
     uniform_servos,
 )
 
@@ -71,6 +70,7 @@ class MujocoSimulation:
     config: SimConfig = field(default_factory=SimConfig)
     morphology: Morphology = field(default_factory=Morphology)
     gui: bool = False
+    _full: bool = field(default=False, init=False, repr=False)  # set by reset
 
     def __post_init__(self) -> None:
         if self.gui:
@@ -108,24 +108,16 @@ class MujocoSimulation:
 
         As ``sim.Simulation.reset``, including lean sensing with ``full=False`` and the joint
         damage that acts from the start."""
-        mj, m, d, cfg = self._mj, self.model, self.data, self.config
+        mj, m, d = self._mj, self.model, self.data
         mj.mj_resetData(m, d)  # qpos0: body at (0, 0, start_height), upright, at rest
         d.qpos[_QPOS_JOINTS:] = np.asarray(start_targets, dtype=float)
         mj.mj_forward(m, d)
         self.set_damage(damage or Damage())
-        settle = np.broadcast_to(
-            np.asarray(start_targets, dtype=float),
-            (max(1, round(cfg.settle_seconds / cfg.control_dt)), N_JOINTS),
-        )
-        self._full = False  # the settling readings are thrown away
-        self._drive(settle, _empty_buffers())
-        self._full = full
-        self._buf = _empty_buffers()
-        self._buf["pos"].append(d.qpos[0:3].tolist())
-        self._buf["orn"].append(self._orientation())
-        self._targets: list[np.ndarray] = []
-        self.status = "ok"
-        self.failed_at = None
+        # the bookkeeping is PyBullet's; the engines differ only in _pose and _drive
+        Simulation._settle(self, np.asarray(start_targets, dtype=float), full)  # type: ignore[arg-type]
+
+    def _pose(self) -> tuple[list[float], list[float]]:
+        return self.data.qpos[0:3].tolist(), self._orientation()
 
     def set_damage(self, damage: Damage) -> None:
         """Weaken, slow, free or lock joints from now on, as ``sim.Simulation.set_damage``.
