@@ -236,7 +236,7 @@ damage_option = click.option(
     "--damage",
     "damage",
     multiple=True,
-    metavar="SPEC",
+    metavar="KIND:LEG[=F]",
     help="Leg damage (repeatable, or joined with '+'): lost:J, weak:J=F, slow:J=F, "
     "short:J=F (0 < F <= 1), locked:J.JOINT=ANGLE, free:J.JOINT (JOINT bc|cf|ft). A "
     "shortened leg is another robot and acts from the start.",
