@@ -243,6 +243,16 @@ damage_option = click.option(
 )
 
 
+def batch_size_option(unit: str, split: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--batch-size: how many ``unit`` one task simulates (at least 1; checked before any)."""
+    return click.option(
+        "--batch-size",
+        type=click.IntRange(min=1),
+        default=None,
+        help=f"{unit} per task [default: each {split} split evenly, 4 tasks per worker].",
+    )
+
+
 policy_option = click.option(
     "--policy",
     type=click.Choice(["keep", "drop"]),

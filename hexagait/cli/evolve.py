@@ -11,6 +11,7 @@ import click
 
 from .base import (
     EXIT_RUN_FAILED,
+    batch_size_option,
     damage_from,
     damage_option,
     emit,
@@ -51,12 +52,7 @@ _D: dict[str, Any] = {"show_default": True}
     "--swing", type=float, default=None, help="Fixed swing duration [default: P/3 = 2.0944]."
 )
 @executor_options
-@click.option(
-    "--batch-size",
-    type=int,
-    default=None,
-    help="Simulations per task [default: each generation split evenly, 4 tasks per worker].",
-)
+@batch_size_option("Simulations", "generation")
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
 @out_option
 @json_option
@@ -109,8 +105,6 @@ def evolve(
         sigma=sigma,
         swing=P / 3 if swing is None else swing,
     )
-    if batch_size is not None and batch_size < 1:
-        raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
     setup = setup_from(weights, sim)
     injury = damage_from(damage)
     if legs or injury is not None:

@@ -11,6 +11,7 @@ import click
 
 from .base import (
     EXIT_RUN_FAILED,
+    batch_size_option,
     emit,
     executor_options,
     json_option,
@@ -64,12 +65,7 @@ def need_extra() -> None:
 @click.option("--iso-sigma", type=float, default=0.01, help="Iso+LineDD sigma_iso.", **_D)
 @click.option("--line-sigma", type=float, default=0.2, help="Iso+LineDD sigma_line.", **_D)
 @executor_options
-@click.option(
-    "--batch-size",
-    type=int,
-    default=None,
-    help="Episodes per task [default: each ask split evenly, 4 tasks per worker].",
-)
+@batch_size_option("Episodes", "ask")
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
 @click.option("--no-plot", is_flag=True, help="Do not draw map.png.")
 @out_option
@@ -117,8 +113,6 @@ def map_command(
         iso_sigma=iso_sigma,
         line_sigma=line_sigma,
     )
-    if batch_size is not None and batch_size < 1:
-        raise ValueError(f"--batch-size must be at least 1, got {batch_size}")
     setup = setup_from(weights, sim)
     out = out or Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}"
     run = MapRun(config, seed, setup, out)
