@@ -165,15 +165,13 @@ class MujocoSimulation:
             applied = np.zeros(N_JOINTS)
             for _ in range(steps):
                 tau = servo_torque(target, angle, speed, servos)
+                ctrl[:] = tau
                 if lock.size:  # the lock's torque is not the servo's: not recorded
-                    ctrl[:] = tau
                     ctrl[lock] = np.clip(
                         LOCK_STIFFNESS * (lock_at - angle[lock]) - LOCK_DAMPING * speed[lock],
                         -LOCK_TORQUE,
                         LOCK_TORQUE,
                     )
-                else:
-                    ctrl[:] = tau
                 step(m, d, substeps)
                 applied += tau
             tau_l.append((applied[cf] * inv_steps).tolist())
