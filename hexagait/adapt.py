@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .damage import Damage
+from .damage import Damage, told_amputated
 from .episode import RunResult, Setup, damaged_setup, phases_json, play, score, window_start
 from .legs import N_LEGS, SIDE, damage_vector
 from .primitives import JointMapping, PrimitiveState
@@ -347,9 +347,6 @@ def log_columns(run: RhythmRun) -> dict[str, np.ndarray]:
     return cols
 
 
-POLICIES = ("keep", "drop")
-
-
 def validate(
     amputated: Iterable[int], params: AdaptParams, damaged: bool = False
 ) -> tuple[int, ...]:
@@ -365,19 +362,6 @@ def validate(
             f"of the amputation and {params.settle_cycles} MCs to settle and score"
         )
     return amp
-
-
-def told_amputated(
-    amputated: Iterable[int], damage: Damage | None, policy: str = "keep"
-) -> tuple[int, ...]:
-    """The legs the controller treats as lost: the amputated ones and, under ``policy``
-    'drop', every damaged leg too (it is lifted to the amputation pose and given up)."""
-    if policy not in POLICIES:
-        raise ValueError(f"--policy must be one of {', '.join(POLICIES)}, got {policy!r}")
-    legs = set(amputated) | set(damage.lost if damage else ())
-    if policy == "drop" and damage is not None:
-        legs |= set(damage.damaged_legs)
-    return tuple(sorted(legs))
 
 
 def run_adapt(

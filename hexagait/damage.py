@@ -32,6 +32,8 @@ import numpy as np
 from .legs import JOINTS, LEGS, N_LEGS
 
 KINDS = ("lost", "weak", "slow", "locked", "free", "short")
+#: What a method told of damage does with a damaged leg: walk on with it, or give it up.
+POLICIES = ("keep", "drop")
 #: Kinds that take a fraction F in (0, 1].
 FRACTION_KINDS = ("weak", "slow", "short")
 #: The joint-angle range a locked joint may be held at (the URDF's joint limits).
@@ -234,3 +236,16 @@ def parse_ladder(spec: str) -> tuple[Damage, ...]:
             raise _fail(text, "empty severity in the ladder")
         out.append(Damage.parse([f"{head}={value.strip()}"]))
     return tuple(out)
+
+
+def told_amputated(
+    amputated: Iterable[int], damage: Damage | None, policy: str = "keep"
+) -> tuple[int, ...]:
+    """The legs the controller treats as lost: the amputated ones and, under ``policy``
+    'drop', every damaged leg too (it is lifted to the amputation pose and given up)."""
+    if policy not in POLICIES:
+        raise ValueError(f"--policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+    legs = set(amputated) | set(damage.lost if damage else ())
+    if policy == "drop" and damage is not None:
+        legs |= set(damage.damaged_legs)
+    return tuple(sorted(legs))

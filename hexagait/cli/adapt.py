@@ -76,7 +76,8 @@ def adapt(
     the same instant (a shortened leg from the start); the method is told only of lost legs,
     and with --policy drop of the damaged ones too.
     """
-    from ..adapt import AdaptParams, run_adapt, told_amputated, validate
+    from ..adapt import AdaptParams, run_adapt, validate
+    from ..damage import told_amputated
     from ..episode import write_run
     from ..legs import reference_leg
 

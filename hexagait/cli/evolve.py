@@ -108,7 +108,7 @@ def evolve(
     setup = setup_from(weights, sim)
     injury = damage_from(damage)
     if legs or injury is not None:
-        from ..adapt import told_amputated
+        from ..damage import told_amputated
 
         scenarios = [walkable_legs(told_amputated(legs, injury, policy))]
         tag = f"leg{'-'.join(map(str, scenarios[0]))}"
