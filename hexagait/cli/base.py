@@ -22,6 +22,7 @@ from typing import Any
 import click
 
 from .. import logs
+from ..damage import POLICIES
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
@@ -255,7 +256,7 @@ def batch_size_option(unit: str, split: str) -> Callable[[Callable[..., Any]], C
 
 policy_option = click.option(
     "--policy",
-    type=click.Choice(["keep", "drop"]),
+    type=click.Choice(POLICIES),
     default="keep",
     show_default=True,
     help="With --damage: keep the damaged leg working (keep), or give it up: lift it to the "
