@@ -6,9 +6,9 @@ import functools
 
 import pytest
 
-from hexagait.episode import Setup
-from hexagait.rhythm import REFERENCE_GAITS
-from hexagait.scoring import score_rhythm
+from hexagait.methods.scoring import score_rhythm
+from hexagait.model.rhythm import REFERENCE_GAITS
+from hexagait.sim.episode import Setup
 
 
 @pytest.fixture(scope="session")

@@ -1,16 +1,16 @@
-"""The physical servo (hexagait.actuator) and the ``--sim NAME=VALUE`` settings."""
+"""The physical servo (hexagait.model.actuator) and the ``--sim NAME=VALUE`` settings."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hexagait.actuator import duty, servo_arrays, servo_torque
-from hexagait.episode import Setup
-from hexagait.rhythm import TRIPOD
-from hexagait.robot import Servo
-from hexagait.scoring import score_rhythm
-from hexagait.sim import SimConfig, apply_sim_options, uniform_servos
+from hexagait.methods.scoring import score_rhythm
+from hexagait.model.actuator import duty, servo_arrays, servo_torque
+from hexagait.model.rhythm import TRIPOD
+from hexagait.model.robot import Servo
+from hexagait.sim.episode import Setup
+from hexagait.sim.world import SimConfig, apply_sim_options, uniform_servos
 
 
 def _one(**kw):

@@ -6,8 +6,9 @@ import pytest
 from click.testing import CliRunner
 from test_reward import assert_terms_add_up
 
-from hexagait import logs
-from hexagait.adapt import (
+from hexagait.cli import main
+from hexagait.infra import logs
+from hexagait.methods.adapt import (
     AdaptParams,
     AdaptState,
     _lif,
@@ -19,11 +20,10 @@ from hexagait.adapt import (
     swing_rate,
     validate,
 )
-from hexagait.cli import main
-from hexagait.episode import Setup
-from hexagait.rhythm import DT, ITERATIONS_PER_MC, TRIPOD, P, ominus
-from hexagait.rules import relations
-from hexagait.sim import SimConfig
+from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, TRIPOD, P, ominus
+from hexagait.model.rules import relations
+from hexagait.sim.episode import Setup
+from hexagait.sim.world import SimConfig
 
 N = ITERATIONS_PER_MC
 PARAMS = AdaptParams()
@@ -248,7 +248,7 @@ def test_mirrored_amputations_adapt_as_mirror_images(leg):
     The tripod's mirror image is the tripod half a cycle later, so the mirrored run loses its
     leg 111 iterations later in the cycle.
     """
-    from hexagait.legs import MIRROR
+    from hexagait.model.legs import MIRROR
 
     k = 2 * N + 61
     left = simulate_rhythm([leg], k, PARAMS)
@@ -268,7 +268,7 @@ def test_half_cycle_differences_wrap_the_same_way_wherever_the_cycle_is_cut():
 
 
 def test_both_hind_legs_lost_aligns_to_a_functional_leg(tmp_path):
-    from hexagait.legs import reference_leg
+    from hexagait.model.legs import reference_leg
 
     args = ["adapt", "--leg", "2", "--leg", "3", "--max-cycles", "8", "--no-plot", "--json"]
     r = CliRunner().invoke(main, [*args, "--out", str(tmp_path)])

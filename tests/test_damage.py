@@ -1,4 +1,4 @@
-"""Damage specs (hexagait.damage): parsing, combination, identity and one-line errors."""
+"""Damage specs (hexagait.model.damage): parsing, combination, identity and one-line errors."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hexagait.damage import Damage, DamageError, parse_injury, parse_ladder
+from hexagait.model.damage import Damage, DamageError, parse_injury, parse_ladder
 
 
 def test_every_kind_parses_to_its_canonical_spec():
@@ -83,8 +83,8 @@ def test_any_text_parses_or_gets_the_damage_error(text):
 
 # -- the damage reaches the physics ----------------------------------------------------------
 def _wave(specs: list[str]):
-    from hexagait.rhythm import WAVE
-    from hexagait.scoring import score_rhythm
+    from hexagait.methods.scoring import score_rhythm
+    from hexagait.model.rhythm import WAVE
 
     return score_rhythm(WAVE, (), 5, damage=Damage.parse(specs) if specs else None)
 
@@ -111,10 +111,10 @@ def test_a_locked_joint_is_held_and_a_free_joint_gets_no_torque():
 
 def _tibia_reach(setup, leg: int) -> float:
     """Distance from leg's FT joint to its tibia's centre of mass, read from the engine."""
-    from hexagait._pybullet import pybullet
-    from hexagait.episode import simulation
-    from hexagait.rhythm import WAVE
-    from hexagait.trajectory import fixed_rhythm
+    from hexagait.model.rhythm import WAVE
+    from hexagait.model.trajectory import fixed_rhythm
+    from hexagait.sim._pybullet import pybullet
+    from hexagait.sim.episode import simulation
 
     sim = simulation(setup)
     sim.reset(fixed_rhythm(WAVE, 1, np.zeros(6, bool), setup.mapping).targets[0])
@@ -123,7 +123,7 @@ def _tibia_reach(setup, leg: int) -> float:
 
 
 def test_a_shortened_tibia_shortens_the_leg_in_the_engine_and_its_reach():
-    from hexagait.episode import Setup, damaged_setup
+    from hexagait.sim.episode import Setup, damaged_setup
 
     short = damaged_setup(Setup(), Damage.parse(["short:0=0.5"]))
     assert short.morphology.tibia_scale == (0.5, 1.0, 1.0, 1.0, 1.0, 1.0)
@@ -138,7 +138,7 @@ def test_a_shortened_tibia_shortens_the_leg_in_the_engine_and_its_reach():
 
 
 def test_adapt_keeps_or_drops_a_damaged_leg():
-    from hexagait.adapt import run_adapt
+    from hexagait.methods.adapt import run_adapt
 
     weak = Damage.parse(["weak:4=0.3"])
     _, keep = run_adapt((), 1, damage=weak, policy="keep")
@@ -151,10 +151,10 @@ def test_adapt_keeps_or_drops_a_damaged_leg():
 
 
 def test_evolve_keeps_or_drops_the_damaged_legs_genes(tmp_path):
-    from hexagait.episode import Setup
-    from hexagait.evolution import EvolutionConfig
-    from hexagait.evolution_run import EvolutionRun, identity
-    from hexagait.parallel import make_executor
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.optimiser import EvolutionConfig
+    from hexagait.methods.evolution.run import EvolutionRun, identity
+    from hexagait.sim.episode import Setup
 
     config = EvolutionConfig(generations=1, population=3, min_population=3)
     weak = Damage.parse(["weak:4=0.3"])
@@ -170,7 +170,7 @@ def test_evolve_keeps_or_drops_the_damaged_legs_genes(tmp_path):
 
 def test_adapt_runs_at_the_identity_point_of_a_severity_ladder():
     """weak:J=1 is a ladder's first point: the method is told of nothing and walks on."""
-    from hexagait.adapt import run_adapt
+    from hexagait.methods.adapt import run_adapt
 
     _, data = run_adapt((), 1, damage=Damage.parse(["weak:4=1"]), policy="drop")
     assert data["amputated"] == [] and data["damage"] == "weak:4=1"

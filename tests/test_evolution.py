@@ -18,7 +18,7 @@ from click.testing import CliRunner
 from test_reward import assert_terms_add_up
 
 from hexagait.cli import main
-from hexagait.evolution import (
+from hexagait.methods.evolution.optimiser import (
     EvolutionConfig,
     EvolutionState,
     ask,
@@ -35,7 +35,7 @@ from hexagait.evolution import (
     tell,
     wrap,
 )
-from hexagait.rhythm import P
+from hexagait.model.rhythm import P
 
 EPS = 1 / 16
 
@@ -336,7 +336,7 @@ def test_json_summary_and_files(reference):
     assert rs == sorted(rs, reverse=True)
     assert data["best"]["phases"][0] is None and data["best"]["phases"][3] == 0.0
     assert data["physics_steps"] > 0 and data["amputated"] == [0]
-    from hexagait.logs import read_columns
+    from hexagait.infra.logs import read_columns
 
     cols = read_columns(out / "individuals.csv")
     assert len(cols["generation"]) == 6 + 4 + 3 + 3 + 3
@@ -351,11 +351,11 @@ def test_json_summary_and_files(reference):
     assert sidecar["config"]["setup"]["sim"]["mc_seconds"] > 0
     assert "hexagait" in sidecar["environment"] and len(sidecar["progress"]) == 5
     # the best simulated individual scores the same when scored alone
-    from hexagait.scoring import score_rhythm
+    from hexagait.methods.scoring import score_rhythm
 
     best = data["best"]
     phases = [0.0 if p is None else p for p in best["phases"]]
-    from hexagait.rhythm import GaitRhythm
+    from hexagait.model.rhythm import GaitRhythm
 
     assert score_rhythm(GaitRhythm(tuple(phases), P / 3), (0,)).r_gp == best["r_gp"]
 
@@ -451,17 +451,17 @@ def test_no_leg_runs_the_three_thesis_scenarios(tmp_path):
 
 # -- the same run on other executors ------------------------------------------------------
 def _small_run(out: Path, executor, batch_size=None) -> dict:
-    from hexagait.episode import Setup
-    from hexagait.evolution_run import run_evolution
+    from hexagait.methods.evolution.run import run_evolution
+    from hexagait.sim.episode import Setup
 
     config = EvolutionConfig(population=6, min_population=3, generations=5)
     return run_evolution(config, (0,), 0, Setup(), out, executor, batch_size=batch_size)
 
 
 def test_two_workers_give_the_one_worker_result(reference, tmp_path):
-    from hexagait.episode import Setup
-    from hexagait.evolution_run import init_worker
-    from hexagait.parallel import make_executor
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.run import init_worker
+    from hexagait.sim.episode import Setup
 
     ref_out, ref_data = reference
     with make_executor("local", 2, initializer=init_worker, initargs=(Setup(),)) as pool:
@@ -474,7 +474,7 @@ def test_dask_local_cluster_gives_the_local_result(reference, tmp_path):
     pytest.importorskip("distributed")
     from distributed import LocalCluster
 
-    from hexagait.parallel import make_executor
+    from hexagait.infra.parallel import make_executor
 
     ref_out, _ = reference
     with LocalCluster(

@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from hexagait import logs
-from hexagait.adapt import AdaptParams
 from hexagait.cli import main
-from hexagait.episode import Setup
-from hexagait.evolution import EvolutionConfig
-from hexagait.experiment import (
+from hexagait.infra import logs
+from hexagait.infra.parallel import make_executor
+from hexagait.methods.adapt import AdaptParams
+from hexagait.methods.evolution.optimiser import EvolutionConfig
+from hexagait.sim.episode import Setup
+from hexagait.study.runner import (
     RESULT_COLUMNS,
     StudyConfig,
     read_results,
@@ -17,7 +18,6 @@ from hexagait.experiment import (
     run_study,
     statistics,
 )
-from hexagait.parallel import make_executor
 
 TINY = StudyConfig(
     scenarios=((4,),),

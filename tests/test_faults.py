@@ -19,14 +19,14 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from hexagait import logs
-from hexagait.adapt import AdaptParams
 from hexagait.cli import main
-from hexagait.episode import Setup
-from hexagait.evolution import EvolutionConfig
-from hexagait.experiment import StudyConfig, run_study
-from hexagait.lock import LOCK_NAME, LockedError, OutputLock
-from hexagait.parallel import make_executor
+from hexagait.infra import logs
+from hexagait.infra.lock import LOCK_NAME, LockedError, OutputLock
+from hexagait.infra.parallel import make_executor
+from hexagait.methods.adapt import AdaptParams
+from hexagait.methods.evolution.optimiser import EvolutionConfig
+from hexagait.sim.episode import Setup
+from hexagait.study.runner import StudyConfig, run_study
 
 HEXAGAIT = str(Path(sys.executable).parent / "hexagait")
 linux_only = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")
@@ -172,11 +172,11 @@ def test_the_lock_names_its_holder_and_a_killed_holder_releases_it(tmp_path):
             OutputLock(tmp_path).acquire()
         config = EvolutionConfig(generations=1, population=2, min_population=2)
         with pytest.raises(LockedError), make_executor("inline") as ex:  # the library too
-            from hexagait.evolution_run import run_evolution
+            from hexagait.methods.evolution.run import run_evolution
 
             run_evolution(config, (0,), 0, Setup(), tmp_path, ex)
     OutputLock(tmp_path).acquire().release()  # released on exit
-    code = "import sys, time; from hexagait.lock import OutputLock; "
+    code = "import sys, time; from hexagait.infra.lock import OutputLock; "
     code += "OutputLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)"
     holder = subprocess.Popen(
         [sys.executable, "-c", code, str(tmp_path)], stdout=subprocess.PIPE, text=True
@@ -425,7 +425,7 @@ def test_a_dask_worker_killed_mid_evolution_changes_nothing(tmp_path):
     pytest.importorskip("distributed")
     from distributed import LocalCluster
 
-    from hexagait.evolution_run import run_evolution
+    from hexagait.methods.evolution.run import run_evolution
 
     config = EvolutionConfig(population=6, min_population=4, generations=3)
     with make_executor("inline") as ex:

@@ -1,4 +1,4 @@
-"""The convergence study (hexagait.fidelity) and the slip measurement (hexagait.slip)."""
+"""The convergence study (hexagait.study.fidelity) and the slip measurement (hexagait.sim.slip)."""
 
 from __future__ import annotations
 
@@ -10,14 +10,14 @@ import pytest
 from click.testing import CliRunner
 
 from hexagait.cli import main
-from hexagait.episode import Setup
-from hexagait.fidelity import Walk, panel, run_fidelity
-from hexagait.legs import MIRROR
-from hexagait.parallel import make_executor
-from hexagait.rhythm import TRIPOD, WAVE
-from hexagait.robot import Morphology
-from hexagait.sim import Recording
-from hexagait.slip import foot_positions, kinematic_slip, measured_slip
+from hexagait.infra.parallel import make_executor
+from hexagait.model.legs import MIRROR
+from hexagait.model.rhythm import TRIPOD, WAVE
+from hexagait.model.robot import Morphology
+from hexagait.sim.episode import Setup
+from hexagait.sim.slip import foot_positions, kinematic_slip, measured_slip
+from hexagait.sim.world import Recording
+from hexagait.study.fidelity import Walk, panel, run_fidelity
 
 
 def test_panel_has_reference_gaits_six_rhythms_and_their_mirrors():

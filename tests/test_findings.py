@@ -1,4 +1,4 @@
-"""The thesis's findings checked on study results (hexagait.findings, `hexagait findings`)."""
+"""The thesis's findings checked on study results (hexagait.study.findings, `hexagait findings`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import csv
 from click.testing import CliRunner
 
 from hexagait.cli import main
-from hexagait.findings import findings_table, study_findings
+from hexagait.study.findings import findings_table, study_findings
 
 
 def _rows(scores: dict[tuple[str, str], list[float | None]]) -> list[dict]:

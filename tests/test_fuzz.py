@@ -13,18 +13,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hexagait import logs
-from hexagait.adapt import AdaptParams
 from hexagait.cli.experiment import _scenarios
-from hexagait.episode import Setup
-from hexagait.evolution import EvolutionConfig
-from hexagait.evolution_run import identity, read_checkpoint
-from hexagait.experiment import StudyConfig, read_record, read_results, run_study
-from hexagait.legs import parse_legs
-from hexagait.parallel import make_executor
-from hexagait.plots import read_results as plot_read_results
-from hexagait.reward import load_weights
-from hexagait.scoring import parse_phases
+from hexagait.figures.plots import read_results as plot_read_results
+from hexagait.infra import logs
+from hexagait.infra.parallel import make_executor
+from hexagait.methods.adapt import AdaptParams
+from hexagait.methods.evolution.optimiser import EvolutionConfig
+from hexagait.methods.evolution.run import identity, read_checkpoint
+from hexagait.methods.scoring import parse_phases
+from hexagait.model.legs import parse_legs
+from hexagait.sim.episode import Setup
+from hexagait.sim.reward import load_weights
+from hexagait.study.runner import StudyConfig, read_record, read_results, run_study
 
 FAST = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FILES = settings(
@@ -248,6 +248,6 @@ def test_checkpoint(data, study, tmp_path):
 
 def expected_identity() -> dict:
     """The identity the study's leg-4 evolution resumes with."""
-    from hexagait.experiment import run_seed
+    from hexagait.study.runner import run_seed
 
     return identity(EVOLUTION, (4,), run_seed(0, "evolve", (4,), 0), Setup())

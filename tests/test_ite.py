@@ -20,7 +20,8 @@ from click.testing import CliRunner
 pytest.importorskip("ribs")
 pytest.importorskip("sklearn")
 
-from hexagait.behaviour_map import (  # noqa: E402
+from hexagait.cli import main  # noqa: E402
+from hexagait.methods.ite.map import (  # noqa: E402
     Gait,
     decode,
     duty_factors,
@@ -28,8 +29,7 @@ from hexagait.behaviour_map import (  # noqa: E402
     read_map,
     score_gait,
 )
-from hexagait.cli import main  # noqa: E402
-from hexagait.ite import (  # noqa: E402
+from hexagait.methods.ite.mboa import (  # noqa: E402
     IteParams,
     Outcome,
     ask,
@@ -40,8 +40,8 @@ from hexagait.ite import (  # noqa: E402
     stop_reason,
     tell,
 )
-from hexagait.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
-from hexagait.scoring import score_rhythm  # noqa: E402
+from hexagait.methods.scoring import score_rhythm  # noqa: E402
+from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
 
 
 # -- the descriptor ------------------------------------------------------------------------------
@@ -115,7 +115,7 @@ def test_ask_takes_the_highest_ucb_and_breaks_exact_ties_by_seed():
 
 # -- the stopping rule ------------------------------------------------------------------------
 def _fake_map(r_gp, duty):
-    from hexagait.behaviour_map import BehaviourMap
+    from hexagait.methods.ite.map import BehaviourMap
 
     n = len(r_gp)
     gaits = tuple(Gait(TRIPOD) for _ in range(n))
@@ -278,7 +278,7 @@ def test_plot_map_draws_every_elite_on_a_given_ax(reference):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hexagait.behaviour_map import plot_map
+    from hexagait.methods.ite.map import plot_map
 
     bmap = read_map(reference[0])
     fig, ax = plt.subplots()

@@ -15,13 +15,13 @@ import pytest
 from click.testing import CliRunner
 
 from hexagait.cli import main
-from hexagait.episode import Setup, simulation
-from hexagait.legs import MIRROR
-from hexagait.mjcf import REPO_MJCF, to_mjcf
-from hexagait.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
-from hexagait.robot import Morphology
-from hexagait.scoring import score_rhythm
-from hexagait.sim import SimConfig, apply_sim_options
+from hexagait.methods.scoring import score_rhythm
+from hexagait.model.legs import MIRROR
+from hexagait.model.mjcf import REPO_MJCF, to_mjcf
+from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
+from hexagait.model.robot import Morphology
+from hexagait.sim.episode import Setup, simulation
+from hexagait.sim.world import SimConfig, apply_sim_options
 
 MUJOCO = Setup(sim=SimConfig(engine="mujoco"))
 needs_mujoco = pytest.mark.skipif(
@@ -127,7 +127,7 @@ def test_engine_is_validated_and_settable_with_sim():
 
 
 def test_without_the_extra_engine_mujoco_is_one_line_naming_it(monkeypatch, tmp_path):
-    from hexagait import episode
+    from hexagait.sim import episode
 
     monkeypatch.setitem(sys.modules, "mujoco", None)  # ``import mujoco`` raises ImportError
     monkeypatch.setattr(episode, "_SIMS", {})
@@ -156,7 +156,7 @@ def test_score_engine_mujoco_json_and_sidecar(tmp_path):
 
 @needs_mujoco
 def test_bench_engine_mujoco_reports_rate_and_overhead():
-    from hexagait.bench import run_bench
+    from hexagait.sim.bench import run_bench
 
     data = run_bench(MUJOCO, cycles=5, repeats=1)
     assert data["engine"] == "mujoco"
@@ -167,8 +167,8 @@ def test_bench_engine_mujoco_reports_rate_and_overhead():
 def test_every_method_runs_unchanged_on_mujoco():
     """The rules' rhythm does not depend on the engine (it reads no sensor); the competitor
     reads cf_torque_tail every 18 iterations and walks."""
-    from hexagait.adapt import AdaptParams, run_adapt
-    from hexagait.miguel import run_miguel
+    from hexagait.methods.adapt import AdaptParams, run_adapt
+    from hexagait.methods.miguel import run_miguel
 
     params = AdaptParams(max_cycles=9)
     pb, _ = run_adapt([4], 5, Setup(), params)

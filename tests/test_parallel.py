@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from hexagait.parallel import (
+from hexagait.infra.parallel import (
     InlineExecutor,
     auto_batch_count,
     batches,

@@ -14,12 +14,14 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from hexagait import expected, logs, plots
+from hexagait.analysis import expected
 from hexagait.cli import main
-from hexagait.episode import Setup, write_run
-from hexagait.reward import TERM_COLUMNS
-from hexagait.rhythm import DT, ITERATIONS_PER_MC, P, swing_from_phase
-from hexagait.scoring import summary
+from hexagait.figures import plots
+from hexagait.infra import logs
+from hexagait.methods.scoring import summary
+from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, P, swing_from_phase
+from hexagait.sim.episode import Setup, write_run
+from hexagait.sim.reward import TERM_COLUMNS
 
 N_WINDOW = 5 * ITERATIONS_PER_MC
 

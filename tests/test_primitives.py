@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from hexagait.legs import SIDE
-from hexagait.primitives import (
+from hexagait.model.legs import SIDE
+from hexagait.model.primitives import (
     CHI_PRIME,
     JointMapping,
     PrimitiveState,
@@ -11,7 +11,7 @@ from hexagait.primitives import (
     primitive_step,
     primitive_trajectory,
 )
-from hexagait.rhythm import (
+from hexagait.model.rhythm import (
     DT,
     ITERATIONS_PER_MC,
     REFERENCE_GAITS,
@@ -20,7 +20,7 @@ from hexagait.rhythm import (
     swing_from_phase,
     update_swing_indicator,
 )
-from hexagait.trajectory import fixed_rhythm, mc_phases
+from hexagait.model.trajectory import fixed_rhythm, mc_phases
 
 
 def test_chi_prime_from_eqs_25_26():

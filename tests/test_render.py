@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from hexagait import logs
-from hexagait.episode import JOINT_COLUMNS, log_columns
-from hexagait.render import render_log
+from hexagait.figures.render import render_log
+from hexagait.infra import logs
+from hexagait.sim.episode import JOINT_COLUMNS, log_columns
 
 
 @pytest.fixture(scope="module")

@@ -3,9 +3,9 @@ import json
 import numpy as np
 import pytest
 
-from hexagait import logs
-from hexagait.calibration import beta_for, calibrate
-from hexagait.reward import (
+from hexagait.infra import logs
+from hexagait.sim.calibration import beta_for, calibrate
+from hexagait.sim.reward import (
     ALPHA,
     CALIBRATED_BETA,
     TERM_NAMES,
@@ -23,7 +23,7 @@ from hexagait.reward import (
     total_reward,
     weighted_terms,
 )
-from hexagait.sim import Recording
+from hexagait.sim.world import Recording
 
 
 def _recording(pos, yaw, tau=None):
@@ -103,7 +103,7 @@ def test_beta_rule_brings_terms_into_a_decade_below_one():
 def test_logged_total_equals_weighted_sum_of_logged_terms_exactly(scored, tmp_path):
     run = scored("ripple", (4,))
     path = logs.write_columns(
-        tmp_path / "log.csv", __import__("hexagait.episode").episode.log_columns(run, 0.005)
+        tmp_path / "log.csv", __import__("hexagait.sim.episode").sim.episode.log_columns(run, 0.005)
     )
     cols = logs.read_columns(path)
     w = np.stack([cols[f"w{j}"] for j in range(1, 6)], 1)

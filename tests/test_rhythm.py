@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from hexagait.rhythm import (
+from hexagait.model.rhythm import (
     DT,
     ITERATIONS_PER_MC,
     REFERENCE_GAITS,
@@ -19,7 +19,7 @@ from hexagait.rhythm import (
     swing_indicators,
     update_swing_indicator,
 )
-from hexagait.trajectory import mc_phases
+from hexagait.model.trajectory import mc_phases
 
 
 def test_one_mc_is_222_iterations_of_cpg_time():

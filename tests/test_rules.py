@@ -1,10 +1,17 @@
 import numpy as np
 import pytest
 
-from hexagait.legs import MIRROR, mirror_legs
-from hexagait.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, swing_from_phase
-from hexagait.rules import NotWalkable, check_walkable, danger, in_violation, over_safe, relations
-from hexagait.trajectory import mc_phases
+from hexagait.model.legs import MIRROR, mirror_legs
+from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, swing_from_phase
+from hexagait.model.rules import (
+    NotWalkable,
+    check_walkable,
+    danger,
+    in_violation,
+    over_safe,
+    relations,
+)
+from hexagait.model.trajectory import mc_phases
 
 
 def test_intact_relations_are_the_coordination_rules():
@@ -109,8 +116,10 @@ def test_violation_cases_and_over_safe_state():
 
 # -- the reference leg --------------------------------------------------------------------------
 def test_one_reference_leg_for_every_module():
-    from hexagait import evolution, expected, rhythm
-    from hexagait.legs import FIXED_LEG_ORDER, reference_leg
+    from hexagait.analysis import expected
+    from hexagait.methods.evolution import optimiser as evolution
+    from hexagait.model import rhythm
+    from hexagait.model.legs import FIXED_LEG_ORDER, reference_leg
 
     assert reference_leg(()) == 3 and reference_leg((0,)) == 3 and reference_leg((3,)) == 2
     assert reference_leg((2, 3)) == 5 and reference_leg((3, 2, 5)) == 4

@@ -5,12 +5,12 @@ import multiprocessing as mp
 import numpy as np
 import pytest
 
-from hexagait.episode import Setup, simulation
-from hexagait.legs import MIRROR
-from hexagait.rhythm import ITERATIONS_PER_MC, WAVE
-from hexagait.robot import REPO_URDF, Morphology
-from hexagait.scoring import score_rhythm
-from hexagait.sim import SimConfig, heading
+from hexagait.methods.scoring import score_rhythm
+from hexagait.model.legs import MIRROR
+from hexagait.model.rhythm import ITERATIONS_PER_MC, WAVE
+from hexagait.model.robot import REPO_URDF, Morphology
+from hexagait.sim.episode import Setup, simulation
+from hexagait.sim.world import SimConfig, heading
 
 
 def test_committed_urdf_is_the_generator_output():
@@ -102,8 +102,9 @@ def test_one_client_per_process_is_reused(setup):
 def test_gui_mode_asks_for_the_window_and_paces_to_real_time(monkeypatch):
     import time
 
-    from hexagait import episode, sim
-    from hexagait.primitives import JointMapping
+    from hexagait.model.primitives import JointMapping
+    from hexagait.sim import episode
+    from hexagait.sim import world as sim
 
     modes = []
     real_connect = sim.pybullet.connect

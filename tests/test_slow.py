@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from hexagait.adapt import run_adapt
-from hexagait.episode import Setup
-from hexagait.evolution import EvolutionConfig
-from hexagait.evolution_run import run_evolution
-from hexagait.miguel import run_miguel
-from hexagait.parallel import make_executor
-from hexagait.rhythm import REFERENCE_GAITS
-from hexagait.scoring import score_rhythm
+from hexagait.infra.parallel import make_executor
+from hexagait.methods.adapt import run_adapt
+from hexagait.methods.evolution.optimiser import EvolutionConfig
+from hexagait.methods.evolution.run import run_evolution
+from hexagait.methods.miguel import run_miguel
+from hexagait.methods.scoring import score_rhythm
+from hexagait.model.rhythm import REFERENCE_GAITS
+from hexagait.sim.episode import Setup
 
 pytestmark = pytest.mark.slow
 

@@ -8,7 +8,7 @@ reported in the summary and exits with status 3.
 ``base`` holds the group and the shared options; each other module adds its commands to it.
 """
 
-from . import (
+from hexagait.cli import (
     adapt,  # noqa: F401
     evolve,  # noqa: F401
     experiment,  # noqa: F401
@@ -20,6 +20,6 @@ from . import (
     plot,  # noqa: F401
     render,  # noqa: F401
 )
-from .base import main
+from hexagait.cli.base import main
 
 __all__ = ["main"]

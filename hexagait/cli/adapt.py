@@ -6,8 +6,7 @@ from pathlib import Path
 
 import click
 
-from .. import logs
-from .base import (
+from hexagait.cli.base import (
     damage_from,
     damage_option,
     emit,
@@ -26,6 +25,7 @@ from .base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.infra import logs
 
 
 @main.command()
@@ -76,10 +76,10 @@ def adapt(
     the same instant (a shortened leg from the start); the method is told only of lost legs,
     and with --policy drop of the damaged ones too.
     """
-    from ..adapt import AdaptParams, run_adapt, validate
-    from ..damage import told_amputated
-    from ..episode import write_run
-    from ..legs import reference_leg
+    from hexagait.methods.adapt import AdaptParams, run_adapt, validate
+    from hexagait.model.damage import told_amputated
+    from hexagait.model.legs import reference_leg
+    from hexagait.sim.episode import write_run
 
     params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
     injury = damage_from(damage)
@@ -102,7 +102,7 @@ def adapt(
     paths = write_run(out, "log", result, data, config, setup)
     data["log"] = str(paths["csv"])
     if plot:
-        from ..plots import plot_run
+        from hexagait.figures.plots import plot_run
 
         data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
 

@@ -21,8 +21,8 @@ from typing import Any
 
 import click
 
-from .. import logs
-from ..damage import POLICIES
+from hexagait.infra import logs
+from hexagait.model.damage import POLICIES
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
@@ -98,7 +98,7 @@ def emit(data: dict[str, Any], as_json: bool, human: Callable[[], None]) -> None
 
 
 def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
-    from ..rules import check_walkable
+    from hexagait.model.rules import check_walkable
 
     return check_walkable(values)
 
@@ -143,7 +143,7 @@ out_option = click.option(
 
 def _gui(ctx: click.Context, param: click.Parameter, value: bool) -> bool:
     if value:
-        from ..episode import use_gui
+        from hexagait.sim.episode import use_gui
 
         use_gui(True)
     return value
@@ -266,16 +266,16 @@ policy_option = click.option(
 
 def damage_from(specs: tuple[str, ...]):
     """The parsed ``--damage`` specs, or None when none was given."""
-    from ..damage import Damage
+    from hexagait.model.damage import Damage
 
     return Damage.parse(specs) if specs else None
 
 
 def setup_from(weights: str, sim: tuple[str, ...] = ()):
     """The Setup a command runs with: reward weights and ``--sim`` settings."""
-    from ..episode import Setup
-    from ..reward import load_weights
-    from ..sim import apply_sim_options
+    from hexagait.sim.episode import Setup
+    from hexagait.sim.reward import load_weights
+    from hexagait.sim.world import apply_sim_options
 
     ctx = click.get_current_context(silent=True)
     engine = ctx.meta.get(_ENGINE_KEY) if ctx is not None else None

@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from .base import (
+from hexagait.cli.base import (
     EXIT_RUN_FAILED,
     batch_size_option,
     damage_from,
@@ -89,10 +89,10 @@ def evolve(
     in turn, each in its own subdirectory of --out. Checkpoints after every generation;
     --resume continues an interrupted run with the same result as an uninterrupted one.
     """
-    from ..evolution import EvolutionConfig
-    from ..evolution_run import EvolutionRun, fresh_note, init_worker
-    from ..parallel import make_executor
-    from ..rhythm import P
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.optimiser import EvolutionConfig
+    from hexagait.methods.evolution.run import EvolutionRun, fresh_note, init_worker
+    from hexagait.model.rhythm import P
 
     config = EvolutionConfig(
         generations=generations,
@@ -108,7 +108,7 @@ def evolve(
     setup = setup_from(weights, sim)
     injury = damage_from(damage)
     if legs or injury is not None:
-        from ..damage import told_amputated
+        from hexagait.model.damage import told_amputated
 
         scenarios = [walkable_legs(told_amputated(legs, injury, policy))]
         tag = f"leg{'-'.join(map(str, scenarios[0]))}"

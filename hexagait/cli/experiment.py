@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from .base import (
+from hexagait.cli.base import (
     emit,
     executor_options,
     json_option,
@@ -29,7 +29,7 @@ def _note(message: str) -> None:
 
 def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     """'0,4,2' -> ((0,), (4,), (2,)); '0+3' is one scenario losing legs 0 and 3."""
-    from ..legs import parse_legs
+    from hexagait.model.legs import parse_legs
 
     out = []
     for part in text.split(","):
@@ -100,10 +100,10 @@ def experiment(
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
     """
-    from ..evolution import EvolutionConfig
-    from ..evolution_run import init_worker
-    from ..experiment import StudyConfig, run_study
-    from ..parallel import make_executor
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.optimiser import EvolutionConfig
+    from hexagait.methods.evolution.run import init_worker
+    from hexagait.study.runner import StudyConfig, run_study
 
     config = StudyConfig(
         scenarios=_scenarios(legs),

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import click
 
-from .. import logs
-from .base import (
+from hexagait.cli.base import (
     emit,
     executor_options,
     json_option,
@@ -18,6 +17,7 @@ from .base import (
     user_errors,
     weights_option,
 )
+from hexagait.infra import logs
 
 
 def _ladder(text: str | None) -> tuple[tuple[float, int], ...] | None:
@@ -70,9 +70,15 @@ def fidelity(ladder, workers, executor, scheduler, out, as_json, weights, sim) -
     """
     from tqdm import tqdm
 
-    from ..evolution_run import init_worker
-    from ..fidelity import DEFAULT_LADDER, draw_deviations, draw_rewards, panel, run_fidelity
-    from ..parallel import make_executor
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.run import init_worker
+    from hexagait.study.fidelity import (
+        DEFAULT_LADDER,
+        draw_deviations,
+        draw_rewards,
+        panel,
+        run_fidelity,
+    )
 
     steps = _ladder(ladder) or DEFAULT_LADDER
     setup = setup_from(weights, sim)

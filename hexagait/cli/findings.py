@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from .. import logs
-from .base import emit, json_option, main, user_errors
+from hexagait.cli.base import emit, json_option, main, user_errors
+from hexagait.infra import logs
 
 
 def _results(path: Path) -> Path:
@@ -40,8 +40,8 @@ def findings(studies, names, out, as_json) -> None:
     Prints two Markdown tables: the median r_GP per scenario and method in each study, and
     for each finding and scenario whether it holds (docs/robustness.md explains the findings).
     """
-    from ..experiment import read_results
-    from ..findings import findings_table, medians_table, study_findings
+    from hexagait.study.findings import findings_table, medians_table, study_findings
+    from hexagait.study.runner import read_results
 
     paths = [_results(Path(s)) for s in studies]
     if names and len(names) != len(paths):

@@ -7,8 +7,7 @@ from typing import Any
 
 import click
 
-from .. import logs
-from .base import (
+from hexagait.cli.base import (
     damage_from,
     damage_option,
     emit,
@@ -26,6 +25,7 @@ from .base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.infra import logs
 
 
 # -- rules -----------------------------------------------------------------------------------
@@ -35,8 +35,8 @@ from .base import (
 @user_errors
 def rules(legs: tuple[int, ...], as_json: bool) -> None:
     """Leg relations after amputation (coordination rules + CCARs)."""
-    from ..legs import LEG_NAMES
-    from ..rules import relations
+    from hexagait.model.legs import LEG_NAMES
+    from hexagait.model.rules import relations
 
     rel = relations(legs)
     data = rel.as_json()
@@ -93,7 +93,7 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @user_errors
 def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights, sim) -> None:
     """Score one fixed gait rhythm with the reward function."""
-    from ..scoring import rhythm_from_options, score_rhythm, summary
+    from hexagait.methods.scoring import rhythm_from_options, score_rhythm, summary
 
     injury = damage_from(damage)
     amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
@@ -125,7 +125,7 @@ def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights
 
 
 def _write(out, name, result, data, config, setup):
-    from ..episode import write_run
+    from hexagait.sim.episode import write_run
 
     paths = write_run(out, name, result, data, config, setup)
     data["log"] = str(paths["csv"])
@@ -157,8 +157,8 @@ def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
 @user_errors
 def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     """Derive the reward normalisers beta from the intact reference gaits."""
-    from ..calibration import calibrate as run
-    from ..reward import CALIBRATED_BETA
+    from hexagait.sim.calibration import calibrate as run
+    from hexagait.sim.reward import CALIBRATED_BETA
 
     out = out or Path("runs") / "calibration.json"
     logs.ensure_dir(out.parent)
@@ -187,7 +187,7 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
 @user_errors
 def bench(repeats: int, as_json: bool, sim: tuple[str, ...]) -> None:
     """Bare physics rate vs. the full scoring loop (overhead = loop time / bare time)."""
-    from ..bench import run_bench
+    from hexagait.sim.bench import run_bench
 
     data = run_bench(setup_from("calibrated", sim), repeats=repeats)
 

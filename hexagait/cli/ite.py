@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from .base import (
+from hexagait.cli.base import (
     EXIT_RUN_FAILED,
     batch_size_option,
     emit,
@@ -100,9 +100,9 @@ def map_command(
     an interrupted run with the same result as an uninterrupted one.
     """
     need_extra()
-    from ..behaviour_map import MapConfig, MapRun
-    from ..evolution_run import init_worker
-    from ..parallel import make_executor
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.run import init_worker
+    from hexagait.methods.ite.map import MapConfig, MapRun
 
     config = MapConfig(
         genome=genome,
@@ -168,7 +168,7 @@ def _plot_map(out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..behaviour_map import plot_map, read_map
+    from hexagait.methods.ite.map import plot_map, read_map
 
     fig, ax = plt.subplots(figsize=(7, 6))
     im = plot_map(read_map(out), ax)
@@ -235,8 +235,8 @@ def ite_command(
     Writes trials.csv and ite.json into --out.
     """
     need_extra()
-    from ..behaviour_map import read_map
-    from ..ite import IteParams, run_ite, write_ite
+    from hexagait.methods.ite.map import read_map
+    from hexagait.methods.ite.mboa import IteParams, run_ite, write_ite
 
     if not legs:
         raise ValueError("--leg J is required (the leg that is lost)")

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import click
 
-from .. import logs
-from .base import (
+from hexagait.cli.base import (
     EXIT_RUN_FAILED,
     damage_from,
     damage_option,
@@ -27,6 +26,7 @@ from .base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.infra import logs
 
 
 @main.command()
@@ -112,8 +112,8 @@ def miguel(
     the median r_GP per alpha; every run's files go to --out/<condition>/seed<S>/ and the
     summary to --out/sweep.json and sweep.csv.
     """
-    from ..episode import SCORE_CYCLES
-    from ..miguel import MiguelParams, parse_alphas, parse_seeds
+    from hexagait.methods.miguel import MiguelParams, parse_alphas, parse_seeds
+    from hexagait.sim.episode import SCORE_CYCLES
 
     injury = damage_from(damage)
     amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
@@ -154,8 +154,8 @@ def miguel(
 
 
 def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -> None:
-    from ..episode import write_run
-    from ..miguel import config, run_miguel
+    from hexagait.methods.miguel import config, run_miguel
+    from hexagait.sim.episode import write_run
 
     tag = leg_tag(amputated) if damage is None else damage.spec.replace(":", "")
     out = out or Path("runs") / "miguel" / f"{tag}-seed{seed}"
@@ -189,9 +189,9 @@ def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -
 
 
 def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:
-    from ..evolution_run import init_worker
-    from ..miguel import MiguelParams, alpha_sweep
-    from ..parallel import make_executor
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.evolution.run import init_worker
+    from hexagait.methods.miguel import MiguelParams, alpha_sweep
 
     workers, executor, scheduler = where
     params = MiguelParams(drive=drive)

@@ -6,13 +6,13 @@ from pathlib import Path
 
 import click
 
-from .base import main, user_errors
+from hexagait.cli.base import main, user_errors
 
 
 def _kind(path: Path) -> tuple[str, Path]:
     """('study', results.csv) or ('run', log.csv); ValueError for anything else."""
-    from ..logs import read_header
-    from ..plots import RUN_COLUMNS, is_results_header
+    from hexagait.figures.plots import RUN_COLUMNS, is_results_header
+    from hexagait.infra.logs import read_header
 
     if path.is_dir():
         results = path / "results.csv"
@@ -54,7 +54,7 @@ def plot(inputs: tuple[str, ...], out: Path | None, fmt: str) -> None:
     figure whose data the study lacks is skipped with a notice on stderr. A run's log gives
     its adaptation figure. The written files are printed, one per line.
     """
-    from ..plots import check_format, load_study, plot_run, plot_study, read_run
+    from hexagait.figures.plots import check_format, load_study, plot_run, plot_study, read_run
 
     check_format(fmt)
     # read and check every input before writing anything

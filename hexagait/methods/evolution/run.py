@@ -1,0 +1,461 @@
+"""The evolution run: the ask/tell optimiser of ``evolution`` driven over an executor, with a
+checkpoint after every generation.
+
+The fitness of an individual is ``scoring.score_rhythm`` of its rhythm (5 MCs, r_GP over
+them) in a fresh world of the worker's own PyBullet client. Files in the output directory:
+
+* ``checkpoint.json``: the optimiser state (generator state included) and every individual
+  so far; written last in each generation, it is the commit point ``--resume`` starts from.
+* ``individuals.csv``: one row per individual per generation (docs/evolution.md).
+* ``evolve.json``: the sidecar (summary, configuration, Setup, versions, per-generation
+  progress).
+
+Every file is rewritten atomically from the in-memory record, so a run killed at any moment
+leaves the files of its last finished generation (or of the one before), and a resumed run
+rewrites them all from the checkpoint before it goes on.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache, partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexagait.infra import logs
+from hexagait.infra.lock import OutputLock
+from hexagait.infra.parallel import exclusive, map_batches
+from hexagait.methods.evolution.optimiser import (
+    EvolutionConfig,
+    EvolutionState,
+    ask,
+    generator,
+    initial_state,
+    phases_of,
+    state_from_json,
+    state_to_json,
+    tell,
+)
+from hexagait.methods.scoring import rhythm_reward_terms, score_rhythm
+from hexagait.model.damage import Damage
+from hexagait.model.legs import N_LEGS
+from hexagait.model.rhythm import GaitRhythm
+from hexagait.model.rules import check_walkable
+from hexagait.sim.episode import SCORE_CYCLES, Setup, damaged_setup, environment, simulation
+
+CHECKPOINT = "checkpoint.json"
+INDIVIDUALS = "individuals.csv"
+SIDECAR = "evolve.json"
+FORMAT = "hexagait-evolve/1"
+TOP = 30
+
+#: ``status`` column codes of individuals.csv.
+STATUS_CODES = {"ok": 0, "tipped_over": 1, "blew_up": 2, "incomplete": 3}
+STATUS_NAMES = {v: k for k, v in STATUS_CODES.items()}
+
+COLUMNS = (
+    ("generation", "index")
+    + tuple(f"phi{leg}" for leg in range(N_LEGS))
+    + ("swing", "r_gp", "elite", "failed", "status", "parent1", "parent2", "source", "steps")
+)
+
+
+# -- evaluation (runs in the workers) ------------------------------------------------------
+@dataclass(frozen=True)
+class Evaluation:
+    r_gp: float | None  # None: the run failed
+    status: str  # "ok", "tipped_over", "blew_up" (as Recording.status) or "incomplete"
+    steps: int  # physics steps simulated, the settling included
+
+
+def init_worker(setup: Setup) -> None:
+    """Pool initializer: create this process's PyBullet client once, before the first task.
+
+    Ctrl-C is left to the parent, which cancels the pending tasks and reports once; without
+    this every worker would print its own traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    simulation(setup)
+
+
+def score_batch(
+    setup: Setup,
+    amputated: tuple[int, ...],
+    swing: float,
+    batch: list[tuple[float, ...]],
+    damage: Damage | None = None,
+) -> list[Evaluation]:
+    """Score each six-phase rhythm of ``batch`` (top level, so a pool can pickle it) on the
+    robot with ``amputated`` legs lost and ``damage`` (joint and geometry damage) from the
+    start."""
+    out = []
+    with exclusive:
+        for phases in batch:
+            rhythm = GaitRhythm(tuple(phases), swing, "evolved")
+            res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
+            status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
+            steps = (setup.sim.settle_iterations + res.n) * setup.sim.steps_per_iteration
+            out.append(Evaluation(res.r_gp, status, steps))
+    return out
+
+
+# -- the run ---------------------------------------------------------------------------------
+def identity(
+    config: EvolutionConfig,
+    amputated: Sequence[int],
+    seed: int,
+    setup: Setup,
+    damage: Damage | None = None,
+) -> dict[str, Any]:
+    """What determines the result; a checkpoint only resumes a run with the same identity.
+
+    (An undamaged run's identity has no damage entry, as before damage existed.)"""
+    data: dict[str, Any] = {
+        "amputated": sorted(int(i) for i in amputated),
+        "seed": seed,
+        "evolution": config.as_dict(),
+        "cycles": SCORE_CYCLES,
+        "setup": setup.as_dict(),
+    }
+    if damage is not None and damage.injuries:
+        data["damage"] = damage.spec
+    return json.loads(logs.to_json(data))
+
+
+def differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """The dotted names of the settings that differ, e.g. ``evolution.sigma``."""
+    if isinstance(saved, dict) and isinstance(current, dict):
+        out: list[str] = []
+        for k in sorted(set(saved) | set(current), key=str):
+            name = f"{prefix}.{k}" if prefix else str(k)
+            if k not in saved or k not in current:
+                out.append(name)
+            else:
+                out += differences(saved[k], current[k], name)
+        return out
+    return [] if saved == current else [prefix or "everything"]
+
+
+#: The generators a checkpoint may name (``evolution.generator`` builds the one named).
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+
+
+def read_checkpoint(path: Path, identity: dict[str, Any]) -> dict[str, Any]:
+    """A checkpoint's state, individuals and progress, every part checked, for a run of
+    ``identity``.
+
+    A checkpoint of other settings raises a ValueError naming the settings that differ
+    (checked first, so nothing of such a file is built). A truncated or damaged file raises
+    one ValueError naming it: a checkpoint is only ever written whole (atomically), so damage
+    means something else wrote or cut it."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_bytes())
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ValueError(f"format is not {FORMAT}")
+        saved = data["identity"]
+        if not isinstance(saved, dict):
+            raise ValueError("the identity is not an object")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except KeyError as e:
+        raise ValueError(f"{path}: not a readable evolution checkpoint (no {e})") from None
+    except (OSError, ValueError, RecursionError) as e:
+        raise ValueError(
+            f"{path}: not a readable evolution checkpoint ({_first_line(e)})"
+        ) from None
+    if saved != identity:
+        diff = ", ".join(differences(saved, identity))
+        raise ValueError(
+            f"{path} was written with other settings (differing: {diff}); "
+            "resume with the same options or choose another --out"
+        )
+    try:
+        rows, progress, raw = data["individuals"], data["progress"], data["state"]
+        if not isinstance(progress, list) or not isinstance(rows, dict):
+            raise ValueError("progress or individuals of the wrong type")
+        # the state's own settings must be the identity's (bounded: the caller's settings)
+        if not isinstance(raw, dict) or raw.get("config") != saved.get("evolution"):
+            raise ValueError("the state's settings differ from its identity")
+        if not isinstance(raw.get("rng_state"), dict) or (
+            raw["rng_state"].get("bit_generator") not in BIT_GENERATORS
+        ):
+            raise ValueError("no known generator state")
+        state = state_from_json(raw)
+        generator(state.rng_state)  # the generator state must be usable
+        if list(state.amputated) != saved.get("amputated"):
+            raise ValueError("the state's legs differ from its identity")
+        if not 0 <= state.generation <= state.config.generations:
+            raise ValueError(f"generation {state.generation} is out of range")
+        table = {c: [_cell(v) for v in rows[c]] for c in COLUMNS}
+        if len({len(v) for v in table.values()}) != 1:
+            raise ValueError("the individuals' columns differ in length")
+    except KeyError as e:
+        raise ValueError(f"{path}: not a readable evolution checkpoint (no {e})") from None
+    except Exception as e:  # any damage at all is the same one-line error
+        raise ValueError(
+            f"{path}: not a readable evolution checkpoint ({_first_line(e)})"
+        ) from None
+    return {"identity": saved, "state": state, "individuals": table, "progress": progress}
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e)
+    return text.splitlines()[0] if text.strip() else type(e).__name__
+
+
+def _cell(x: Any) -> float:
+    """A checkpoint's table cell: a number, or None for NaN."""
+    if x is None:
+        return math.nan
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        raise ValueError(f"individuals hold {x!r}, not a number")
+    return float(x)
+
+
+def _none(x: float) -> float | None:
+    return None if isinstance(x, float) and math.isnan(x) else x
+
+
+class EvolutionRun:
+    """One evolution in one output directory: state, record of individuals, files."""
+
+    def __init__(
+        self,
+        config: EvolutionConfig,
+        amputated: Sequence[int],
+        seed: int,
+        setup: Setup,
+        out: Path,
+        damage: Damage | None = None,
+    ) -> None:
+        """``amputated``: the legs the rhythm has no genes for (lost, or dropped under a
+        damage policy); ``damage``: what else is wrong with the robot in every evaluation."""
+        self.amputated = check_walkable(amputated)  # the intact robot () is allowed too
+        self.config, self.seed, self.out = config, seed, Path(out)
+        self.damage = damage if damage is not None and damage.injuries else None
+        self.setup = damaged_setup(setup, self.damage)
+        self.identity = identity(config, self.amputated, seed, self.setup, self.damage)
+        self.state: EvolutionState = initial_state(config, self.amputated, seed)
+        self.rows: dict[str, list[float]] = {c: [] for c in COLUMNS}
+        self.progress: list[dict[str, Any]] = []
+        self.resumed_from: int | None = None
+        self.started_fresh = False
+        self._lock = OutputLock(self.out)
+
+    # -- checkpoint ---------------------------------------------------------------------
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.out / CHECKPOINT
+
+    def open(self, resume: bool) -> None:
+        """Take the directory's lock; refuse to overwrite an earlier run unless resuming, and
+        load it when resuming. ``started_fresh`` tells when ``resume`` found no checkpoint."""
+        self._lock.acquire()
+        try:
+            self._open(resume)
+        except BaseException:
+            self._lock.release()
+            raise
+
+    def _open(self, resume: bool) -> None:
+        path = self.checkpoint_path
+        self.started_fresh = resume and not path.exists()
+        if not path.exists():
+            return
+        if not resume:
+            raise ValueError(
+                f"{self.out} already holds an evolution run; pass --resume to continue it "
+                "or choose another --out"
+            )
+        data = read_checkpoint(path, self.identity)
+        self.state = data["state"]
+        self.rows = data["individuals"]
+        self.progress = data["progress"]
+        self.resumed_from = self.state.generation
+
+    def close(self) -> None:
+        """Release the directory's lock (the run's end does it too)."""
+        self._lock.release()
+
+    def _save(self) -> None:
+        logs.write_columns(self.out / INDIVIDUALS, {c: np.array(v) for c, v in self.rows.items()})
+        logs.write_json(self.out / SIDECAR, self.sidecar())
+        logs.write_json(
+            self.checkpoint_path,
+            {
+                "format": FORMAT,
+                "identity": self.identity,
+                "state": state_to_json(self.state),
+                "individuals": {c: [_none(v) for v in vals] for c, vals in self.rows.items()},
+                "progress": self.progress,
+            },
+        )
+
+    # -- evolving -------------------------------------------------------------------------
+    def run(
+        self,
+        executor,
+        batch_size: int | None = None,
+        on_batch: Callable[[int], None] | None = None,
+        on_generation: Callable[[dict[str, Any]], None] | None = None,
+    ) -> dict[str, Any]:
+        """Evolve until the last generation, checkpointing after each; returns the summary.
+        The directory stays locked until it returns (``open`` takes the lock first)."""
+        fn = partial(score_batch, self.setup, self.amputated, self.config.swing, damage=self.damage)
+        self._lock.acquire()
+        try:
+            self._save()  # a resumed run's files come from its checkpoint, whatever was there
+            while not self.state.done:
+                cands = ask(self.state)
+                phases = [
+                    tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)
+                ]
+                evals = map_batches(executor, fn, phases, batch_size, on_batch)
+                self.state = tell(self.state, cands, [e.r_gp for e in evals])
+                self._record(cands, evals)
+                self._save()
+                if on_generation is not None:
+                    on_generation(self.progress[-1])
+            return self.summary()
+        finally:
+            self._lock.release()
+
+    def _record(self, cands, evals: list[Evaluation]) -> None:
+        st, g = self.state, cands.generation
+        prev_status = self._statuses(g - 1)
+        phases = phases_of(st.genes, self.amputated)
+        phases[:, list(self.amputated)] = np.nan
+        by_index = dict(zip(cands.pending.tolist(), evals, strict=True))
+        for i in range(len(st.genes)):
+            e = by_index.get(i)
+            status = STATUS_CODES[e.status] if e else prev_status[int(cands.source[i])]
+            row = [g, i, *phases[i], self.config.swing, st.rewards[i], float(st.elite[i])]
+            row += [float(status != 0), status, *cands.parents[i], cands.source[i]]
+            row.append(e.steps if e else 0)
+            for c, v in zip(COLUMNS, row, strict=True):
+                self.rows[c].append(float(v))
+        r = st.rewards[~np.isnan(st.rewards)]
+        self.progress.append(
+            {
+                "generation": g,
+                "size": len(st.genes),
+                "evaluated": len(evals),
+                "failed": int(np.isnan(st.rewards[cands.pending]).sum()),
+                "sigma": cands.sigma,
+                "best": float(r.max()) if len(r) else None,
+                "mean": float(r.mean()) if len(r) else None,
+                "best_so_far": self._best_so_far(),
+            }
+        )
+
+    def _statuses(self, generation: int) -> dict[int, int]:
+        g = np.array(self.rows["generation"])
+        sel = g == generation
+        idx = np.array(self.rows["index"])[sel].astype(int)
+        status = np.array(self.rows["status"])[sel].astype(int)
+        return dict(zip(idx.tolist(), status.tolist(), strict=True))
+
+    def _best_so_far(self) -> float | None:
+        top = self.top(1)
+        return top[0]["r_gp"] if top else None
+
+    # -- results ----------------------------------------------------------------------------
+    def top(self, count: int = TOP) -> list[dict[str, Any]]:
+        """The ``count`` best simulated individuals of the whole run (elite copies are not
+        counted again), best first; ties go to the earlier one."""
+        rows = self.rows
+        r = np.array(rows["r_gp"])
+        sim = (np.array(rows["elite"]) == 0) & ~np.isnan(r)
+        idx = np.flatnonzero(sim)
+        order = idx[np.argsort(-r[idx], kind="stable")][:count]
+        out = []
+        for j in order:
+            phases = [rows[f"phi{leg}"][j] for leg in range(N_LEGS)]
+            out.append(
+                {
+                    "r_gp": float(r[j]),
+                    "phases": [None if math.isnan(p) else float(p) for p in phases],
+                    "generation": int(rows["generation"][j]),
+                    "index": int(rows["index"][j]),
+                }
+            )
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        st = self.state
+        rows = self.rows
+        simulated = np.array(rows["elite"]) == 0
+        failed = simulated & (np.array(rows["failed"]) == 1)
+        top = self.top(TOP)
+        best = top[0] if top else None
+        if best is not None and st.done:  # the final best, walked once more for its terms
+            best = {**best, "reward_terms": _best_terms(self, tuple(best["phases"]))}
+        return {
+            "best": best,
+            "top": top,
+            "generations": st.generation,
+            "evaluations": int(simulated.sum()),
+            "failed_evaluations": int(failed.sum()),
+            "physics_steps": int(np.array(rows["steps"]).sum()),
+            "finished": st.done,
+            "amputated": list(self.amputated),
+            "damage": self.damage.spec if self.damage else "intact",
+            "fixed_leg": st.fixed_leg,
+            "free_legs": list(st.free_legs),
+            "swing": self.config.swing,
+            "seed": self.seed,
+            "population_sizes": list(self.config.sizes()),
+        }
+
+    def sidecar(self) -> dict[str, Any]:
+        return {
+            "summary": self.summary(),
+            "config": {"command": "evolve", **self.identity},
+            "environment": environment(self.setup.sim.engine),
+            "progress": self.progress,
+            "files": {"individuals": INDIVIDUALS, "checkpoint": CHECKPOINT},
+            "status_codes": STATUS_CODES,
+        }
+
+
+@lru_cache(maxsize=4)
+def _best_terms(run: EvolutionRun, phases: tuple[float | None, ...]) -> dict | None:
+    return rhythm_reward_terms(phases, run.config.swing, run.amputated, run.setup)
+
+
+def run_evolution(
+    config: EvolutionConfig,
+    amputated: Sequence[int],
+    seed: int,
+    setup: Setup,
+    out: Path,
+    executor,
+    *,
+    resume: bool = False,
+    batch_size: int | None = None,
+    on_batch: Callable[[int], None] | None = None,
+    on_generation: Callable[[dict[str, Any]], None] | None = None,
+    note: Callable[[str], None] | None = None,
+    damage: Damage | None = None,
+) -> dict[str, Any]:
+    """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary.
+
+    ``note(message)`` hears that ``resume`` found no checkpoint and starts afresh; ``damage``
+    is what else is wrong with the robot in every evaluation."""
+    run = EvolutionRun(config, amputated, seed, setup, out, damage)
+    run.open(resume)
+    if run.started_fresh and note is not None:
+        note(fresh_note([run.out]))
+    return run.run(executor, batch_size, on_batch, on_generation)
+
+
+def fresh_note(dirs: Sequence[Path]) -> str:
+    """The one line that says --resume found nothing to resume."""
+    where = ", ".join(str(d) for d in dirs)
+    return f"--resume: no checkpoint in {where}; starting a new evolution"

@@ -1,0 +1,315 @@
+"""Intelligent Trial and Error's adaptation step, M-BOA (Cully, Clune, Tarapore & Mouret,
+Nature 521:503, 2015), on the damaged robot.
+
+A Gaussian process over the behaviour descriptors (the six duty factors) whose prior mean is
+the map's performance: with no observation the posterior mean is the map. Each trial walks the
+map's elite with the highest upper confidence bound mu + kappa sigma on the damaged robot
+for one 5-MC episode, and the observed r_GP updates the GP, which moves the predictions of
+every elite with a similar behaviour. The search stops when the best trial reaches
+``stop_fraction`` of the best predicted performance (the maximum of the posterior mean over
+the map), or after ``max_trials`` trials.
+
+Everything is pure and immutable: ``initial_state`` -> ``ask`` -> ``tell`` -> ... with
+``stopped``; ``run_ite`` is the loop with an evaluator (by default the damaged episode).
+
+Performance is normalised by the map's best r_GP (so that Cully's kappa = 0.05 and the
+kernel's unit variance keep their meaning); a failed trial is observed as 0. The posterior
+is computed in closed form with NumPy (docs/ite.md: measured against scikit-learn's
+``GaussianProcessRegressor`` with the same fixed kernel, to which a test holds it equal).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexagait.infra import logs
+from hexagait.methods.ite.map import BehaviourMap, MapEvaluation, evaluate_gait
+from hexagait.model.legs import N_LEGS
+from hexagait.model.rules import check_walkable
+from hexagait.sim.episode import SCORE_CYCLES, Setup, environment
+
+TRIALS_CSV = "trials.csv"
+SIDECAR = "ite.json"
+STATUS_CODES = {"ok": 0, "tipped_over": 1, "blew_up": 2, "incomplete": 3}
+
+
+@dataclass(frozen=True)
+class IteParams:
+    """M-BOA's parameters; defaults from Cully et al. 2015 (Methods) unless noted."""
+
+    kappa: float = 0.05  # UCB exploration weight on normalised performance
+    rho: float = 0.4  # Matern 5/2 length-scale in descriptor space
+    variance: float = 1.0  # kernel variance k(x, x)
+    noise: float = 0.001  # observation noise variance (limbo's default, as Cully's code)
+    stop_fraction: float = 0.9  # stop when best trial >= this x max posterior mean
+    max_trials: int = 20  # trial cap (ours)
+
+    def __post_init__(self) -> None:
+        for name in ("kappa", "rho", "variance", "noise", "stop_fraction"):
+            v = getattr(self, name)
+            if not math.isfinite(v) or v < 0 or (name in ("rho", "variance") and v == 0):
+                raise ValueError(f"--{name.replace('_', '-')} must be a positive number, got {v}")
+        if not isinstance(self.max_trials, int) or self.max_trials < 1:
+            raise ValueError(f"--max-trials must be at least 1, got {self.max_trials}")
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def matern52(a: np.ndarray, b: np.ndarray, rho: float, variance: float = 1.0) -> np.ndarray:
+    """Matern 5/2 kernel between the rows of ``a`` (n, d) and ``b`` (m, d)."""
+    d2 = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
+    r = np.sqrt(np.maximum(d2, 0.0)) * (math.sqrt(5.0) / rho)
+    return variance * (1.0 + r + r * r / 3.0) * np.exp(-r)
+
+
+@dataclass(frozen=True)
+class IteState:
+    """The map (descriptors, prior mean), the trials so far and the tie-break generator."""
+
+    params: IteParams
+    descriptors: np.ndarray = field(repr=False)  # (N, 6)
+    prior: np.ndarray = field(repr=False)  # (N,) normalised prior mean
+    tried: tuple[int, ...] = ()
+    observed: tuple[float, ...] = ()  # normalised performance of each trial
+    rng_state: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def trials(self) -> int:
+        return len(self.tried)
+
+
+def initial_state(
+    descriptors: np.ndarray, prior: np.ndarray, params: IteParams | None = None, seed: int = 0
+) -> IteState:
+    descriptors = np.asarray(descriptors, dtype=float)
+    prior = np.asarray(prior, dtype=float)
+    if descriptors.ndim != 2 or len(descriptors) != len(prior) or not len(prior):
+        raise ValueError("the map needs one descriptor row per prior value, and at least one")
+    rng_state = np.random.default_rng(np.random.SeedSequence(seed)).bit_generator.state
+    return IteState(params or IteParams(), descriptors, prior, rng_state=rng_state)
+
+
+def posterior(state: IteState) -> tuple[np.ndarray, np.ndarray]:
+    """Posterior mean and standard deviation at every elite (normalised units)."""
+    p = state.params
+    if not state.tried:
+        return state.prior.copy(), np.full(len(state.prior), math.sqrt(p.variance))
+    idx = np.array(state.tried)
+    x = state.descriptors[idx]
+    resid = np.array(state.observed) - state.prior[idx]
+    kxx = matern52(x, x, p.rho, p.variance) + p.noise * np.eye(len(idx))
+    chol = np.linalg.cholesky(kxx)
+    ks = matern52(state.descriptors, x, p.rho, p.variance)  # (N, t)
+    alpha = np.linalg.solve(chol.T, np.linalg.solve(chol, resid))
+    mu = state.prior + ks @ alpha
+    v = np.linalg.solve(chol, ks.T)  # (t, N)
+    var = np.maximum(p.variance - (v * v).sum(0), 0.0)
+    return mu, np.sqrt(var)
+
+
+def ask(state: IteState) -> tuple[int, IteState]:
+    """The untried elite with the highest UCB (exact ties broken by the seeded generator).
+
+    Untried: the simulation is deterministic, so walking an elite again tells nothing new."""
+    mu, sigma = posterior(state)
+    ucb = mu + state.params.kappa * sigma
+    ucb[list(state.tried)] = -np.inf
+    if not np.isfinite(ucb).any():
+        raise ValueError("every elite of the map has been tried")
+    best = np.flatnonzero(ucb == ucb.max())
+    if len(best) == 1:
+        return int(best[0]), state
+    rng = np.random.default_rng()
+    rng.bit_generator.state = state.rng_state
+    pick = int(rng.choice(best))
+    return pick, _replace(state, rng_state=rng.bit_generator.state)
+
+
+def tell(state: IteState, index: int, value: float) -> IteState:
+    """The state after observing normalised performance ``value`` at elite ``index``."""
+    if not math.isfinite(value):
+        raise ValueError(f"an observation must be finite, got {value}")
+    return _replace(
+        state, tried=(*state.tried, int(index)), observed=(*state.observed, float(value))
+    )
+
+
+def best_predicted(state: IteState) -> float:
+    """The maximum of the posterior mean over the map (normalised)."""
+    return float(posterior(state)[0].max())
+
+
+def stop_reason(state: IteState) -> str | None:
+    """'target' when the best trial reaches stop_fraction x the best prediction, 'cap' at
+    max_trials, 'exhausted' when every elite was tried, else None."""
+    if state.tried and max(state.observed) >= state.params.stop_fraction * best_predicted(state):
+        return "target"
+    if state.trials >= state.params.max_trials:
+        return "cap"
+    if state.trials >= len(state.prior):
+        return "exhausted"
+    return None
+
+
+def _replace(state: IteState, **changes: Any) -> IteState:
+    from dataclasses import replace
+
+    return replace(state, **changes)
+
+
+# -- the loop -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Outcome:
+    """What one trial measured (as ``MapEvaluation``; a fake evaluator may give only these)."""
+
+    r_gp: float | None
+    speed: float | None = None
+    status: str = "ok"
+
+
+def damaged_evaluator(
+    bmap: BehaviourMap, amputated: Sequence[int], setup: Setup
+) -> Callable[[int], MapEvaluation]:
+    """Trial = elite ``j``'s gait walked for one 5-MC episode with ``amputated`` lost."""
+    amputated = check_walkable(amputated)
+
+    def evaluate(j: int) -> MapEvaluation:
+        return evaluate_gait(bmap.gaits[j], amputated, setup)
+
+    return evaluate
+
+
+def run_ite(
+    bmap: BehaviourMap,
+    amputated: Sequence[int],
+    seed: int = 0,
+    setup: Setup | None = None,
+    params: IteParams | None = None,
+    evaluate: Callable[[int], Any] | None = None,
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Adapt to the loss of ``amputated`` with M-BOA over ``bmap``.
+
+    Returns (summary, history): the summary as ``ite --json`` prints it, the history one dict
+    per trial (the rows of trials.csv). ``evaluate(j)`` walks map elite j on the damaged robot
+    and returns an object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
+    amputated = check_walkable(amputated)
+    setup = setup or Setup()
+    params = params or IteParams()
+    evaluate = evaluate or damaged_evaluator(bmap, amputated, setup)
+    scale = float(np.max(bmap.r_gp))
+    if not scale > 0:
+        raise ValueError("the map's best r_GP must be positive to normalise performance")
+    state = initial_state(bmap.duty, bmap.r_gp / scale, params, seed)
+    history: list[dict[str, Any]] = []
+    best_r: float | None = None
+    best_j: int | None = None
+    while (reason := stop_reason(state)) is None:
+        mu, sigma = posterior(state)
+        j, state = ask(state)
+        out = evaluate(j)
+        value = 0.0 if out.r_gp is None else out.r_gp / scale
+        state = tell(state, j, value)
+        if out.r_gp is not None and (best_r is None or out.r_gp > best_r):
+            best_r, best_j = float(out.r_gp), j
+        history.append(
+            {
+                "trial": state.trials,
+                "map_row": j,
+                "cell": int(bmap.cell[j]),
+                **{f"duty{k}": float(bmap.duty[j, k]) for k in range(N_LEGS)},
+                "prior": float(bmap.r_gp[j]),
+                "predicted": float(mu[j] * scale),
+                "sigma": float(sigma[j] * scale),
+                "r_gp": None if out.r_gp is None else float(out.r_gp),
+                "speed": None if out.speed is None else float(out.speed),
+                "status": out.status,
+                "best_r_gp": best_r,
+                "max_predicted": best_predicted(state) * scale,
+            }
+        )
+    ref = int(bmap.best)
+    intact_speed = float(bmap.speed[ref])
+    best = None if best_j is None else next(h for h in history if h["map_row"] == best_j)
+    episode_s = SCORE_CYCLES * setup.sim.mc_seconds
+    summary = {
+        "amputated": list(amputated),
+        "seed": seed,
+        "trials": state.trials,
+        "stop": reason,
+        "damaged_seconds": state.trials * episode_s,
+        "episode_seconds": episode_s,
+        "r_gp": best_r,
+        "speed": None if best is None else best["speed"],
+        "intact_speed": intact_speed,
+        "intact_reference": "map best elite (highest r_GP) on the intact robot",
+        "speed_percent": None
+        if best is None or best["speed"] is None or intact_speed <= 0
+        else 100.0 * best["speed"] / intact_speed,
+        "best": None if best is None or best_j is None else _gait_json(bmap, best_j, best),
+        "map_best_r_gp": scale,
+        "max_predicted": history[-1]["max_predicted"] if history else None,
+        "history_r_gp": [h["r_gp"] for h in history],
+    }
+    return summary, history
+
+
+def _gait_json(bmap: BehaviourMap, j: int, h: dict[str, Any]) -> dict[str, Any]:
+    g = bmap.gaits[j]
+    return {
+        "trial": h["trial"],
+        "map_row": j,
+        "cell": int(bmap.cell[j]),
+        "phases": list(g.rhythm.phases),
+        "swing": g.rhythm.swing,
+        "stride": list(g.stride),
+        "lift": list(g.lift),
+        "duty": [float(v) for v in bmap.duty[j]],
+        "map_r_gp": float(bmap.r_gp[j]),
+    }
+
+
+# -- files ---------------------------------------------------------------------------------
+TRIAL_COLUMNS = (
+    ("trial", "map_row", "cell")
+    + tuple(f"duty{k}" for k in range(N_LEGS))
+    + ("prior", "predicted", "sigma", "r_gp", "speed", "status", "best_r_gp", "max_predicted")
+)
+
+
+def write_ite(
+    out: Path,
+    summary: dict[str, Any],
+    history: list[dict[str, Any]],
+    config: dict[str, Any],
+    setup: Setup,
+) -> dict[str, Path]:
+    """``trials.csv`` (one row per trial; NaN for a failed trial's r_GP and speed; status as
+    ``STATUS_CODES``) and ``ite.json`` (summary, history, configuration, Setup, versions)."""
+    out = logs.ensure_dir(out)
+    cols = {}
+    for c in TRIAL_COLUMNS:
+        vals = [h[c] for h in history]
+        if c == "status":
+            vals = [STATUS_CODES.get(v, 3) for v in vals]
+        cols[c] = np.array([math.nan if v is None else v for v in vals], dtype=float)
+    csv_path = logs.write_columns(out / TRIALS_CSV, cols)
+    json_path = logs.write_json(
+        out / SIDECAR,
+        {
+            "summary": summary,
+            "history": history,
+            "config": {"command": "ite", **config},
+            "setup": setup.as_dict(),
+            "environment": environment(setup.sim.engine),
+            "status_codes": STATUS_CODES,
+            "files": {"trials": TRIALS_CSV},
+        },
+    )
+    return {"csv": csv_path, "json": json_path}

@@ -1,0 +1,262 @@
+"""One episode: a controller's trajectory played in the simulation and scored.
+
+Every method ends in a :class:`RunResult`: what the controller commanded (a
+:class:`~hexagait.model.trajectory.Trajectory`), what the simulation measured (a
+:class:`~hexagait.sim.world.Recording`), the reward terms per iteration and r_GP over the final
+five MCs. ``log_columns`` turns it into the per-iteration CSV and ``write_run`` writes the
+CSV and the JSON sidecar.
+"""
+
+from __future__ import annotations
+
+import platform
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexagait.infra import logs
+from hexagait.model.damage import Damage
+from hexagait.model.legs import JOINTS, N_LEGS
+from hexagait.model.primitives import JointMapping
+from hexagait.model.rhythm import ITERATIONS_PER_MC
+from hexagait.model.robot import Morphology
+from hexagait.model.trajectory import Trajectory
+from hexagait.sim._pybullet import pybullet
+from hexagait.sim.reward import RewardWeights, r_gp, reward_terms, total_reward, weighted_terms
+from hexagait.sim.world import Recording, SimConfig, Simulation, roll_pitch, yaw
+
+SCORE_CYCLES = 5
+#: Measured joint angles in the log, in URDF joint order: q0_bc, q0_cf, q0_ft, q1_bc, ...
+JOINT_COLUMNS = tuple(f"q{leg}_{j}" for leg in range(N_LEGS) for j in JOINTS)
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything about the world and the scoring that is not the method itself."""
+
+    sim: SimConfig = field(default_factory=SimConfig)
+    morphology: Morphology = field(default_factory=Morphology)
+    mapping: JointMapping = field(default_factory=JointMapping)
+    weights: RewardWeights = field(default_factory=RewardWeights)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "sim": self.sim.as_dict(),
+            "morphology": self.morphology.as_dict(),
+            "morphology_digest": self.morphology.digest(),
+            "joint_mapping": self.mapping.as_dict(),
+            "reward": self.weights.as_dict(),
+            "iterations_per_mc": ITERATIONS_PER_MC,
+        }
+
+
+def damaged_setup(setup: Setup, damage: Damage | None) -> Setup:
+    """The setup whose robot carries ``damage``'s shortened legs (a new ``Morphology``)."""
+    if damage is None or not damage.changes_geometry:
+        return setup
+    scale = tuple(
+        a * b for a, b in zip(setup.morphology.tibia_scale, damage.tibia_scale(), strict=True)
+    )
+    return replace(setup, morphology=replace(setup.morphology, tibia_scale=scale))
+
+
+_SIMS: dict[tuple, Simulation] = {}
+_GUI = False
+
+
+def use_gui(on: bool = True) -> None:
+    """Open this process's simulation in PyBullet's window (``--gui``; needs a display)."""
+    global _GUI
+    _GUI = on
+
+
+def simulation(setup: Setup) -> Simulation:
+    """The process's simulation for this setup: one engine instance per process, reused.
+
+    ``setup.sim.engine`` picks the class; MuJoCo's is imported only when asked for."""
+    key = (setup.sim, setup.morphology, _GUI)
+    cached = _SIMS.get(key)
+    if cached is not None:
+        return cached
+    for old in _SIMS.values():
+        old.close()
+    _SIMS.clear()
+    sim: Simulation
+    if setup.sim.engine == "mujoco":
+        from hexagait.sim.mujoco_world import MujocoSimulation
+
+        sim = MujocoSimulation(setup.sim, setup.morphology, gui=_GUI)  # type: ignore[assignment]
+    else:
+        sim = Simulation(setup.sim, setup.morphology, gui=_GUI)
+    _SIMS[key] = sim
+    return sim
+
+
+@dataclass
+class RunResult:
+    """A scored episode."""
+
+    trajectory: Trajectory
+    recording: Recording
+    terms: np.ndarray  # (n, 5) raw reward terms
+    weights: RewardWeights
+    r_gp: float | None  # None when the run failed (tipped over, blew up, too short)
+    extra_columns: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        return self.recording.status
+
+    @property
+    def n(self) -> int:
+        return self.recording.n
+
+    @property
+    def speed(self) -> float | None:
+        """Forward metres per MC over the scored window (None when the run got no r_GP)."""
+        if self.r_gp is None:
+            return None
+        return float(self.terms[window_start(self.n) :, 0].sum() / SCORE_CYCLES)
+
+    @property
+    def weighted(self) -> np.ndarray:
+        return weighted_terms(self.terms, self.weights)
+
+    @property
+    def reward(self) -> np.ndarray:
+        return total_reward(self.weighted)
+
+
+def play(
+    trajectory: Trajectory,
+    setup: Setup,
+    full: bool = True,
+    damage: Damage | None = None,
+    damage_at: int = 0,
+) -> Recording:
+    """Run a precomputed trajectory in a fresh world of this process's simulation.
+
+    ``full=False`` reads only what the reward needs (``Simulation.reset``). ``damage`` (its
+    joint damage: weak, slow, free, locked) strikes before iteration ``damage_at``; lost legs
+    are already in the trajectory, and a shortened leg in ``setup.morphology``."""
+    sim = simulation(setup)
+    if damage is None or damage_at <= 0:
+        sim.reset(trajectory.targets[0], full, damage)
+        sim.advance(trajectory.targets)
+    else:
+        sim.reset(trajectory.targets[0], full)
+        if sim.advance(trajectory.targets[:damage_at]) == "ok":
+            sim.set_damage(damage)
+            sim.advance(trajectory.targets[damage_at:])
+    return sim.recording()
+
+
+def score(
+    trajectory: Trajectory,
+    recording: Recording,
+    setup: Setup,
+    extra_columns: dict[str, np.ndarray] | None = None,
+) -> RunResult:
+    """Reward terms over the whole run and r_GP over its final five MCs."""
+    n = recording.n
+    functional = ~trajectory.amputated[:n]
+    terms = reward_terms(recording, functional)
+    result = RunResult(trajectory, recording, terms, setup.weights, None, extra_columns or {})
+    complete = recording.status == "ok" and n == trajectory.n
+    if complete and n >= SCORE_CYCLES * ITERATIONS_PER_MC:
+        result.r_gp = r_gp(result.reward, ITERATIONS_PER_MC, SCORE_CYCLES)
+    return result
+
+
+def window_start(n: int) -> int:
+    return max(0, n - SCORE_CYCLES * ITERATIONS_PER_MC)
+
+
+def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
+    """The per-iteration CSV columns (see docs/architecture.md for their meaning)."""
+    tr, rec = result.trajectory, result.recording
+    n = rec.n
+    k = np.arange(n)
+    cols: dict[str, np.ndarray] = {
+        "iteration": k,
+        "time": (k + 1) * control_dt,
+        "mc": k // ITERATIONS_PER_MC,
+        "phi_mc": tr.phi_mc[:n],
+    }
+    phases = np.where(tr.amputated[:n], np.nan, tr.phases[:n])
+    for leg in range(N_LEGS):
+        cols[f"phi{leg}"] = phases[:, leg]
+    cols["swing"] = tr.swing[:n]
+    for leg in range(N_LEGS):
+        cols[f"sw{leg}"] = tr.s_sw[:n, leg]
+    for leg in range(N_LEGS):
+        cols[f"amp{leg}"] = tr.amputated[:n, leg]
+    pos = rec.position[1:]
+    quat = rec.quaternion[1:]
+    roll, pitch = roll_pitch(quat)
+    cols.update(x=pos[:, 0], y=pos[:, 1], z=pos[:, 2], yaw=yaw(quat), roll=roll, pitch=pitch)
+    if rec.contacts is not None:
+        for leg in range(N_LEGS):
+            cols[f"contact{leg}"] = rec.contacts[:, leg]
+    for leg in range(N_LEGS):
+        cols[f"tau_cf{leg}"] = rec.cf_torque[:, leg]
+    if rec.body_contact is not None:
+        cols["body_contact"] = rec.body_contact
+    if rec.joint_positions is not None:
+        for j, name in enumerate(JOINT_COLUMNS):
+            cols[name] = rec.joint_positions[:, j]
+    weighted = result.weighted
+    for j in range(5):
+        cols[f"r{j + 1}"] = result.terms[:, j]
+    for j in range(5):
+        cols[f"w{j + 1}"] = weighted[:, j]
+    reward = total_reward(weighted)
+    cols["r"] = reward
+    start = window_start(n)
+    cum = np.full(n, np.nan)
+    cum[start:] = np.cumsum(reward[start:])
+    cols["r_cum"] = cum
+    cols.update({name: np.asarray(v)[:n] for name, v in result.extra_columns.items()})
+    return cols
+
+
+def phases_json(phases: np.ndarray, amputated: np.ndarray) -> list[float | None]:
+    return [None if amputated[i] else float(phases[i]) for i in range(N_LEGS)]
+
+
+def environment(engine: str = "pybullet") -> dict[str, str]:
+    env = {
+        "hexagait": logs.package_version(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pybullet_api": str(pybullet.getAPIVersion()),
+    }
+    if engine == "mujoco":
+        from hexagait.sim.mujoco_world import mujoco_version
+
+        env["mujoco"] = mujoco_version()
+    return env
+
+
+def write_run(
+    out: Path,
+    name: str,
+    result: RunResult,
+    summary: dict[str, Any],
+    config: dict[str, Any],
+    setup: Setup,
+) -> dict[str, Path]:
+    """Write ``<name>.csv`` and ``<name>.json`` into ``out``; returns their paths."""
+    out = logs.ensure_dir(out)
+    csv_path = logs.write_columns(out / f"{name}.csv", log_columns(result, setup.sim.control_dt))
+    sidecar = {
+        "summary": summary,
+        "config": config,
+        "setup": setup.as_dict(),
+        "environment": environment(setup.sim.engine),
+        "log": csv_path.name,
+    }
+    json_path = logs.write_json(out / f"{name}.json", sidecar)
+    return {"csv": csv_path, "json": json_path}
