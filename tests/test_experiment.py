@@ -1,23 +1,18 @@
 import json
+import math
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from hexagait.analysis.stats import statistics
 from hexagait.cli import main
 from hexagait.infra import logs
 from hexagait.infra.parallel import make_executor
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.sim.episode import Setup
-from hexagait.study.runner import (
-    RESULT_COLUMNS,
-    StudyConfig,
-    read_results,
-    run_seed,
-    run_study,
-    statistics,
-)
+from hexagait.study import RESULT_COLUMNS, StudyConfig, read_results, run_seed, run_study
 
 TINY = StudyConfig(
     scenarios=((4,),),
@@ -73,15 +68,16 @@ def test_tiny_study_writes_the_contract(tiny_study):
     rows = read_results(out / "results.csv")
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert tuple(header) == RESULT_COLUMNS
-    assert [r["method"] for r in rows] == ["adapt", "miguel", "evolve", "evolve", "evolve"]
+    assert [r.method for r in rows] == ["adapt", "miguel", "evolve", "evolve", "evolve"]
     for r in rows:
-        assert r["legs"] == "4" and r["phi4"] is None and r["phi3"] == pytest.approx(0.0)
-        path = logs.read_columns(out / r["path"])
+        assert r.legs == (4,) and np.isnan(r.phases[4]) and r.phases[3] == pytest.approx(0.0)
+        assert r.path is not None
+        path = logs.read_columns(r.path)
         assert len(path["x"]) == 5 * 222  # the scored window
         assert np.isclose(path["r_cum"][-1], np.sum(path["r"]), rtol=1e-6)
     adapt = rows[0]
-    assert adapt["amputation_phase"] is not None and adapt["settled"] in (0.0, 1.0)
-    assert rows[2]["r_gp"] >= rows[3]["r_gp"] >= rows[4]["r_gp"]  # evolution's best first
+    assert math.isfinite(adapt.amputation_phase) and adapt.settled in (0.0, 1.0)
+    assert rows[2].r_gp >= rows[3].r_gp >= rows[4].r_gp  # evolution's best first
     for gait in ("tripod", "ripple", "wave"):
         assert "r_cum" in logs.read_columns(out / "reference" / f"{gait}.csv")
     assert (out / "evolve" / "leg4" / "individuals.csv").is_file()

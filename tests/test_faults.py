@@ -26,7 +26,7 @@ from hexagait.infra.parallel import make_executor
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.sim.episode import Setup
-from hexagait.study.runner import StudyConfig, run_study
+from hexagait.study import StudyConfig, run_study
 
 HEXAGAIT = str(Path(sys.executable).parent / "hexagait")
 linux_only = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")

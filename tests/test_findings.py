@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import csv
-
 from click.testing import CliRunner
 
 from hexagait.cli import main
+from hexagait.study import write_results
 from hexagait.study.findings import findings_table, study_findings
 
 
@@ -45,11 +44,13 @@ def test_findings_command_reads_studies(tmp_path):
     for name in ("a", "b"):
         d = tmp_path / name
         d.mkdir()
-        with open(d / "results.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, ["method", "legs", "run", "r_gp"])
-            w.writeheader()
-            for i, r in enumerate(rows):
-                w.writerow({**r, "run": i})
+        write_results(
+            d / "results.csv",
+            [
+                {**r, "run": i, "seed": i, "status": "ok" if r["r_gp"] is not None else "blew_up"}
+                for i, r in enumerate(rows)
+            ],
+        )
     out = tmp_path / "f.md"
     r = CliRunner().invoke(
         main, ["findings", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(out)]

@@ -14,7 +14,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hexagait.cli.experiment import _scenarios
-from hexagait.figures.plots import read_results as plot_read_results
 from hexagait.infra import logs
 from hexagait.infra.parallel import make_executor
 from hexagait.methods.adapt import AdaptParams
@@ -24,7 +23,7 @@ from hexagait.methods.scoring import parse_phases
 from hexagait.model.legs import parse_legs
 from hexagait.sim.episode import Setup
 from hexagait.sim.reward import load_weights
-from hexagait.study.runner import StudyConfig, read_record, read_results, run_study
+from hexagait.study import StudyConfig, read_record, read_results, run_study
 
 FAST = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FILES = settings(
@@ -216,7 +215,7 @@ def test_csv_columns(reader, data, study, tmp_path):
     _user_error_or_ok(reader, path, names=path)
 
 
-@pytest.mark.parametrize("reader", [read_results, plot_read_results])
+@pytest.mark.parametrize("reader", [read_results])
 @FILES
 @given(data=st.data())
 def test_results_csv(reader, data, study, tmp_path):
@@ -248,6 +247,6 @@ def test_checkpoint(data, study, tmp_path):
 
 def expected_identity() -> dict:
     """The identity the study's leg-4 evolution resumes with."""
-    from hexagait.study.runner import run_seed
+    from hexagait.study import run_seed
 
     return identity(EVOLUTION, (4,), run_seed(0, "evolve", (4,), 0), Setup())

@@ -20,8 +20,10 @@ from hexagait.figures import plots
 from hexagait.infra import logs
 from hexagait.methods.scoring import summary
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, P, swing_from_phase
+from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, write_run
 from hexagait.sim.reward import TERM_COLUMNS
+from hexagait.study import files
 
 N_WINDOW = 5 * ITERATIONS_PER_MC
 
@@ -129,7 +131,7 @@ def _cell(value: float) -> str:
 def build_study(root, *, rewards=None, evolve=True, references=True, scored=None):
     """Write a study directory under ``root``; returns the path of results.csv."""
     rng = np.random.default_rng(7)
-    header = list(plots.RESULTS_COLUMNS)
+    header = list(files.RESULT_COLUMNS)
     lines = []
     for (method, tag), values in (rewards or REWARDS).items():
         if method == "evolve" and not evolve:
@@ -235,7 +237,7 @@ def test_cli_draws_a_run_log(study_dir, tmp_path):
 
 # -- Table 1 ---------------------------------------------------------------------------------
 def test_table1_matches_a_hand_computation(study_dir, tmp_path):
-    plots.write_table1(plots.load_study(study_dir), tmp_path)
+    plots.write_table1(files.load_study(study_dir), tmp_path)
     with open(tmp_path / "table1.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     # the thesis's order: scenarios 0, 4, 2; Miguel, proposed, evolution
@@ -265,7 +267,7 @@ def test_table1_matches_a_hand_computation(study_dir, tmp_path):
 
 
 def test_table1_terms_gives_the_median_of_each_terms_contribution(study_dir, tmp_path):
-    plots.write_table1_terms(plots.load_study(study_dir), tmp_path)
+    plots.write_table1_terms(files.load_study(study_dir), tmp_path)
     md = (tmp_path / "table1_terms.md").read_text()
     assert "forward (r1) | acceleration (r2) | effort (r3) | heading (r4) | unwanted (r5)" in md
     # leg 0, adapt: r_GP 1, 2, 3, 10 -> forward r + 40 (median 42.5), the others -10 each
@@ -282,10 +284,10 @@ def test_a_study_without_term_columns_still_loads_and_skips_the_term_table(study
     old = tmp_path / "results.csv"
     with open(old, "w", newline="") as f:
         csv.writer(f).writerows([[r[i] for i in keep] for r in rows])
-    runs = plots.read_results(old)
+    runs = files.read_results(old)
     assert runs and all(np.isnan(r.terms).all() for r in runs)
-    with pytest.raises(plots.NoData):
-        plots.write_table1_terms(plots.Study(root=tmp_path, runs=runs), tmp_path)
+    with pytest.raises(files.NoData):
+        plots.write_table1_terms(files.LoadedStudy(root=tmp_path, runs=runs), tmp_path)
 
 
 # -- absent and malformed data ---------------------------------------------------------------
@@ -399,7 +401,7 @@ def test_expected_hand_worked_values():
 def test_expected_table_covers_the_free_pairs_and_its_contradictions():
     contradictory = {0: {(1, 4), (4, 5)}, 4: {(0, 1), (0, 5), (1, 2)}, 2: {(0, 1), (0, 5)}}
     for lost, table in expected.COROLLARIES.items():
-        assert list(table) == plots.leg_pairs((lost,))
+        assert list(table) == Scenario((lost,)).leg_pairs
         for pair, corollaries in table.items():
             assert corollaries
             for c in corollaries:
@@ -458,7 +460,7 @@ def test_final_cycle_starts_at_the_reference_legs_last_lift_off():
 
 def test_worst_median_best_and_correlation():
     runs = [
-        plots.Run(
+        files.Run(
             "adapt",
             (0,),
             i,

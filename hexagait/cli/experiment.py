@@ -103,7 +103,7 @@ def experiment(
     from hexagait.infra.parallel import make_executor
     from hexagait.methods.evolution.optimiser import EvolutionConfig
     from hexagait.methods.evolution.run import init_worker
-    from hexagait.study.runner import StudyConfig, run_study
+    from hexagait.study import StudyConfig, run_study
 
     config = StudyConfig(
         scenarios=_scenarios(legs),

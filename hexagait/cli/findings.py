@@ -40,8 +40,13 @@ def findings(studies, names, out, as_json) -> None:
     Prints two Markdown tables: the median r_GP per scenario and method in each study, and
     for each finding and scenario whether it holds (docs/robustness.md explains the findings).
     """
-    from hexagait.study.findings import findings_table, medians_table, study_findings
-    from hexagait.study.runner import read_results
+    from hexagait.study.files import read_results
+    from hexagait.study.findings import (
+        findings_table,
+        medians_table,
+        score_rows,
+        study_findings,
+    )
 
     paths = [_results(Path(s)) for s in studies]
     if names and len(names) != len(paths):
@@ -49,7 +54,7 @@ def findings(studies, names, out, as_json) -> None:
     labels = list(names) or [p.parent.name if p.name == "results.csv" else p.stem for p in paths]
     rows: dict[str, list] = {}
     for label, p in zip(labels, paths, strict=True):  # studies given one name are combined
-        rows.setdefault(label, []).extend(read_results(p))
+        rows.setdefault(label, []).extend(score_rows(read_results(p)))
     text = medians_table(rows) + "\n" + findings_table(rows)
     if out is not None:
         logs.write_text(out, text)

@@ -11,8 +11,9 @@ from hexagait.cli.base import main, user_errors
 
 def _kind(path: Path) -> tuple[str, Path]:
     """('study', results.csv) or ('run', log.csv); ValueError for anything else."""
-    from hexagait.figures.plots import RUN_COLUMNS, is_results_header
     from hexagait.infra.logs import read_header
+    from hexagait.sim.episode import is_log_header
+    from hexagait.study.files import is_results_header
 
     if path.is_dir():
         results = path / "results.csv"
@@ -24,8 +25,7 @@ def _kind(path: Path) -> tuple[str, Path]:
     header = read_header(path)
     if is_results_header(header):
         return "study", path
-    run_columns = set(RUN_COLUMNS) | {f"sw{leg}" for leg in range(6)}
-    if run_columns <= set(header):
+    if is_log_header(header):
         return "run", path
     raise ValueError(f"{path}: neither a study's results.csv nor a run's CSV log")
 
@@ -54,7 +54,9 @@ def plot(inputs: tuple[str, ...], out: Path | None, fmt: str) -> None:
     figure whose data the study lacks is skipped with a notice on stderr. A run's log gives
     its adaptation figure. The written files are printed, one per line.
     """
-    from hexagait.figures.plots import check_format, load_study, plot_run, plot_study, read_run
+    from hexagait.figures.plots import check_format, plot_run, plot_study
+    from hexagait.sim.episode import read_log
+    from hexagait.study.files import load_study
 
     check_format(fmt)
     # read and check every input before writing anything
@@ -65,7 +67,7 @@ def plot(inputs: tuple[str, ...], out: Path | None, fmt: str) -> None:
     loaded = {p: load_study(p) for p in studies}
     for kind, path in items:
         if kind == "run":
-            read_run(path)
+            read_log(path)
     for kind, path in items:
         if kind == "study":
             written = plot_study(loaded[path].root, out, fmt, study=loaded[path])

@@ -23,7 +23,6 @@ import io
 import math
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
@@ -41,13 +40,10 @@ import numpy as np  # noqa: E402
 from hexagait.analysis import expected  # noqa: E402
 from hexagait.infra.logs import (  # noqa: E402
     atomic_open,
-    csv_rows,
     ensure_dir,
-    read_columns,
-    read_header,
     write_text,
 )
-from hexagait.model.legs import LEG_NAMES, N_LEGS, SHORT_NAMES, parse_legs  # noqa: E402
+from hexagait.model.legs import LEG_NAMES, N_LEGS, SHORT_NAMES  # noqa: E402
 from hexagait.model.rhythm import (  # noqa: E402
     ITERATIONS_PER_MC,
     REFERENCE_GAITS,
@@ -55,14 +51,20 @@ from hexagait.model.rhythm import (  # noqa: E402
     leg_phase,
     reference_leg,
 )
-from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES  # noqa: E402
+from hexagait.model.scenario import Scenario  # noqa: E402
+from hexagait.sim.episode import read_log  # noqa: E402
+from hexagait.sim.reward import TERM_NAMES  # noqa: E402
+from hexagait.study.files import (  # noqa: E402
+    LoadedStudy,
+    NoData,
+    Run,
+    load_study,
+)
 
 #: One colour per leg, used in every figure.
 LEG_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 #: Legs from top to bottom in gait diagrams: left side front to hind, then right side.
 DIAGRAM_ORDER = (0, 4, 2, 1, 5, 3)
-
-RUN_COLUMNS = ("iteration", "mc", "phi_mc", "swing", "x", "y")
 
 
 def save(fig: plt.Figure, path: Path, tight: bool | None = None) -> Path:
@@ -80,18 +82,6 @@ def save(fig: plt.Figure, path: Path, tight: bool | None = None) -> Path:
         fig.savefig(f, format=fmt, dpi=120, bbox_inches="tight" if tight else None)
     plt.close(fig)
     return path
-
-
-def read_run(path: Path) -> dict[str, np.ndarray]:
-    """A run's CSV log, checked for the columns the run figures need."""
-    cols = read_columns(path)
-    missing = [c for c in RUN_COLUMNS + tuple(f"phi{i}" for i in range(6)) if c not in cols]
-    missing += [f"sw{i}" for i in range(N_LEGS) if f"sw{i}" not in cols]
-    if missing:
-        raise ValueError(f"{path}: not a hexagait run log (missing columns {', '.join(missing)})")
-    if len(cols["iteration"]) == 0:
-        raise ValueError(f"{path}: the log has no iterations")
-    return cols
 
 
 def gait_diagram(
@@ -121,7 +111,7 @@ def gait_diagram(
 def plot_run(path: Path, out: Path | None = None, fmt: str = "png") -> list[Path]:
     """Figure of one run: swing starts and swing duration per MC, final gait diagram, path."""
     path = Path(path)
-    cols = read_run(path)
+    cols = read_log(path)
     out = Path(out) if out is not None else path.parent
     amputated = [leg for leg in range(N_LEGS) if cols.get(f"amp{leg}", np.zeros(1))[-1] > 0]
     mc = cols["mc"].astype(int)
@@ -202,7 +192,6 @@ def plot_run(path: Path, out: Path | None = None, fmt: str = "png") -> list[Path
 
 #: Methods in the order of Table 1 and Figs. 7-10; their labels and colours in every figure
 #: (the thesis's colours: Miguel orange, the proposed method green, the evolution blue).
-METHODS = ("miguel", "adapt", "evolve")
 METHOD_LABELS = {"adapt": "proposed (rules)", "miguel": "Miguel", "evolve": "evolution"}
 METHOD_COLOURS = {"miguel": "#ff7f0e", "adapt": "#2ca02c", "evolve": "#1f77b4"}
 OTHER_COLOUR = "0.4"
@@ -211,8 +200,6 @@ OTHER_COLOUR = "0.4"
 PAIR_MAP_METHODS = ("evolve", "miguel", "adapt")
 GAIT_METHODS = ("adapt", "miguel", "evolve")
 
-#: The thesis's scenarios in its order, and their figure numbers (measured, expected, gaits).
-THESIS_SCENARIOS = ((0,), (4,), (2,))
 SCENARIO_FIGURES: dict[tuple[int, ...], tuple[int, int, int]] = {
     (0,): (11, 12, 17),
     (4,): (13, 14, 18),
@@ -220,17 +207,6 @@ SCENARIO_FIGURES: dict[tuple[int, ...], tuple[int, int, int]] = {
 }
 FORMATS = ("png", "svg", "pdf")
 
-RESULTS_COLUMNS = (
-    ("method", "legs", "run", "seed", "r_gp", "status")
-    + tuple(f"phi{leg}" for leg in range(N_LEGS))
-    + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
-    + TERM_COLUMNS  # optional when reading: studies written before they existed still plot
-)
-PATH_COLUMNS = ("x", "y", "yaw") + tuple(f"sw{leg}" for leg in range(N_LEGS))
-REFERENCE_COLUMNS = ("iteration", "phi_mc", "r", "r_cum")
-INDIVIDUAL_COLUMNS = (
-    ("generation",) + tuple(f"phi{leg}" for leg in range(N_LEGS)) + ("r_gp", "elite", "failed")
-)
 
 #: Measured pair maps: a grid of MAP_CELLS x MAP_CELLS over [0, P)^2 and a Gaussian kernel of
 #: MAP_BANDWIDTH radians; cells with no sample within MAP_SUPPORT bandwidths stay blank.
@@ -243,232 +219,12 @@ PATH_POINTS = 300
 _TICKS = ([0, P / 3, 2 * P / 3, P], ["0", "2π/3", "4π/3", "2π"])
 
 
-class NoData(LookupError):
-    """A figure whose data the study does not hold (skipped with a notice, not an error)."""
-
-
-@dataclass(frozen=True)
-class Run:
-    """One row of results.csv (numbers parsed; a missing value is nan)."""
-
-    method: str
-    legs: tuple[int, ...]
-    run: int
-    seed: int
-    r_gp: float
-    status: str
-    phases: np.ndarray  # (6,) aligned swing starts, nan for amputated legs
-    swing: float
-    amputation_phase: float
-    adaptation_cycles: float
-    settled: float
-    cycles: float
-    speed: float
-    path: Path | None
-    #: (5,) each reward term's contribution to r_GP (TERM_NAMES order); nan when not recorded
-    terms: np.ndarray = field(default_factory=lambda: np.full(len(TERM_NAMES), np.nan))
-
-    @property
-    def ok(self) -> bool:
-        """Scored: the run walked to the end and has an r_GP."""
-        return self.status == "ok" and math.isfinite(self.r_gp)
-
-
-@dataclass
-class Study:
-    """A study directory, read and checked in full before anything is drawn."""
-
-    root: Path
-    runs: list[Run]
-    paths: dict[Path, dict[str, np.ndarray]] = field(default_factory=dict)
-    individuals: dict[tuple[int, ...], dict[str, np.ndarray]] = field(default_factory=dict)
-    references: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
-
-    def scenarios(self) -> list[tuple[int, ...]]:
-        """Amputated-leg sets present, the thesis's first (0, 4, 2), then the others."""
-        present = {r.legs for r in self.runs} | set(self.individuals)
-        first = [s for s in THESIS_SCENARIOS if s in present]
-        return first + sorted(present - set(first), key=lambda s: (len(s), s))
-
-    def select(self, legs: tuple[int, ...], method: str, ok_only: bool = False) -> list[Run]:
-        return [
-            r for r in self.runs if r.legs == legs and r.method == method and (r.ok or not ok_only)
-        ]
-
-    def methods(self, legs: tuple[int, ...] | None = None, order=METHODS) -> list[str]:
-        """Methods with at least one run (in ``order``, unknown methods last)."""
-        present = {r.method for r in self.runs if legs is None or r.legs == legs}
-        return [m for m in order if m in present] + sorted(present - set(order))
-
-    def path_of(self, run: Run) -> dict[str, np.ndarray]:
-        """The run's path file (the callers pick runs that have one)."""
-        if run.path is None:
-            raise NoData(f"run {run.method} {run.run} has no path file")
-        return self.paths[run.path]
-
-
 def method_label(method: str) -> str:
     return METHOD_LABELS.get(method, method)
 
 
 def method_colour(method: str) -> str:
     return METHOD_COLOURS.get(method, OTHER_COLOUR)
-
-
-def scenario_title(legs: tuple[int, ...]) -> str:
-    """'leg 0 (front-left) lost', 'legs 0+3 (front-left, hind-right) lost'."""
-    if not legs:
-        return "intact robot"
-    names = ", ".join(LEG_NAMES[leg] for leg in legs)
-    word = "leg" if len(legs) == 1 else "legs"
-    return f"{word} {'+'.join(map(str, legs))} ({names}) lost"
-
-
-def scenario_tag(legs: tuple[int, ...]) -> str:
-    """File-name form of a scenario: 'leg0', 'leg0-3'."""
-    return "leg" + "-".join(map(str, legs))
-
-
-def _parse_legs_text(text: str, where: str) -> tuple[int, ...]:
-    text = text.strip()
-    if not text:
-        return ()
-    try:
-        return parse_legs(text.split("+"))
-    except ValueError as e:
-        raise ValueError(f"{where}: legs {text!r}: {e}") from None
-
-
-def _number(text: str | None, where: str, column: str) -> float:
-    if text is None:
-        raise ValueError(f"{where}: the row has no value for column {column}")
-    text = text.strip()
-    if text == "":
-        return math.nan
-    try:
-        return float(text)
-    except ValueError:
-        raise ValueError(f"{where}: column {column} holds {text!r}, not a number") from None
-
-
-def _integer(text: str | None, where: str, column: str) -> int:
-    v = _number(text, where, column)
-    if not math.isfinite(v) or v != int(v):
-        raise ValueError(f"{where}: column {column} holds {text!r}, not an integer")
-    return int(v)
-
-
-def is_results_header(header: list[str]) -> bool:
-    return "method" in header and "r_gp" in header and "legs" in header
-
-
-def read_results(path: Path) -> list[Run]:
-    """results.csv, every row checked; paths are resolved against the file's directory."""
-    path = Path(path)
-    header = read_header(path)
-    missing = [c for c in RESULTS_COLUMNS if c not in header and c not in TERM_COLUMNS]
-    if missing:
-        raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")
-    has_terms = all(c in header for c in TERM_COLUMNS)
-    runs = []
-    with csv_rows(path) as reader:  # a binary or malformed file is one error naming it
-        lines = list(reader)[1:]
-    for line, cells in enumerate(lines, start=2):
-        where = f"{path}, line {line}"
-        if not cells:  # a blank line, as csv.DictReader skips it
-            continue
-        if len(cells) > len(header):
-            raise ValueError(f"{where}: more values than columns")
-        row = dict(zip(header, cells + [None] * (len(header) - len(cells)), strict=True))
-        legs = _parse_legs_text(row["legs"] or "", where)
-        phases = np.array([_number(row[f"phi{i}"], where, f"phi{i}") for i in range(N_LEGS)])
-        phases[list(legs)] = np.nan
-        status = (row["status"] or "").strip()
-        if not status:
-            raise ValueError(f"{where}: empty status")
-        method = (row["method"] or "").strip()
-        if not method:
-            raise ValueError(f"{where}: empty method")
-        rel = (row["path"] or "").strip()
-        runs.append(
-            Run(
-                method=method,
-                legs=legs,
-                run=_integer(row["run"], where, "run"),
-                seed=_integer(row["seed"], where, "seed"),
-                r_gp=_number(row["r_gp"], where, "r_gp"),
-                status=status,
-                phases=phases,
-                swing=_number(row["swing"], where, "swing"),
-                amputation_phase=_number(row["amputation_phase"], where, "amputation_phase"),
-                adaptation_cycles=_number(row["adaptation_cycles"], where, "adaptation_cycles"),
-                settled=_number(row["settled"], where, "settled"),
-                cycles=_number(row["cycles"], where, "cycles"),
-                speed=_number(row["speed"], where, "speed"),
-                path=(path.parent / rel) if rel else None,
-                terms=np.array(
-                    [_number(row[c], where, c) if has_terms else math.nan for c in TERM_COLUMNS]
-                ),
-            )
-        )
-    return runs
-
-
-def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, np.ndarray]:
-    cols = read_columns(path)
-    missing = [c for c in columns if c not in cols]
-    if missing:
-        raise ValueError(f"{path}: not {what} (missing columns {', '.join(missing)})")
-    return cols
-
-
-def _individuals_scenario(name: str) -> tuple[int, ...] | None:
-    """'leg0' -> (0,), 'leg0+3' -> (0, 3); None for a directory not named so."""
-    if not name.startswith("leg"):
-        return None
-    try:
-        return parse_legs(name[3:].replace("-", "+").split("+"))
-    except ValueError:
-        return None
-
-
-def load_study(path: Path) -> Study:
-    """Read a study (its results.csv, or the directory holding one) and every file it names.
-
-    Everything is read up front, so a malformed file stops the plot before any figure is
-    written. Absent optional parts (evolutions, reference logs) are simply not loaded.
-    """
-    path = Path(path)
-    results = path / "results.csv" if path.is_dir() else path
-    if path.is_dir() and not results.is_file():
-        raise ValueError(f"{path}: no results.csv in this directory")
-    runs = read_results(results)
-    study = Study(results.parent, runs)
-    for run in runs:
-        if run.path is not None and run.path not in study.paths:
-            if not run.path.is_file():
-                raise ValueError(
-                    f"{results}: run {run.method} legs {'+'.join(map(str, run.legs))} "
-                    f"#{run.run} names {run.path}, which does not exist"
-                )
-            cols = _read_checked(run.path, PATH_COLUMNS, "a study's path file")
-            if len(cols["x"]) == 0:
-                raise ValueError(f"{run.path}: the path file has no rows")
-            study.paths[run.path] = cols
-    for ind in sorted(study.root.glob("evolve/*/individuals.csv")):
-        legs = _individuals_scenario(ind.parent.name)
-        if legs is not None:
-            study.individuals[legs] = _read_checked(
-                ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
-            )
-    for gait in REFERENCE_GAITS:
-        ref = study.root / "reference" / f"{gait}.csv"
-        if ref.is_file():
-            cols = _read_checked(ref, REFERENCE_COLUMNS, "a run log")
-            if np.isfinite(cols["r_cum"]).sum() < ITERATIONS_PER_MC:
-                raise ValueError(f"{ref}: less than one MC of scored rewards (r_cum)")
-            study.references[gait] = cols
-    return study
 
 
 def _fig_path(out: Path, name: str, fmt: str) -> Path:
@@ -480,7 +236,7 @@ def _phase_axis(ax: plt.Axes, axis: str = "x") -> None:
     getattr(ax, f"set_{axis}lim")(0, P)
 
 
-def _scenario_rows(study: Study, need) -> list[tuple[int, ...]]:
+def _scenario_rows(study: LoadedStudy, need) -> list[tuple[int, ...]]:
     rows = [s for s in study.scenarios() if need(s)]
     if not rows:
         raise NoData("no scenario has the data")
@@ -554,7 +310,7 @@ def fig06_reference_reward(
 
 
 # -- Fig. 7: sorted runs and box plots -------------------------------------------------------
-def fig07_rewards(study: Study, out: Path, fmt: str = "png") -> Path:
+def fig07_rewards(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """Per scenario: each method's runs sorted from worst to best (left), box plots (right)."""
     rows = _scenario_rows(study, lambda s: any(r.ok for r in study.runs if r.legs == s))
     fig, axes = plt.subplots(
@@ -588,7 +344,7 @@ def fig07_rewards(study: Study, out: Path, fmt: str = "png") -> Path:
             colours.append(method_colour(m))
         left.set_xlabel("run, sorted from worst to best")
         left.set_ylabel("r_GP")
-        left.set_title(f"{scenario_title(legs)}: runs sorted by reward")
+        left.set_title(f"{Scenario(legs).title}: runs sorted by reward")
         left.legend(fontsize=8)
         box = right.boxplot(data, patch_artist=True, widths=0.6)
         for patch, c in zip(box["boxes"], colours, strict=True):
@@ -596,7 +352,7 @@ def fig07_rewards(study: Study, out: Path, fmt: str = "png") -> Path:
             patch.set_alpha(0.6)
         right.set_xticks(range(1, len(labels) + 1), labels, fontsize=8)
         right.set_ylabel("r_GP")
-        right.set_title(f"{scenario_title(legs)}: distribution")
+        right.set_title(f"{Scenario(legs).title}: distribution")
     fig.suptitle("Fig. 7 — reward r_GP achieved by each method")
     return save(fig, _fig_path(out, "fig07_rewards", fmt))
 
@@ -610,7 +366,7 @@ def normal_pdf(x: np.ndarray, mean: float, std: float) -> np.ndarray:
     return np.exp(-0.5 * z * z) / (std * math.sqrt(2 * math.pi))
 
 
-def fig08_histograms(study: Study, out: Path, fmt: str = "png") -> Path:
+def fig08_histograms(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """Per scenario: histogram of every method (left); Miguel and proposed with normal fits."""
     rows = _scenario_rows(study, lambda s: any(r.ok for r in study.runs if r.legs == s))
     fig, axes = plt.subplots(
@@ -629,7 +385,7 @@ def fig08_histograms(study: Study, out: Path, fmt: str = "png") -> Path:
             left.hist(v, bins=edges, color=c, histtype="step", lw=1.5, label=method_label(m))
         left.set_xlabel("r_GP")
         left.set_ylabel("runs")
-        left.set_title(f"{scenario_title(legs)}: all methods")
+        left.set_title(f"{Scenario(legs).title}: all methods")
         left.legend(fontsize=8)
         online = {m: v for m, v in values.items() if m in ("miguel", "adapt")}
         if not online:
@@ -668,7 +424,7 @@ def fig08_histograms(study: Study, out: Path, fmt: str = "png") -> Path:
             right.legend(fontsize=8)
         right.set_xlabel("r_GP")
         right.set_ylabel("runs")
-        right.set_title(f"{scenario_title(legs)}: Miguel and proposed, normal fits")
+        right.set_title(f"{Scenario(legs).title}: Miguel and proposed, normal fits")
     fig.suptitle("Fig. 8 — histograms of r_GP (fits: mean and population std of the runs)")
     return save(fig, _fig_path(out, "fig08_histograms", fmt))
 
@@ -689,7 +445,7 @@ def _thin(n: int) -> np.ndarray:
     return np.unique(np.append(np.arange(0, n, step), n - 1))
 
 
-def fig09_paths(study: Study, out: Path, fmt: str = "png") -> Path:
+def fig09_paths(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """Top view of every run's scored path, per scenario (rows) and method (columns).
 
     Colours follow r_GP normalised per panel (viridis: brightest = best); failed runs are
@@ -708,7 +464,7 @@ def fig09_paths(study: Study, out: Path, fmt: str = "png") -> Path:
     for ax_row, legs in zip(axes, rows, strict=True):
         for ax, m in zip(ax_row, methods, strict=True):
             runs = [r for r in study.select(legs, m) if r.path is not None]
-            ax.set_title(f"{scenario_title(legs)}\n{method_label(m)}", fontsize=9)
+            ax.set_title(f"{Scenario(legs).title}\n{method_label(m)}", fontsize=9)
             ax.set_xlabel("sideways (m)")
             ax.set_ylabel("forward (m)")
             if not runs:
@@ -742,7 +498,7 @@ def correlation(a, b) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
-def fig10_adaptation(study: Study, out: Path, fmt: str = "png") -> Path:
+def fig10_adaptation(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """The proposed method: r_GP vs amputation phase and adaptation length, and adaptation
     length vs amputation phase, per scenario; Pearson's r in each panel."""
     rows = _scenario_rows(study, lambda s: bool(study.select(s, "adapt")))
@@ -780,25 +536,16 @@ def fig10_adaptation(study: Study, out: Path, fmt: str = "png") -> Path:
                 _phase_axis(ax)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
-            ax.set_title(f"{scenario_title(legs)}: Pearson {text} (n = {n})", fontsize=9)
+            ax.set_title(f"{Scenario(legs).title}: Pearson {text} (n = {n})", fontsize=9)
         ax_row[0].legend(fontsize=7)
     fig.suptitle("Fig. 10 — proposed (rules): reward and adaptation length vs amputation phase")
     return save(fig, _fig_path(out, "fig10_adaptation", fmt))
 
 
 # -- Figs. 11-16: reward over pairs of swing starts ------------------------------------------
-def free_legs(legs: tuple[int, ...]) -> list[int]:
-    """Legs whose swing start varies: neither amputated nor the reference leg."""
-    ref = reference_leg(legs)
-    return [leg for leg in range(N_LEGS) if leg not in legs and leg != ref]
 
 
-def leg_pairs(legs: tuple[int, ...]) -> list[tuple[int, int]]:
-    free = free_legs(legs)
-    return [(a, b) for n, a in enumerate(free) for b in free[n + 1 :]]
-
-
-def measured_samples(study: Study, legs: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+def measured_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Every scored rhythm of a scenario: (phases (n, 6) aligned, r_GP (n,)).
 
     The evolution's simulated individuals (elite copies count once; failed ones have no
@@ -869,7 +616,7 @@ def _pair_points(runs: list[Run], a: int, b: int) -> tuple[np.ndarray, np.ndarra
 
 
 def _pair_figure(
-    study: Study,
+    study: LoadedStudy,
     legs: tuple[int, ...],
     backgrounds: Sequence[np.ndarray | None],
     norm_for,
@@ -877,7 +624,7 @@ def _pair_figure(
     title: str,
     footnote: str,
 ) -> plt.Figure:
-    pairs = leg_pairs(legs)
+    pairs = Scenario(legs).leg_pairs
     methods = [m for m in PAIR_MAP_METHODS if study.select(legs, m, True)] or list(PAIR_MAP_METHODS)
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.92")
     # A fixed grid instead of a layout engine: these figures have 18 panels, and the
@@ -926,7 +673,7 @@ def _pair_figure(
             cax.set_ylabel(colour_label, fontsize=8)
             cax.tick_params(labelsize=7)
     ref = reference_leg(legs)
-    fig.suptitle(f"{title}, {scenario_title(legs)} (φ{ref} = 0)", y=1 - 0.15 / height)
+    fig.suptitle(f"{title}, {Scenario(legs).title} (φ{ref} = 0)", y=1 - 0.15 / height)
     fig.text(0.5, 0.15 / height, footnote, ha="center", va="bottom", fontsize=8, color="0.3")
     return fig
 
@@ -935,23 +682,23 @@ def _figure_name(kind: str, legs: tuple[int, ...]) -> str:
     numbers = SCENARIO_FIGURES.get(legs)
     index = {"measured": 0, "expected": 1, "gaits": 2}[kind]
     prefix = f"fig{numbers[index]}_" if numbers else ""
-    return f"{prefix}{kind}_{scenario_tag(legs)}"
+    return f"{prefix}{kind}_{Scenario(legs).file_tag}"
 
 
-def fig_measured(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png") -> Path:
+def fig_measured(study: LoadedStudy, legs: tuple[int, ...], out: Path, fmt: str = "png") -> Path:
     """Figs. 11, 13, 15: measured r_GP over each pair of free legs' swing starts.
 
     Background: ``smoothed_map`` of every scored rhythm of the scenario (``measured_samples``)
     — the mean reward of rhythms near (phi_i, phi_k), whatever the other legs do. Colours are
     normalised per row (brightest = best). Red crosses: the column's method's runs.
     """
-    if len(free_legs(legs)) < 2:
-        raise NoData(f"{scenario_title(legs)}: fewer than two free legs")
+    if len(Scenario(legs).free_legs) < 2:
+        raise NoData(f"{Scenario(legs).title}: fewer than two free legs")
     phases, rewards = measured_samples(study, legs)
     if len(rewards) == 0:
-        raise NoData(f"{scenario_title(legs)}: no scored rhythm")
+        raise NoData(f"{Scenario(legs).title}: no scored rhythm")
     backgrounds = []
-    for a, b in leg_pairs(legs):
+    for a, b in Scenario(legs).leg_pairs:
         _, bg = smoothed_map(phases[:, a], phases[:, b], rewards)
         backgrounds.append(bg if np.isfinite(bg).any() else None)
 
@@ -977,17 +724,17 @@ def fig_measured(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png
     return save(fig, _fig_path(out, _figure_name("measured", legs), fmt), tight=False)
 
 
-def fig_expected(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png") -> Path:
+def fig_expected(study: LoadedStudy, legs: tuple[int, ...], out: Path, fmt: str = "png") -> Path:
     """Figs. 12, 14, 16: the reward the coordination rules expect (``expected``, Appendix B),
     with the same crosses as the measured figure. Colour scale fixed to [0, 1]."""
     if not expected.has_expected(legs):
-        raise NoData(f"{scenario_title(legs)}: Appendix B has no corollaries for it")
+        raise NoData(f"{Scenario(legs).title}: Appendix B has no corollaries for it")
     lost = legs[0]
     # evaluated at the centres of the image's pixels
     centres = (np.arange(2 * MAP_CELLS) + 0.5) * P / (2 * MAP_CELLS)
     backgrounds = [
         expected.expected_value(lost, pair, centres[None, :], centres[:, None])
-        for pair in leg_pairs(legs)
+        for pair in Scenario(legs).leg_pairs
     ]
     number = SCENARIO_FIGURES[legs][1]
     fig = _pair_figure(
@@ -1031,7 +778,7 @@ def pick_runs(runs: list[Run]) -> list[tuple[str, Run]]:
     return [("worst", ok[0]), ("median", ok[(len(ok) - 1) // 2]), ("best", ok[-1])]
 
 
-def fig_gaits(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png") -> Path:
+def fig_gaits(study: LoadedStudy, legs: tuple[int, ...], out: Path, fmt: str = "png") -> Path:
     """Figs. 17-19: gait diagrams (final MC) of each method's worst, median and best run.
 
     Rows: proposed, Miguel, evolution (its 30 best); the x axis is the MC phase from the
@@ -1040,7 +787,7 @@ def fig_gaits(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png") 
     methods = [m for m in study.methods(legs, GAIT_METHODS) if study.select(legs, m, True)]
     methods = [m for m in methods if any(r.path for r in study.select(legs, m, True))]
     if not methods:
-        raise NoData(f"{scenario_title(legs)}: no scored run with a path file")
+        raise NoData(f"{Scenario(legs).title}: no scored run with a path file")
     fig, axes = plt.subplots(
         len(methods), 3, figsize=(13, 2.9 * len(methods)), layout="constrained", squeeze=False
     )
@@ -1059,7 +806,7 @@ def fig_gaits(study: Study, legs: tuple[int, ...], out: Path, fmt: str = "png") 
             ax.set_xlabel(f"MC phase from leg {reference_leg(legs)}'s lift-off (rad)")
     number = SCENARIO_FIGURES.get(legs, (None, None, None))[2]
     prefix = f"Fig. {number} — " if number else ""
-    fig.suptitle(f"{prefix}gait patterns after adaptation, {scenario_title(legs)}")
+    fig.suptitle(f"{prefix}gait patterns after adaptation, {Scenario(legs).title}")
     return save(fig, _fig_path(out, _figure_name("gaits", legs), fmt))
 
 
@@ -1080,7 +827,7 @@ def generation_stats(ind: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
-def _evolution_axes(study: Study, figsize_per: float):
+def _evolution_axes(study: LoadedStudy, figsize_per: float):
     scenarios = [s for s in study.scenarios() if s in study.individuals]
     if not scenarios:
         raise NoData("no evolution's individuals.csv (evolve/leg*/individuals.csv)")
@@ -1094,7 +841,7 @@ def _evolution_axes(study: Study, figsize_per: float):
     return fig, list(zip(axes[0], scenarios, strict=True))
 
 
-def fig20_evolution(study: Study, out: Path, fmt: str = "png") -> Path:
+def fig20_evolution(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """Every individual of every generation (dots) with the max, mean and min per generation."""
     fig, panels = _evolution_axes(study, 5)
     for ax, legs in panels:
@@ -1115,7 +862,7 @@ def fig20_evolution(study: Study, out: Path, fmt: str = "png") -> Path:
             ax.plot(st["generation"], st[key], color=colour, lw=1.6, label=key)
         failed = int(np.sum(~finite))
         ax.set_title(
-            scenario_title(legs) + (f" ({failed} failed, not shown)" if failed else ""), fontsize=9
+            Scenario(legs).title + (f" ({failed} failed, not shown)" if failed else ""), fontsize=9
         )
         ax.set_xlabel("generation")
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
@@ -1125,7 +872,7 @@ def fig20_evolution(study: Study, out: Path, fmt: str = "png") -> Path:
     return save(fig, _fig_path(out, "fig20_evolution", fmt))
 
 
-def fig21_evolution_best(study: Study, out: Path, fmt: str = "png") -> Path:
+def fig21_evolution_best(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """The best r_GP per generation; the online methods' best runs as dashed lines."""
     fig, panels = _evolution_axes(study, 5)
     for ax, legs in panels:
@@ -1150,7 +897,7 @@ def fig21_evolution_best(study: Study, out: Path, fmt: str = "png") -> Path:
                     lw=1,
                     label=f"best {method_label(m)} run ({best:.1f})",
                 )
-        ax.set_title(scenario_title(legs), fontsize=9)
+        ax.set_title(Scenario(legs).title, fontsize=9)
         ax.set_xlabel("generation")
         ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
         ax.set_ylabel("best r_GP")
@@ -1163,7 +910,7 @@ def fig21_evolution_best(study: Study, out: Path, fmt: str = "png") -> Path:
 TABLE_COLUMNS = ("legs", "method", "n", "failed", "min", "max", "median", "mean", "std_ddof0")
 
 
-def table1_rows(study: Study) -> list[dict[str, object]]:
+def table1_rows(study: LoadedStudy) -> list[dict[str, object]]:
     """Per scenario (0, 4, 2, then others) and method (Miguel, proposed, evolution): the
     statistics of r_GP over the scored runs; failed runs are only counted."""
     out = []
@@ -1174,7 +921,7 @@ def table1_rows(study: Study) -> list[dict[str, object]]:
                 continue
             v = np.array([r.r_gp for r in runs if r.ok])
             row: dict[str, object] = {
-                "legs": "+".join(map(str, legs)),
+                "legs": Scenario(legs).tag,
                 "method": m,
                 "n": len(v),
                 "failed": len(runs) - len(v),
@@ -1192,7 +939,7 @@ def table1_rows(study: Study) -> list[dict[str, object]]:
     return out
 
 
-def write_table1(study: Study, out: Path) -> list[Path]:
+def write_table1(study: LoadedStudy, out: Path) -> list[Path]:
     """Table 1 as table1.md (Markdown) and table1.csv."""
     rows = table1_rows(study)
     lines = [
@@ -1206,8 +953,7 @@ def write_table1(study: Study, out: Path) -> list[Path]:
     ]
     previous = None
     for row in rows:
-        legs = _parse_legs_text(str(row["legs"]), "table")
-        scenario = ", ".join(f"{LEG_NAMES[leg]} ({leg})" for leg in legs) if legs else "intact"
+        scenario = Scenario.from_tag(str(row["legs"])).table_label
         cells = [scenario if row["legs"] != previous else "", method_label(str(row["method"]))]
         previous = row["legs"]
         cells += [str(row["n"]), str(row["failed"])]
@@ -1228,7 +974,7 @@ def write_table1(study: Study, out: Path) -> list[Path]:
     return [md, table]
 
 
-def write_table1_terms(study: Study, out: Path) -> Path:
+def write_table1_terms(study: LoadedStudy, out: Path) -> Path:
     """Table 1 by reward term as table1_terms.md: per scenario and method, the median over the
     scored runs of each term's contribution to r_GP (the terms add up to r_GP run by run, so
     the medians need not add up to the median r_GP)."""
@@ -1251,8 +997,8 @@ def write_table1_terms(study: Study, out: Path) -> Path:
                 continue
             count += 1
             terms = np.array([r.terms for r in runs])
-            tag = "+".join(map(str, legs))
-            scenario = ", ".join(f"{LEG_NAMES[leg]} ({leg})" for leg in legs) or "intact"
+            tag = Scenario(legs).tag
+            scenario = Scenario(legs).table_label
             cells = [scenario if tag != previous else "", method_label(m), str(len(runs))]
             previous = tag
             cells.append(f"{np.median([r.r_gp for r in runs]):.1f}")
@@ -1279,7 +1025,7 @@ def plot_study(
     out_dir: Path | None = None,
     fmt: str = "png",
     notice: Callable[[str], None] | None = _stderr_notice,
-    study: Study | None = None,
+    study: LoadedStudy | None = None,
 ) -> list[Path]:
     """Every figure and Table 1 of a study; returns the written files.
 

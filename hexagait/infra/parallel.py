@@ -9,7 +9,8 @@ Everything goes through a ``concurrent.futures.Executor``:
   its own ``concurrent.futures`` facade (``Client.get_executor``). The initializer is not
   run there; a task creates what it needs on first use (``episode.simulation`` caches one
   client per process). Start workers with ``--nthreads 1``: a process's PyBullet client is
-  used by one task at a time (``exclusive`` serialises them), so extra threads add nothing.
+  used by one task at a time (the executor runs each task under ``exclusive``), so extra
+  threads add nothing.
 * ``make_executor("inline")``: runs every task in the calling process (tests, profiling).
 
 Local workers die with their parent however it ends (``kill -9`` included): each watches its
@@ -42,8 +43,15 @@ R = TypeVar("R")
 
 KINDS = ("local", "dask", "inline")
 
-#: Held while a task uses this process's simulation: Dask may run tasks in threads.
+#: Held while a task uses this process's simulation: Dask may run tasks in threads. The
+#: executor takes it (``DaskExecutor.submit``); tasks never do.
 exclusive = threading.Lock()
+
+
+def exclusively(fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> R:
+    """``fn(*args, **kwargs)`` holding ``exclusive`` (top level, so it pickles)."""
+    with exclusive:
+        return fn(*args, **kwargs)
 
 
 def default_workers() -> int:
@@ -175,7 +183,7 @@ class DaskExecutor(cf.Executor):
         return max(1, sum(self.client.nthreads().values()))
 
     def submit(self, fn: Callable[..., R], /, *args: Any, **kwargs: Any) -> cf.Future[R]:
-        return self._inner.submit(fn, *args, **kwargs)
+        return self._inner.submit(exclusively, fn, *args, **kwargs)
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self._inner.shutdown(wait=wait and not cancel_futures)

@@ -869,37 +869,35 @@ def _sweep_run(
     """Run a batch of (condition, seed) of a sweep in this process (top level: picklable)."""
     from pathlib import Path
 
-    from hexagait.infra.parallel import exclusive
     from hexagait.sim.episode import write_run
 
     rows = []
-    with exclusive:
-        for cond, seed in batch:
-            p = replace(params, fixed_alpha=cond.fixed_alpha, learner=cond.learner)
-            result, data = run_miguel(amputated, seed, cycles, setup, p)
-            if out is not None:
-                write_run(
-                    Path(out) / cond.label / f"seed{seed}",
-                    "log",
-                    result,
-                    data,
-                    config(p, amputated, seed, cycles),
-                    setup,
-                )
-            rows.append(
-                {
-                    "condition": cond.label,
-                    "fixed_alpha": cond.fixed_alpha,
-                    "learner": cond.learner,
-                    "seed": seed,
-                    "r_gp": data["r_gp"],
-                    "status": data["status"],
-                    "speed": data["speed_m_per_mc"],
-                    "swing": data["swing"],
-                    "alpha": data["alpha"],
-                    "reward_terms": data["reward_terms"],
-                }
+    for cond, seed in batch:
+        p = replace(params, fixed_alpha=cond.fixed_alpha, learner=cond.learner)
+        result, data = run_miguel(amputated, seed, cycles, setup, p)
+        if out is not None:
+            write_run(
+                Path(out) / cond.label / f"seed{seed}",
+                "log",
+                result,
+                data,
+                config(p, amputated, seed, cycles),
+                setup,
             )
+        rows.append(
+            {
+                "condition": cond.label,
+                "fixed_alpha": cond.fixed_alpha,
+                "learner": cond.learner,
+                "seed": seed,
+                "r_gp": data["r_gp"],
+                "status": data["status"],
+                "speed": data["speed_m_per_mc"],
+                "swing": data["swing"],
+                "alpha": data["alpha"],
+                "reward_terms": data["reward_terms"],
+            }
+        )
     return rows
 
 

@@ -78,6 +78,13 @@ def reference_leg(amputated: Iterable[int]) -> int:
     raise ValueError("every leg is amputated")
 
 
+def free_legs(amputated: Iterable[int]) -> tuple[int, ...]:
+    """The legs whose swing starts vary: neither amputated nor the reference leg, ascending."""
+    amp = {int(leg) for leg in amputated}
+    ref = reference_leg(amp)
+    return tuple(leg for leg in LEGS if leg not in amp and leg != ref)
+
+
 def damage_vector(amputated: Iterable[int]) -> np.ndarray:
     """Boolean vector s_dmg: True where the leg is amputated."""
     s = np.zeros(N_LEGS, dtype=bool)

@@ -222,6 +222,30 @@ def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
     return cols
 
 
+#: What a reader needs of a run log (``log_columns`` writes more); ``is_log_header`` and
+#: ``read_log`` are the one rule for what a run log is.
+LOG_REQUIRED = (
+    ("iteration", "mc", "phi_mc", "swing", "x", "y")
+    + tuple(f"phi{leg}" for leg in range(N_LEGS))
+    + tuple(f"sw{leg}" for leg in range(N_LEGS))
+)
+
+
+def is_log_header(header: list[str]) -> bool:
+    return all(c in header for c in LOG_REQUIRED)
+
+
+def read_log(path: Path) -> dict[str, np.ndarray]:
+    """A run's CSV log, checked for the columns a reader needs and for at least one row."""
+    cols = logs.read_columns(path)
+    missing = [c for c in LOG_REQUIRED if c not in cols]
+    if missing:
+        raise ValueError(f"{path}: not a hexagait run log (missing columns {', '.join(missing)})")
+    if len(cols["iteration"]) == 0:
+        raise ValueError(f"{path}: the log has no iterations")
+    return cols
+
+
 def phases_json(phases: np.ndarray, amputated: np.ndarray) -> list[float | None]:
     return [None if amputated[i] else float(phases[i]) for i in range(N_LEGS)]
 

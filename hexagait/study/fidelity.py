@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.parallel import exclusive, map_batches
+from hexagait.infra.parallel import map_batches
 from hexagait.methods.scoring import score_rhythm
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm, P
@@ -99,10 +99,9 @@ def walk_batch(
 ) -> list[dict[str, Any]]:
     """Score (physics_dt, iterations, walk index) items (top level, so a pool can pickle it)."""
     out = []
-    with exclusive:
-        for dt, iterations, i in batch:
-            sim = replace(base.sim, physics_dt=dt, solver_iterations=iterations)
-            out.append(_walk(replace(base, sim=sim), walks[i]))
+    for dt, iterations, i in batch:
+        sim = replace(base.sim, physics_dt=dt, solver_iterations=iterations)
+        out.append(_walk(replace(base, sim=sim), walks[i]))
     return out
 
 

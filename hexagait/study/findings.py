@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from hexagait.study.files import Run
+
 FINDINGS = (
     "evolution_upper_bound",
     "evolution_beats_every_online_run",
@@ -44,6 +46,13 @@ THESIS = {
     "proposed_half_spread": {"0": True, "4": True, "2": True},
     "proposed_better_worst": {"0": True, "4": True, "2": True},
 }
+
+
+def score_rows(runs: Iterable[Run]) -> list[dict[str, Any]]:
+    """The fields the findings read of each run: scenario tag, method, r_GP (None: failed)."""
+    return [
+        {"legs": r.scenario.tag, "method": r.method, "r_gp": r.r_gp if r.ok else None} for r in runs
+    ]
 
 
 def _scores(rows: Iterable[Mapping[str, Any]], legs: str, method: str) -> np.ndarray:

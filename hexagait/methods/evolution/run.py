@@ -30,7 +30,7 @@ import numpy as np
 
 from hexagait.infra import logs
 from hexagait.infra.lock import OutputLock
-from hexagait.infra.parallel import exclusive, map_batches
+from hexagait.infra.parallel import map_batches
 from hexagait.methods.evolution.optimiser import (
     EvolutionConfig,
     EvolutionState,
@@ -94,13 +94,12 @@ def score_batch(
     robot with ``amputated`` legs lost and ``damage`` (joint and geometry damage) from the
     start."""
     out = []
-    with exclusive:
-        for phases in batch:
-            rhythm = GaitRhythm(tuple(phases), swing, "evolved")
-            res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
-            status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
-            steps = (setup.sim.settle_iterations + res.n) * setup.sim.steps_per_iteration
-            out.append(Evaluation(res.r_gp, status, steps))
+    for phases in batch:
+        rhythm = GaitRhythm(tuple(phases), swing, "evolved")
+        res = score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
+        status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
+        steps = (setup.sim.settle_iterations + res.n) * setup.sim.steps_per_iteration
+        out.append(Evaluation(res.r_gp, status, steps))
     return out
 
 

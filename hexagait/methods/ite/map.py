@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from hexagait.infra import logs
-from hexagait.infra.parallel import exclusive, map_batches
+from hexagait.infra.parallel import map_batches
 from hexagait.model.legs import N_LEGS, damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
 from hexagait.model.rules import check_walkable
@@ -184,8 +184,7 @@ def evaluate_batch(
     setup: Setup, genome: str, batch: list[tuple[float, ...]]
 ) -> list[MapEvaluation]:
     """Score each unit-cube genome of ``batch`` on the intact robot (top level: picklable)."""
-    with exclusive:
-        return [evaluate_gait(decode(x, genome), (), setup) for x in batch]
+    return [evaluate_gait(decode(x, genome), (), setup) for x in batch]
 
 
 def evaluate_gaits(
@@ -193,8 +192,7 @@ def evaluate_gaits(
 ) -> list[MapEvaluation]:
     """Score each gait of ``batch`` with ``amputated`` lost (top level: picklable), e.g. every
     elite of a map on the damaged robot, the best ITE could find in that map."""
-    with exclusive:
-        return [evaluate_gait(g, amputated, setup) for g in batch]
+    return [evaluate_gait(g, amputated, setup) for g in batch]
 
 
 # -- the MAP-Elites run ----------------------------------------------------------------------

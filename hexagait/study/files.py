@@ -1,0 +1,341 @@
+"""The study's files: the one owner of their format, for the writer and for every reader.
+
+A study directory (``hexagait experiment`` writes it, ``hexagait plot`` and ``findings`` read
+it; docs/architecture.md lists it):
+
+    results.csv                          one row per run (``RESULT_COLUMNS``)
+    paths/<method>-<scenario>-run<NN>.csv  each run's scored window (``PATH_COLUMNS``)
+    runs/<method>-<scenario>-run<NN>.json  each run's record: seed, identity, row, summary
+    evolve/<scenario>/individuals.csv    every individual an evolution evaluated
+    reference/<gait>.csv                 full logs of the intact tripod, ripple and wave
+    experiment.json                      configuration, seeds, setup, versions, wall times
+
+``<scenario>`` is :attr:`Scenario.file_tag` ('leg0', 'leg0+3'). Readers check everything
+before anyone uses it; a damaged file is one ValueError naming it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexagait.infra import logs
+from hexagait.methods.evolution.run import COLUMNS as INDIVIDUAL_FILE_COLUMNS
+from hexagait.model.legs import N_LEGS
+from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
+from hexagait.model.scenario import Scenario
+from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
+
+FORMAT = "hexagait-study/1"
+RESULT_COLUMNS = (
+    ("method", "legs", "run", "seed", "r_gp", "status")
+    + tuple(f"phi{leg}" for leg in range(N_LEGS))
+    + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
+    + TERM_COLUMNS  # each reward term's contribution to r_GP (reward.term_contributions)
+)
+#: Columns holding text; every other column is a number or empty.
+TEXT_COLUMNS = ("method", "legs", "status", "path")
+#: Columns a reader may miss: studies written before the reward terms were recorded.
+OPTIONAL_COLUMNS = TERM_COLUMNS
+#: A path file: the scored window of one run (9 significant digits: sub-micrometre).
+PATH_COLUMNS = ("iteration", "mc", "phi_mc", "x", "y", "yaw", "r", "r_cum") + tuple(
+    f"sw{leg}" for leg in range(N_LEGS)
+)
+PATH_FORMAT = "%.9g"
+#: What the figures read of a path file, a reference log and an evolution's individuals.
+PATH_READ_COLUMNS = ("x", "y", "yaw") + tuple(f"sw{leg}" for leg in range(N_LEGS))
+REFERENCE_COLUMNS = ("iteration", "phi_mc", "r", "r_cum")
+INDIVIDUAL_COLUMNS = tuple(
+    c
+    for c in INDIVIDUAL_FILE_COLUMNS
+    if c in ("generation", "r_gp", "elite", "failed") or c.startswith("phi")
+)
+
+
+def run_name(method: str, scenario: Scenario, run: int) -> str:
+    """A run's file stem: 'adapt-leg0-run07'."""
+    return f"{method}-{scenario.file_tag}-run{run:02d}"
+
+
+def path_file(root: Path, name: str) -> Path:
+    return Path(root) / "paths" / f"{name}.csv"
+
+
+def record_file(root: Path, name: str) -> Path:
+    return Path(root) / "runs" / f"{name}.json"
+
+
+def evolution_dir(root: Path, scenario: Scenario) -> Path:
+    return Path(root) / "evolve" / scenario.file_tag
+
+
+def reference_file(root: Path, gait: str) -> Path:
+    return Path(root) / "reference" / f"{gait}.csv"
+
+
+class NoData(LookupError):
+    """A part of a study that is not there (a figure skips it with a notice)."""
+
+
+# -- writing ---------------------------------------------------------------------------------
+def write_path(root: Path, name: str, columns: Mapping[str, Iterable[float]]) -> Path:
+    return logs.write_columns(
+        path_file(root, name), {c: np.asarray(columns[c]) for c in PATH_COLUMNS}, fmt=PATH_FORMAT
+    )
+
+
+def write_record(root: Path, name: str, record: Mapping[str, Any]) -> Path:
+    return logs.write_json(record_file(root, name), record)
+
+
+def _cell(v: Any) -> str:
+    """Text as it is, missing values empty, floats exact."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def write_results(path: Path, rows: Iterable[Mapping[str, Any]]) -> Path:
+    """results.csv from the runs' rows (``RESULT_COLUMNS`` order)."""
+    with logs.atomic_open(path) as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(RESULT_COLUMNS)
+        for row in rows:
+            w.writerow([_cell(row.get(c)) for c in RESULT_COLUMNS])
+    return path
+
+
+# -- reading ---------------------------------------------------------------------------------
+def read_record(path: Path) -> dict[str, Any]:
+    """One run's record (``runs/*.json``), checked; damage raises one ValueError naming it."""
+    data = logs.read_json(path, "study run record")
+    ok = (
+        isinstance(data, dict)
+        and isinstance(data.get("seed"), int)
+        and not isinstance(data.get("seed"), bool)
+        and isinstance(data.get("identity"), dict)
+        and isinstance(data.get("row"), dict)
+        and isinstance(data.get("summary"), dict)
+    )
+    if not ok:
+        raise ValueError(f"{path}: not a study run record (seed, identity, row or summary)")
+    row = data["row"]
+    missing = [c for c in RESULT_COLUMNS if c not in row]
+    if missing:
+        raise ValueError(f"{path}: the record's row lacks {', '.join(missing)}")
+    bad = [
+        c
+        for c in RESULT_COLUMNS
+        if not (row[c] is None or isinstance(row[c], str | int | float))
+        or (c in TEXT_COLUMNS and not isinstance(row[c], str))
+    ]
+    if bad:
+        raise ValueError(f"{path}: the record's row holds bad values in {', '.join(bad)}")
+    return data
+
+
+@dataclass(frozen=True)
+class Run:
+    """One row of results.csv, numbers parsed; a missing value is nan."""
+
+    method: str
+    legs: tuple[int, ...]
+    run: int
+    seed: int
+    r_gp: float
+    status: str
+    phases: np.ndarray  # (6,) aligned swing starts, nan for amputated legs
+    swing: float
+    amputation_phase: float
+    adaptation_cycles: float
+    settled: float
+    cycles: float
+    speed: float
+    path: Path | None
+    #: (5,) each reward term's contribution to r_GP (TERM_NAMES order); nan when not recorded
+    terms: np.ndarray = field(default_factory=lambda: np.full(len(TERM_NAMES), np.nan))
+
+    @property
+    def ok(self) -> bool:
+        """Scored: the run walked to the end and has an r_GP."""
+        return self.status == "ok" and math.isfinite(self.r_gp)
+
+    @property
+    def scenario(self) -> Scenario:
+        return Scenario(self.legs)
+
+
+def _number(text: str | None, where: str, column: str) -> float:
+    if text is None:
+        raise ValueError(f"{where}: the row has no value for column {column}")
+    text = text.strip()
+    if text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{where}: column {column} holds {text!r}, not a number") from None
+
+
+def _integer(text: str | None, where: str, column: str) -> int:
+    v = _number(text, where, column)
+    if not math.isfinite(v) or v != int(v):
+        raise ValueError(f"{where}: column {column} holds {text!r}, not an integer")
+    return int(v)
+
+
+def is_results_header(header: list[str]) -> bool:
+    """Whether a CSV claims to be a results.csv (``read_results`` then checks the rest)."""
+    return "method" in header and "r_gp" in header and "legs" in header
+
+
+def read_results(path: Path) -> list[Run]:
+    """results.csv, every row checked; paths are resolved against the file's directory."""
+    path = Path(path)
+    header = logs.read_header(path)
+    missing = [c for c in RESULT_COLUMNS if c not in header and c not in OPTIONAL_COLUMNS]
+    if missing:
+        raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")
+    has_terms = all(c in header for c in TERM_COLUMNS)
+    runs = []
+    with logs.csv_rows(path) as reader:  # a binary or malformed file is one error naming it
+        lines = list(reader)[1:]
+    for line, cells in enumerate(lines, start=2):
+        where = f"{path}, line {line}"
+        if not cells:  # a blank line, as csv.DictReader skips it
+            continue
+        if len(cells) > len(header):
+            raise ValueError(f"{where}: more values than columns")
+        row = dict(zip(header, cells + [None] * (len(header) - len(cells)), strict=True))
+        try:
+            legs = Scenario.from_tag(row["legs"] or "").lost
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
+        phases = np.array([_number(row[f"phi{i}"], where, f"phi{i}") for i in range(N_LEGS)])
+        phases[list(legs)] = np.nan
+        status = (row["status"] or "").strip()
+        if not status:
+            raise ValueError(f"{where}: empty status")
+        method = (row["method"] or "").strip()
+        if not method:
+            raise ValueError(f"{where}: empty method")
+        rel = (row["path"] or "").strip()
+        runs.append(
+            Run(
+                method=method,
+                legs=legs,
+                run=_integer(row["run"], where, "run"),
+                seed=_integer(row["seed"], where, "seed"),
+                r_gp=_number(row["r_gp"], where, "r_gp"),
+                status=status,
+                phases=phases,
+                swing=_number(row["swing"], where, "swing"),
+                amputation_phase=_number(row["amputation_phase"], where, "amputation_phase"),
+                adaptation_cycles=_number(row["adaptation_cycles"], where, "adaptation_cycles"),
+                settled=_number(row["settled"], where, "settled"),
+                cycles=_number(row["cycles"], where, "cycles"),
+                speed=_number(row["speed"], where, "speed"),
+                path=(path.parent / rel) if rel else None,
+                terms=np.array(
+                    [_number(row[c], where, c) if has_terms else math.nan for c in TERM_COLUMNS]
+                ),
+            )
+        )
+    return runs
+
+
+def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, np.ndarray]:
+    cols = logs.read_columns(path)
+    missing = [c for c in columns if c not in cols]
+    if missing:
+        raise ValueError(f"{path}: not {what} (missing columns {', '.join(missing)})")
+    return cols
+
+
+#: The thesis's scenarios in its order (Table 1, Figs. 7-21).
+THESIS_SCENARIOS = ((0,), (4,), (2,))
+#: The order in which tables and figures present the methods (Table 1: Miguel, proposed,
+#: evolution); methods not named here follow, sorted.
+METHOD_ORDER = ("miguel", "adapt", "evolve")
+
+
+@dataclass
+class LoadedStudy:
+    """A study directory, read and checked in full (``load_study``)."""
+
+    root: Path
+    runs: list[Run]
+    paths: dict[Path, dict[str, np.ndarray]] = field(default_factory=dict)
+    individuals: dict[tuple[int, ...], dict[str, np.ndarray]] = field(default_factory=dict)
+    references: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    def scenarios(self) -> list[tuple[int, ...]]:
+        """Amputated-leg sets present, the thesis's first (0, 4, 2), then the others."""
+        present = {r.legs for r in self.runs} | set(self.individuals)
+        first = [s for s in THESIS_SCENARIOS if s in present]
+        return first + sorted(present - set(first), key=lambda s: (len(s), s))
+
+    def select(self, legs: tuple[int, ...], method: str, ok_only: bool = False) -> list[Run]:
+        return [
+            r for r in self.runs if r.legs == legs and r.method == method and (r.ok or not ok_only)
+        ]
+
+    def methods(
+        self, legs: tuple[int, ...] | None = None, order: tuple[str, ...] = METHOD_ORDER
+    ) -> list[str]:
+        """Methods with at least one run (in ``order``, the others after them, sorted)."""
+        present = {r.method for r in self.runs if legs is None or r.legs == legs}
+        return [m for m in order if m in present] + sorted(present - set(order))
+
+    def path_of(self, run: Run) -> dict[str, np.ndarray]:
+        """The run's path file (the callers pick runs that have one)."""
+        if run.path is None:
+            raise NoData(f"run {run.method} {run.run} has no path file")
+        return self.paths[run.path]
+
+
+def load_study(path: Path) -> LoadedStudy:
+    """Read a study (its results.csv, or the directory holding one) and every file it names.
+
+    Everything is read up front, so a malformed file stops a reader before it writes
+    anything. Absent optional parts (evolutions, reference logs) are simply not loaded.
+    """
+    path = Path(path)
+    results = path / "results.csv" if path.is_dir() else path
+    if path.is_dir() and not results.is_file():
+        raise ValueError(f"{path}: no results.csv in this directory")
+    runs = read_results(results)
+    study = LoadedStudy(results.parent, runs)
+    for run in runs:
+        if run.path is not None and run.path not in study.paths:
+            if not run.path.is_file():
+                raise ValueError(
+                    f"{results}: run {run.method} legs {run.scenario.tag} "
+                    f"#{run.run} names {run.path}, which does not exist"
+                )
+            cols = _read_checked(run.path, PATH_READ_COLUMNS, "a study's path file")
+            if len(cols["x"]) == 0:
+                raise ValueError(f"{run.path}: the path file has no rows")
+            study.paths[run.path] = cols
+    for ind in sorted(study.root.glob("evolve/*/individuals.csv")):
+        scenario = Scenario.from_file_tag(ind.parent.name)
+        if scenario is not None:
+            study.individuals[scenario.lost] = _read_checked(
+                ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
+            )
+    for gait in REFERENCE_GAITS:
+        ref = reference_file(study.root, gait)
+        if ref.is_file():
+            cols = _read_checked(ref, REFERENCE_COLUMNS, "a run log")
+            if np.isfinite(cols["r_cum"]).sum() < ITERATIONS_PER_MC:
+                raise ValueError(f"{ref}: less than one MC of scored rewards (r_cum)")
+            study.references[gait] = cols
+    return study

@@ -1,0 +1,150 @@
+"""The study's unit of work: a ``Task``, run in a worker by the runner its kind names.
+
+``RUNNERS`` maps each kind to a function ``(setup, params, task) -> (method, result,
+summary)``; adding a method to the study is adding one entry (and its ``METHODS`` name).
+``run_task`` turns that into a :class:`TaskOutput`: the run's results.csv row, its summary
+and its path columns, all plain data that pickles back to the parent process.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hexagait.methods.adapt import run_adapt
+from hexagait.methods.miguel import run_miguel
+from hexagait.methods.scoring import reward_terms_json, score_rhythm
+from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
+from hexagait.model.scenario import Scenario
+from hexagait.sim.episode import SCORE_CYCLES, RunResult, Setup, log_columns, window_start
+from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
+from hexagait.study.files import PATH_COLUMNS, run_name
+
+
+@dataclass(frozen=True)
+class Task:
+    """One simulation of the study, small enough to send to a worker."""
+
+    kind: str  # a key of RUNNERS, or "reference"
+    legs: tuple[int, ...]
+    run: int
+    seed: int
+    phases: tuple[float, ...] = ()  # rescore: the individual's six swing starts
+    swing: float = 0.0
+    gait: str = ""  # reference: the gait's name
+
+    @property
+    def scenario(self) -> Scenario:
+        return Scenario(self.legs)
+
+    @property
+    def method(self) -> str:
+        """The results.csv method the task's run counts for."""
+        return "evolve" if self.kind == "rescore" else self.kind
+
+    @property
+    def name(self) -> str:
+        """The stem of the run's files (``files.run_name``), or the reference gait."""
+        if self.kind == "reference":
+            return self.gait
+        return run_name(self.method, self.scenario, self.run)
+
+
+@dataclass(frozen=True)
+class TaskOutput:
+    """What a finished task sends back: a run (row, summary, path) or a reference log."""
+
+    task: Task
+    row: Mapping[str, Any] | None = None
+    summary: Mapping[str, Any] | None = None
+    path: Mapping[str, list[float]] | None = None
+    log: Mapping[str, np.ndarray] | None = None  # reference gaits only
+
+
+Runner = Callable[[Setup, Mapping[str, Any], Task], tuple[RunResult, dict[str, Any]]]
+
+
+def _adapt(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+    return run_adapt(task.legs, task.seed, setup, params["adapt"])
+
+
+def _miguel(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+    return run_miguel(task.legs, task.seed, params["miguel_cycles"], setup, params["miguel"])
+
+
+def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+    """An evolved individual walked again (its reward must equal the evolution's)."""
+    result = score_rhythm(GaitRhythm(task.phases, task.swing, "evolved"), task.legs, setup=setup)
+    amp = task.scenario.damage_vector
+    summary = {
+        "phases": [None if amp[i] else task.phases[i] for i in range(len(amp))],
+        "swing": task.swing,
+        "cycles": SCORE_CYCLES,
+        "r_gp": result.r_gp,
+    }
+    return result, summary
+
+
+RUNNERS: dict[str, Runner] = {"adapt": _adapt, "miguel": _miguel, "rescore": _rescore}
+
+
+def result_row(task: Task, result: RunResult, summary: Mapping[str, Any]) -> dict[str, Any]:
+    """The run's results.csv row (``files.RESULT_COLUMNS``, in that order)."""
+    amp = task.scenario.damage_vector
+    phases = summary.get("phases_aligned")
+    if phases is None:  # miguel reports aligned phases already; evolve phases have phi_3 = 0
+        phases = summary["phases"]
+    row = {
+        "method": task.method,
+        "legs": task.scenario.tag,
+        "run": task.run,
+        "seed": task.seed,
+        "r_gp": result.r_gp,
+        "status": result.status,
+        **{
+            f"phi{i}": None if amp[i] or phases[i] is None else float(phases[i])
+            for i in range(len(amp))
+        },
+        "swing": float(summary["swing"]),
+        "amputation_phase": summary.get("amputation_phase"),
+        "adaptation_cycles": summary.get("adaptation_cycles"),
+        "settled": None if "settled" not in summary else int(bool(summary["settled"])),
+        "cycles": int(summary["cycles"]),
+        "speed": result.speed,
+        "path": f"paths/{task.name}.csv",
+    }
+    terms = reward_terms_json(result)
+    for name, column in zip(TERM_NAMES, TERM_COLUMNS, strict=True):
+        row[column] = None if terms is None else terms[name]
+    return row
+
+
+def _path_columns(result: RunResult, control_dt: float) -> dict[str, list[float]]:
+    cols = log_columns(result, control_dt)
+    start = window_start(result.n)
+    return {c: np.asarray(cols[c][start:], dtype=float).tolist() for c in PATH_COLUMNS}
+
+
+def run_task(setup: Setup, params: Mapping[str, Any], task: Task) -> TaskOutput:
+    """Run one task in this process (a worker)."""
+    if task.kind == "reference":
+        result = score_rhythm(REFERENCE_GAITS[task.gait], (), SCORE_CYCLES, setup)
+        return TaskOutput(task, log=log_columns(result, setup.sim.control_dt))
+    runner = RUNNERS.get(task.kind)
+    if runner is None:
+        raise ValueError(f"unknown task kind {task.kind!r}; known: {', '.join(RUNNERS)}")
+    result, summary = runner(setup, params, task)
+    return TaskOutput(
+        task,
+        row=result_row(task, result, summary),
+        summary=summary,
+        path=_path_columns(result, setup.sim.control_dt),
+    )
+
+
+def run_tasks(setup: Setup, params: Mapping[str, Any], batch: list[Task]) -> list[TaskOutput]:
+    """A batch of tasks (top level, so a process pool can pickle it)."""
+    return [run_task(setup, params, t) for t in batch]
