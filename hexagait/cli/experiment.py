@@ -53,10 +53,18 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 )
 @click.option(
     "--methods",
-    default="adapt,miguel,evolve",
+    default=None,
     metavar="M,M,...",
-    **_D,
-    help="Any of adapt, miguel, evolve.",
+    help="Any of adapt, miguel, evolve, ite [default: adapt,miguel,evolve, and ite too "
+    "when --map is given].",
+)
+@click.option(
+    "--map",
+    "map_path",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
+    "ite run adapts from.",
 )
 @click.option(
     "--seed", type=int, default=0, help="Root seed: every run's seed derives from it.", **_D
@@ -82,6 +90,7 @@ def experiment(
     legs,
     runs,
     methods,
+    map_path,
     seed,
     generations,
     population,
@@ -95,7 +104,8 @@ def experiment(
     weights,
     sim,
 ) -> None:
-    """Run the study: adapt and miguel `--runs` times per scenario, one evolution each.
+    """Run the study: adapt and miguel `--runs` times per scenario, one evolution each,
+    and with --map `--runs` IT&E adaptations per scenario from that map.
 
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
@@ -105,10 +115,16 @@ def experiment(
     from hexagait.methods.evolution.run import init_worker
     from hexagait.study import StudyConfig, run_study
 
+    if methods is None:
+        methods = "adapt,miguel,evolve" + (",ite" if map_path is not None else "")
+    chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
+    if map_path is not None and "ite" not in chosen:
+        _note("--map is not used: ite is not among --methods")
     config = StudyConfig(
         scenarios=_scenarios(legs),
         runs=runs,
-        methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+        methods=chosen,
+        map=map_path,
         seed=seed,
         evolution=EvolutionConfig(
             generations=generations, population=population, min_population=min_population
@@ -149,7 +165,7 @@ def experiment(
     def human() -> None:
         click.echo(
             f"{'scenario':<9}{'method':<8}{'n':>4}{'failed':>7}{'min':>10}{'median':>10}"
-            f"{'mean':>10}{'max':>10}{'std':>9}"
+            f"{'mean':>10}{'max':>10}{'std':>9}{'trials':>8}"
         )
         for tag, by_method in data["summary"].items():
             for method, s in by_method.items():
@@ -159,7 +175,7 @@ def experiment(
                 click.echo(
                     f"{tag:<9}{method:<8}{s['n']:>4}{s['failed']:>7}{s['min']:>10.1f}"
                     f"{s['median']:>10.1f}{s['mean']:>10.1f}{s['max']:>10.1f}"
-                    f"{s['std']:>9.1f}"
+                    f"{s['std']:>9.1f}" + ("" if s.get("trials") is None else f"{s['trials']:>8g}")
                 )
         click.echo(f"results   {data['results']}")
         click.echo(f"wall time {data['wall_s']:.0f} s")

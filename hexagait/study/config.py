@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,13 +12,16 @@ import numpy as np
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import TOP
+from hexagait.methods.ite.mboa import IteParams
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
 from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import SCORE_CYCLES
 
 #: The study's methods. The order fixes every run's seed (``run_seed``): append, never insert.
-METHODS = ("adapt", "miguel", "evolve")
+METHODS = ("adapt", "miguel", "evolve", "ite")
+#: The methods a study runs when none are named: the thesis's three (ite needs a map).
+THESIS_METHODS = ("adapt", "miguel", "evolve")
 
 
 @dataclass(frozen=True)
@@ -26,13 +30,17 @@ class StudyConfig:
 
     scenarios: tuple[tuple[int, ...], ...] = ((0,), (4,), (2,))
     runs: int = 30
-    methods: tuple[str, ...] = METHODS
+    methods: tuple[str, ...] = THESIS_METHODS
     seed: int = 0
     top: int = TOP
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
     adapt: AdaptParams = field(default_factory=AdaptParams)
     miguel_cycles: int = MIGUEL_CYCLES
     miguel: MiguelParams = field(default_factory=MiguelParams)
+    #: ite: the behaviour map (map.csv of ``hexagait map``, or its directory) and M-BOA's
+    #: parameters; every ite run of the study adapts from this one map
+    map: Path | None = None
+    ite: IteParams = field(default_factory=IteParams)
 
     def __post_init__(self) -> None:
         if not self.scenarios:
@@ -46,6 +54,8 @@ class StudyConfig:
             raise ValueError(
                 f"methods: must be among {', '.join(METHODS)}, got {unknown or 'none'}"
             )
+        if "ite" in self.methods and self.map is None:
+            raise ValueError("methods: ite needs --map FILE (a map.csv from `hexagait map`)")
         if self.runs < 1:
             raise ValueError(f"runs: must be at least 1, got {self.runs}")
         if not 1 <= self.top:
@@ -56,6 +66,7 @@ class StudyConfig:
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["scenarios"] = [list(s) for s in self.scenarios]
+        d["map"] = None if self.map is None else str(self.map)
         return d
 
 

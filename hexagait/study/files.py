@@ -6,6 +6,7 @@ it; docs/architecture.md lists it):
     results.csv                          one row per run (``RESULT_COLUMNS``)
     paths/<method>-<scenario>-run<NN>.csv  each run's scored window (``PATH_COLUMNS``)
     runs/<method>-<scenario>-run<NN>.json  each run's record: seed, identity, row, summary
+                                         (an ite run's summary holds its trials: history)
     evolve/<scenario>/individuals.csv    every individual an evolution evaluated
     reference/<gait>.csv                 full logs of the intact tripod, ripple and wave
     experiment.json                      configuration, seeds, setup, versions, wall times
@@ -38,11 +39,15 @@ RESULT_COLUMNS = (
     + tuple(f"phi{leg}" for leg in range(N_LEGS))
     + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
     + TERM_COLUMNS  # each reward term's contribution to r_GP (reward.term_contributions)
+    + ("trials",)  # trials spent on the damaged robot (study.tasks: what counts as one)
 )
 #: Columns holding text; every other column is a number or empty.
 TEXT_COLUMNS = ("method", "legs", "status", "path")
-#: Columns a reader may miss: studies written before the reward terms were recorded.
-OPTIONAL_COLUMNS = TERM_COLUMNS
+#: Columns a reader (of results.csv or of a run record's row) may miss: studies written
+#: before the reward terms or the trials were recorded; a missing value reads as empty.
+OPTIONAL_COLUMNS = TERM_COLUMNS + ("trials",)
+#: Columns a run record's row may miss (records written before ``trials``).
+OPTIONAL_RECORD_COLUMNS = ("trials",)
 #: A path file: the scored window of one run (9 significant digits: sub-micrometre).
 PATH_COLUMNS = ("iteration", "mc", "phi_mc", "x", "y", "yaw", "r", "r_cum") + tuple(
     f"sw{leg}" for leg in range(N_LEGS)
@@ -128,9 +133,11 @@ def read_record(path: Path) -> dict[str, Any]:
     if not ok:
         raise ValueError(f"{path}: not a study run record (seed, identity, row or summary)")
     row = data["row"]
-    missing = [c for c in RESULT_COLUMNS if c not in row]
+    missing = [c for c in RESULT_COLUMNS if c not in row and c not in OPTIONAL_RECORD_COLUMNS]
     if missing:
         raise ValueError(f"{path}: the record's row lacks {', '.join(missing)}")
+    for c in OPTIONAL_RECORD_COLUMNS:
+        row.setdefault(c, None)
     bad = [
         c
         for c in RESULT_COLUMNS
@@ -162,6 +169,8 @@ class Run:
     path: Path | None
     #: (5,) each reward term's contribution to r_GP (TERM_NAMES order); nan when not recorded
     terms: np.ndarray = field(default_factory=lambda: np.full(len(TERM_NAMES), np.nan))
+    #: trials spent on the damaged robot; nan when not recorded
+    trials: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -205,6 +214,7 @@ def read_results(path: Path) -> list[Run]:
     if missing:
         raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")
     has_terms = all(c in header for c in TERM_COLUMNS)
+    has_trials = "trials" in header
     runs = []
     with logs.csv_rows(path) as reader:  # a binary or malformed file is one error naming it
         lines = list(reader)[1:]
@@ -247,9 +257,24 @@ def read_results(path: Path) -> list[Run]:
                 terms=np.array(
                     [_number(row[c], where, c) if has_terms else math.nan for c in TERM_COLUMNS]
                 ),
+                trials=_number(row["trials"], where, "trials") if has_trials else math.nan,
             )
         )
     return runs
+
+
+def read_trial_history(path: Path) -> np.ndarray:
+    """An ite run's r_GP trial by trial (nan: a failed trial), from its record's summary."""
+    history = read_record(path)["summary"].get("history")
+    ok = isinstance(history, list) and all(
+        isinstance(h, dict)
+        and (h.get("r_gp") is None or isinstance(h.get("r_gp"), int | float))
+        and not isinstance(h.get("r_gp"), bool)
+        for h in history
+    )
+    if not ok or not history:
+        raise ValueError(f"{path}: an ite run record without its trials (summary.history)")
+    return np.array([math.nan if h["r_gp"] is None else float(h["r_gp"]) for h in history])
 
 
 def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, np.ndarray]:
@@ -264,7 +289,7 @@ def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, 
 THESIS_SCENARIOS = ((0,), (4,), (2,))
 #: The order in which tables and figures present the methods (Table 1: Miguel, proposed,
 #: evolution); methods not named here follow, sorted.
-METHOD_ORDER = ("miguel", "adapt", "evolve")
+METHOD_ORDER = ("miguel", "adapt", "evolve", "ite")
 
 
 @dataclass
@@ -276,6 +301,8 @@ class LoadedStudy:
     paths: dict[Path, dict[str, np.ndarray]] = field(default_factory=dict)
     individuals: dict[tuple[int, ...], dict[str, np.ndarray]] = field(default_factory=dict)
     references: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    #: per scenario, each ite run's r_GP trial by trial (nan: a failed trial), in run order
+    trial_histories: dict[tuple[int, ...], list[np.ndarray]] = field(default_factory=dict)
 
     def scenarios(self) -> list[tuple[int, ...]]:
         """Amputated-leg sets present, the thesis's first (0, 4, 2), then the others."""
@@ -331,6 +358,10 @@ def load_study(path: Path) -> LoadedStudy:
             study.individuals[scenario.lost] = _read_checked(
                 ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
             )
+    for run in sorted((r for r in runs if r.method == "ite"), key=lambda r: (r.legs, r.run)):
+        record = record_file(study.root, run_name("ite", run.scenario, run.run))
+        if record.is_file():  # a results.csv copied without its runs/ has no histories
+            study.trial_histories.setdefault(run.legs, []).append(read_trial_history(record))
     for gait in REFERENCE_GAITS:
         ref = reference_file(study.root, gait)
         if ref.is_file():

@@ -2,7 +2,9 @@
 
 For each scenario (the amputated legs: 0, 4 and 2 by default) ``runs`` seeded runs of the
 coordination-rule method (``adapt``) and of the competitor (``miguel``), and one evolution
-(``evolve``) whose ``top`` best individuals enter the comparison. Every seed derives from one
+(``evolve``) whose ``top`` best individuals enter the comparison, and optionally ``runs``
+seeded adaptations by Intelligent Trial and Error (``ite``) from one shared behaviour map
+(``StudyConfig.map``). Every seed derives from one
 root seed (``config.run_seed``), so the whole study is reproducible; the results do not
 depend on the executor or on the number of workers. ``files`` owns the directory's format.
 """
@@ -10,18 +12,22 @@ depend on the executor or on the number of workers. ``files`` owns the directory
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
 import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from hexagait.analysis.stats import statistics
 from hexagait.infra import logs
 from hexagait.infra.lock import locked
 from hexagait.methods.evolution.run import differences, run_evolution
+from hexagait.methods.ite.map import MAP_CSV, BehaviourMap, read_map
 from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
@@ -49,14 +55,36 @@ class StudyRun:
             "adapt": self.config.adapt,
             "miguel_cycles": self.config.miguel_cycles,
             "miguel": self.config.miguel,
+            "ite": self.config.ite,
+            "map": self.behaviour_map if "ite" in self.config.methods else None,
         }
+
+    @cached_property
+    def map_file(self) -> Path:
+        """The ite runs' map.csv (``StudyConfig.map`` names it or its directory)."""
+        if self.config.map is None:
+            raise ValueError("methods: ite needs --map FILE (a map.csv from `hexagait map`)")
+        path = Path(self.config.map)
+        return path / MAP_CSV if path.is_dir() else path
+
+    @cached_property
+    def behaviour_map(self) -> BehaviourMap:
+        return read_map(self.map_file)
+
+    @cached_property
+    def map_digest(self) -> str:
+        """SHA-256 of map.csv's bytes: the map's identity (its path is not)."""
+        try:
+            return hashlib.sha256(self.map_file.read_bytes()).hexdigest()
+        except OSError as e:
+            raise ValueError(f"{self.map_file}: cannot read the map ({e.strerror})") from None
 
     def tasks(self) -> list[Task]:
         """The online methods' runs and the reference gaits, in a fixed order."""
         c = self.config
         out = [Task("reference", (), 0, 0, gait=g) for g in REFERENCE_GAITS]
         for legs in c.scenarios:
-            for method in ("adapt", "miguel"):
+            for method in ("adapt", "miguel", "ite"):
                 if method in c.methods:
                     out += [
                         Task(method, legs, r, run_seed(c.seed, method, legs, r))
@@ -84,29 +112,43 @@ class StudyRun:
                 if note is not None:
                     note(f"{e}; running it again")
                 continue
-            if record["identity"] != self.identity():
-                diff = ", ".join(differences(record["identity"], self.identity()))
+            method = record["row"]["method"]
+            if method == "ite" and "ite" not in self.config.methods:
+                continue  # not this study's: its map need not be given to resume the others
+            mine = self.identity(method)
+            if record["identity"] != mine:
+                diff = ", ".join(differences(record["identity"], mine))
                 raise ValueError(
                     f"{self.out} holds a study run with other settings (differing: {diff}; in "
                     f"{path.name}); resume with the same options or choose another --out"
                 )
             self._records[path.stem] = record
 
-    def identity(self) -> dict[str, Any]:
-        """What makes a finished run reusable: everything but the study's size."""
+    def identity(self, method: str = "adapt") -> dict[str, Any]:
+        """What makes a finished run of ``method`` reusable: everything but the study's size.
+
+        adapt, miguel and evolve share one identity (as before ite joined, so older study
+        directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
+        the digest of its map."""
         c = self.config
-        return json.loads(
-            logs.to_json(
-                {
-                    "format": files.FORMAT,
-                    "seed": c.seed,
-                    "adapt": c.adapt.as_dict(),
-                    "miguel_cycles": c.miguel_cycles,
-                    "miguel": c.miguel.as_dict(),
-                    "setup": self.setup.as_dict(),
-                }
-            )
-        )
+        if method == "ite":
+            data = {
+                "format": files.FORMAT,
+                "seed": c.seed,
+                "ite": c.ite.as_dict(),
+                "map": {"sha256": self.map_digest},
+                "setup": self.setup.as_dict(),
+            }
+        else:
+            data = {
+                "format": files.FORMAT,
+                "seed": c.seed,
+                "adapt": c.adapt.as_dict(),
+                "miguel_cycles": c.miguel_cycles,
+                "miguel": c.miguel.as_dict(),
+                "setup": self.setup.as_dict(),
+            }
+        return json.loads(logs.to_json(data))
 
     def save(self, out: TaskOutput) -> None:
         """Write a finished task's files (in the calling process)."""
@@ -119,19 +161,26 @@ class StudyRun:
         files.write_path(self.out, task.name, out.path)
         record = {
             "seed": task.seed,
-            "identity": self.identity(),
+            "identity": self.identity(task.method),
             "row": out.row,
             "summary": out.summary,
         }
         files.write_record(self.out, task.name, record)
 
     def rows(self, tasks: list[Task]) -> list[dict[str, Any]]:
-        """The finished runs' rows, from their records."""
-        return [
-            files.read_record(files.record_file(self.out, t.name))["row"]
-            for t in tasks
-            if t.kind != "reference"
-        ]
+        """The finished runs' rows, from their records.
+
+        A record written before the ``trials`` column gets its value here: 0 for adapt and
+        miguel, the evolution's evaluations (``Task.trials``) for the evolution's best."""
+        out = []
+        for t in tasks:
+            if t.kind == "reference":
+                continue
+            row = files.read_record(files.record_file(self.out, t.name))["row"]
+            if row["trials"] is None and t.kind in ("adapt", "miguel", "rescore"):
+                row["trials"] = t.trials
+            out.append(row)
+        return out
 
 
 def _run_all(
@@ -223,6 +272,8 @@ def run_study(
 
 def _start(study: StudyRun, resume: bool, note: Note | None) -> None:
     out = study.out
+    if "ite" in study.config.methods:  # a missing or damaged map stops before any run
+        _ = study.map_digest, study.behaviour_map
     started = any((out / "runs").glob("*.json")) or any(out.glob("evolve/*/checkpoint.json"))
     if started and not resume:
         raise ValueError(
@@ -277,7 +328,17 @@ def _run_evolutions(
         }
         for rank, ind in enumerate(summary["top"][: config.top]):
             phases = tuple(0.0 if p is None else float(p) for p in ind["phases"])
-            rescore.append(Task("rescore", tuple(legs), rank, seed, phases, config.evolution.swing))
+            rescore.append(
+                Task(
+                    "rescore",
+                    tuple(legs),
+                    rank,
+                    seed,
+                    phases,
+                    config.evolution.swing,
+                    trials=int(summary["evaluations"]),
+                )
+            )
     study.timings["evolve_s"] = time.perf_counter() - t1
     t2 = time.perf_counter()
     todo = [t for t in rescore if not (resume and study.done(t))]
@@ -299,6 +360,9 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
             "setup": study.setup.as_dict(),
             "environment": environment(study.setup.sim.engine),
             "evolutions": evolutions,
+            "map": None
+            if "ite" not in study.config.methods
+            else {"path": str(study.map_file), "sha256": study.map_digest},
             "summary": summary,
             "timings_s": study.timings,
             "files": {
@@ -345,5 +409,7 @@ def _summary(config: StudyConfig, rows: list[dict[str, Any]]) -> dict[str, Any]:
             sel = [r for r in rows if r["legs"] == tag and r["method"] == method]
             stats = statistics([r["r_gp"] for r in sel])
             stats["failed"] = sum(1 for r in sel if r["r_gp"] is None)
+            trials = [r["trials"] for r in sel if r["trials"] is not None]
+            stats["trials"] = float(np.median(trials)) if trials else None
             out[tag][method] = stats
     return out

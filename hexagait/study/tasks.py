@@ -4,6 +4,11 @@
 summary)``; adding a method to the study is adding one entry (and its ``METHODS`` name).
 ``run_task`` turns that into a :class:`TaskOutput`: the run's results.csv row, its summary
 and its path columns, all plain data that pickles back to the parent process.
+
+Every summary says how many trials its run spent on the damaged robot (``trials``, the
+results.csv column): 0 for adapt (it adapts while walking) and miguel (it senses during its
+MCs but tries no candidate gait), the evolution's evaluations for each of its re-walked best
+(``Task.trials``), and the M-BOA trials for ite.
 """
 
 from __future__ import annotations
@@ -15,6 +20,8 @@ from typing import Any
 import numpy as np
 
 from hexagait.methods.adapt import run_adapt
+from hexagait.methods.ite.map import MapEvaluation, measured, score_gait
+from hexagait.methods.ite.mboa import run_ite
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
@@ -35,6 +42,7 @@ class Task:
     phases: tuple[float, ...] = ()  # rescore: the individual's six swing starts
     swing: float = 0.0
     gait: str = ""  # reference: the gait's name
+    trials: int = 0  # rescore: the evaluations its evolution spent on the damaged robot
 
     @property
     def scenario(self) -> Scenario:
@@ -68,11 +76,15 @@ Runner = Callable[[Setup, Mapping[str, Any], Task], tuple[RunResult, dict[str, A
 
 
 def _adapt(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    return run_adapt(task.legs, task.seed, setup, params["adapt"])
+    result, summary = run_adapt(task.legs, task.seed, setup, params["adapt"])
+    return result, {**summary, "trials": 0}
 
 
 def _miguel(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    return run_miguel(task.legs, task.seed, params["miguel_cycles"], setup, params["miguel"])
+    result, summary = run_miguel(
+        task.legs, task.seed, params["miguel_cycles"], setup, params["miguel"]
+    )
+    return result, {**summary, "trials": 0}
 
 
 def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
@@ -84,11 +96,44 @@ def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRe
         "swing": task.swing,
         "cycles": SCORE_CYCLES,
         "r_gp": result.r_gp,
+        "trials": task.trials,
     }
     return result, summary
 
 
-RUNNERS: dict[str, Runner] = {"adapt": _adapt, "miguel": _miguel, "rescore": _rescore}
+def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+    """M-BOA over the study's map (``params["map"]``, a ``BehaviourMap``) on the damaged robot.
+
+    The run's result is its best trial's own episode (the simulation is deterministic, so
+    walking that gait again would give the same episode): its r_GP, speed, reward terms and
+    scored path. When every trial failed, the last trial's episode stands for the run."""
+    bmap = params["map"]
+    episodes: dict[int, RunResult] = {}
+
+    def evaluate(j: int) -> MapEvaluation:
+        episodes[j] = score_gait(bmap.gaits[j], task.legs, setup)
+        return measured(episodes[j], setup)
+
+    ite, history = run_ite(bmap, task.legs, task.seed, setup, params["ite"], evaluate)
+    j = ite["best"]["map_row"] if ite["best"] is not None else history[-1]["map_row"]
+    result, rhythm = episodes[j], bmap.gaits[j].rhythm
+    amp = task.scenario.damage_vector
+    summary = {
+        **ite,
+        "phases": [None if amp[i] else float(rhythm.phases[i]) for i in range(len(amp))],
+        "swing": float(rhythm.swing),
+        "cycles": SCORE_CYCLES,
+        "history": history,
+    }
+    return result, summary
+
+
+RUNNERS: dict[str, Runner] = {
+    "adapt": _adapt,
+    "miguel": _miguel,
+    "rescore": _rescore,
+    "ite": _ite,
+}
 
 
 def result_row(task: Task, result: RunResult, summary: Mapping[str, Any]) -> dict[str, Any]:
@@ -115,6 +160,7 @@ def result_row(task: Task, result: RunResult, summary: Mapping[str, Any]) -> dic
         "cycles": int(summary["cycles"]),
         "speed": result.speed,
         "path": f"paths/{task.name}.csv",
+        "trials": int(summary["trials"]),
     }
     terms = reward_terms_json(result)
     for name, column in zip(TERM_NAMES, TERM_COLUMNS, strict=True):

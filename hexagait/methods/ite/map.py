@@ -171,7 +171,11 @@ class MapEvaluation:
 
 
 def evaluate_gait(gait: Gait, amputated: Sequence[int], setup: Setup) -> MapEvaluation:
-    res = score_gait(gait, amputated, setup)
+    return measured(score_gait(gait, amputated, setup), setup)
+
+
+def measured(res: RunResult, setup: Setup) -> MapEvaluation:
+    """What a map (or a trial) keeps of a scored episode: r_GP, status, duty factors, speed."""
     rec = res.recording
     assert rec.contacts is not None  # map episodes sense the feet
     duty = duty_factors(rec.contacts, window_start(rec.n)) if rec.n else np.zeros(N_LEGS)

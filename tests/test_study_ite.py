@@ -1,0 +1,181 @@
+"""IT&E as the study's fourth method (issue 14): rows with trials, identity, resume."""
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from hexagait.cli import main
+from hexagait.infra import logs
+from hexagait.infra.parallel import make_executor
+from hexagait.methods.adapt import AdaptParams
+from hexagait.methods.evolution.optimiser import EvolutionConfig
+from hexagait.methods.ite.map import MAP_COLUMNS
+from hexagait.methods.ite.mboa import IteParams
+from hexagait.model.rhythm import REFERENCE_GAITS
+from hexagait.sim.episode import Setup
+from hexagait.study import StudyConfig, files, load_study, read_record, read_results, run_study
+
+# Three elites: the reference gaits with made-up descriptors and intact r_GP (the trials walk
+# them on the damaged robot for real). phi3 is 0 in each, as in a map of the rhythm genome.
+_DUTY = ((0.5,) * 6, (0.75,) * 6, (1.0, 0.75, 0.75, 1.0, 0.75, 0.75))
+
+
+def write_tiny_map(path):
+    cols: dict[str, list[float]] = {c: [] for c in MAP_COLUMNS}
+    for k, (gait, duty) in enumerate(zip(REFERENCE_GAITS.values(), _DUTY, strict=True)):
+        shift = gait.phases[3]
+        phases = [(p - shift) % (2 * math.pi) for p in gait.phases]
+        cols["cell"].append(k)
+        for i in range(6):
+            cols[f"phi{i}"].append(phases[i])
+            cols[f"stride{i}"].append(1.0)
+            cols[f"lift{i}"].append(1.0)
+            cols[f"duty{i}"].append(duty[i])
+        cols["swing"].append(gait.swing)
+        cols["r_gp"].append(2400.0 - 300.0 * k)
+        cols["speed"].append(0.15 - 0.03 * k)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    logs.write_columns(path, {c: np.array(v, dtype=float) for c, v in cols.items()})
+    return path
+
+
+def tiny(map_path, methods=("adapt", "miguel", "evolve", "ite")):
+    return StudyConfig(
+        scenarios=((4,),),
+        runs=2,
+        methods=methods,
+        adapt=AdaptParams(max_cycles=9),
+        miguel_cycles=5,
+        evolution=EvolutionConfig(generations=1, population=3, min_population=2),
+        top=2,
+        map=map_path,
+        ite=IteParams(max_trials=2),
+    )
+
+
+@pytest.fixture(scope="module")
+def ite_study(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ite-study")
+    bmap = write_tiny_map(root / "map" / "map.csv")
+    with make_executor("inline") as ex:
+        data = run_study(tiny(bmap), Setup(), root / "study", ex)
+    return root, bmap, data
+
+
+def test_a_study_with_ite_gives_rows_with_trials_for_every_method(ite_study):
+    root, _, data = ite_study
+    out = root / "study"
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[-1] == "trials"
+    rows = read_results(out / "results.csv")
+    assert [r.method for r in rows] == ["adapt"] * 2 + ["miguel"] * 2 + ["evolve"] * 2 + ["ite"] * 2
+    evaluations = json.loads((out / "experiment.json").read_text())["evolutions"]["4"]
+    for r in rows:
+        expected = {"adapt": 0, "miguel": 0, "evolve": evaluations["evaluations"]}
+        if r.method == "ite":
+            assert 1 <= r.trials <= 2
+        else:
+            assert r.trials == expected[r.method]
+    for r in (r for r in rows if r.method == "ite"):
+        record = read_record(files.record_file(out, f"ite-leg4-run{r.run:02d}"))
+        s = record["summary"]
+        assert s["trials"] == r.trials == len(s["history"])
+        assert r.r_gp == s["r_gp"] == max(h["r_gp"] for h in s["history"] if h["r_gp"])
+        assert np.isnan(r.phases[4]) and r.phases[3] == 0.0 and r.path.is_file()
+        assert len(logs.read_columns(r.path)["x"]) == 5 * 222
+        assert "map" in record["identity"] and "adapt" not in record["identity"]
+    study = load_study(out)
+    assert [len(h) for h in study.trial_histories[(4,)]] == [
+        r.trials for r in rows if r.method == "ite"
+    ]
+    assert data["summary"]["4"]["ite"]["trials"] >= 1
+
+
+def test_ite_is_deterministic_across_executors_and_workers(ite_study, tmp_path):
+    root, bmap, _ = ite_study
+    config = tiny(bmap, ("adapt", "ite"))
+    with make_executor("local", workers=2) as ex:
+        run_study(config, Setup(), tmp_path / "two", ex)
+    ref = {r.run: r for r in read_results(root / "study" / "results.csv") if r.method == "ite"}
+    got = [r for r in read_results(tmp_path / "two" / "results.csv") if r.method == "ite"]
+    assert len(got) == 2
+    for r in got:
+        assert (r.seed, r.r_gp, r.trials) == (ref[r.run].seed, ref[r.run].r_gp, ref[r.run].trials)
+    name = "paths/ite-leg4-run00.csv"
+    assert (tmp_path / "two" / name).read_bytes() == (root / "study" / name).read_bytes()
+
+
+def test_adding_ite_keeps_the_other_runs_and_a_new_map_is_refused(ite_study, tmp_path):
+    root, bmap, _ = ite_study
+    out = tmp_path / "study"
+    with make_executor("inline") as ex:
+        run_study(tiny(None, ("adapt", "miguel")), Setup(), out, ex)
+    before = {p.name: p.read_bytes() for p in (out / "runs").glob("*.json")}
+    done = []
+    with make_executor("inline") as ex:
+        run_study(
+            tiny(bmap, ("adapt", "miguel", "ite")),
+            Setup(),
+            out,
+            ex,
+            resume=True,
+            progress=lambda phase, d, total: done.append((phase, d, total)),
+        )
+    assert done[0] == ("runs", 3 + 4, 3 + 6)  # the reference gaits and adapt, miguel kept
+    for name, data in before.items():
+        assert (out / "runs" / name).read_bytes() == data
+    other = write_tiny_map(tmp_path / "other" / "map.csv")
+    other.write_text(other.read_text().replace("2400", "2500"))
+    with pytest.raises(ValueError, match="map"), make_executor("inline") as ex:
+        run_study(tiny(other, ("adapt", "ite")), Setup(), out, ex, resume=True)
+    with make_executor("inline") as ex:  # without ite, its runs need no map
+        run_study(tiny(None, ("adapt",)), Setup(), out, ex, resume=True)
+
+
+def test_ite_without_a_map_is_one_line_naming_map(tmp_path):
+    with pytest.raises(ValueError, match="--map"):
+        StudyConfig(methods=("adapt", "ite"))
+    r = CliRunner().invoke(main, ["experiment", "--methods", "ite", "--out", str(tmp_path)])
+    assert r.exit_code == 2 and r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and "--map" in r.stderr
+    missing = tmp_path / "nothing.csv"
+    r = CliRunner().invoke(
+        main, ["experiment", "--map", str(missing), "--out", str(tmp_path / "s")]
+    )
+    assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "nothing.csv" in r.stderr
+
+
+def test_an_old_record_without_trials_loads_and_resumes(ite_study, tmp_path):
+    out = tmp_path / "study"
+    config = replace(tiny(None, ("adapt", "evolve")), runs=1)
+    with make_executor("inline") as ex:
+        run_study(config, Setup(), out, ex)
+    for path in (out / "runs").glob("*.json"):  # as written before the column existed
+        record = json.loads(path.read_text())
+        del record["row"]["trials"]
+        path.write_text(json.dumps(record))
+        assert read_record(path)["row"]["trials"] is None
+    lines = (out / "results.csv").read_text().splitlines()
+    assert lines[0].endswith(",trials")
+    (out / "results.csv").write_text("".join(ln.rsplit(",", 1)[0] + "\n" for ln in lines))
+    old = read_results(out / "results.csv")
+    assert len(old) == 3 and all(math.isnan(r.trials) for r in old)
+    done = []
+    with make_executor("inline") as ex:
+        run_study(
+            config,
+            Setup(),
+            out,
+            ex,
+            resume=True,
+            progress=lambda phase, d, total: done.append((phase, d, total)),
+        )
+    assert done[0] == ("runs", 4, 4)
+    rows = read_results(out / "results.csv")
+    evaluations = json.loads((out / "experiment.json").read_text())["evolutions"]["4"]
+    assert [r.trials for r in rows] == [0] + [evaluations["evaluations"]] * 2
