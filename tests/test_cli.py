@@ -77,7 +77,20 @@ def test_score_json_and_files(tmp_path):
     assert_terms_add_up(data["reward_terms"], data["r_gp"])
     assert sorted(p.name for p in out.iterdir()) == ["log.csv", "log.json"]
     header = (out / "log.csv").read_text().splitlines()[0].split(",")
-    for col in ("time", "mc", "phi_mc", "phi0", "swing", "sw0", "x", "y", "yaw", "r1", "w5", "r"):
+    for col in (
+        "time",
+        "mc",
+        "phi_mc",
+        "phi0",
+        "swing",
+        "sw0",
+        "x",
+        "y",
+        "yaw",
+        "r_forward",
+        "w_unwanted",
+        "r",
+    ):
         assert col in header
     mask = os.umask(0)
     os.umask(mask)

@@ -126,14 +126,27 @@ def test_gui_mode_asks_for_the_window_and_paces_to_real_time(monkeypatch):
         assert time.perf_counter() - t >= 20 * s.config.control_dt
     finally:
         s.close()
-    # --gui on a run command switches the process's simulation to the window
+    # a setup with gui=True opens the window; --gui on a run command makes such a setup
+    modes.clear()
+    try:
+        assert episode.simulation(Setup(gui=True)).gui and modes == [sim.pybullet.GUI]
+    finally:
+        episode.simulation(Setup())  # the process's cached simulation is headless again
     from click.testing import CliRunner
 
-    from hexagait.cli import main
+    from hexagait.cli import base, foundation, main
 
-    monkeypatch.setattr(episode, "_GUI", False)
-    r = CliRunner().invoke(main, ["score", "--gui", "--phases", "1,2", "--swing", "2"])
-    assert r.exit_code == 2 and episode._GUI is True
+    seen = []
+
+    def record(weights, sim=(), gui=False):
+        seen.append(gui)
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(foundation, "setup_from", record)
+    r = CliRunner().invoke(main, ["score", "--gui", "--gait", "tripod"])
+    assert r.exit_code == 2 and seen == [True]
+    assert base.setup_from("calibrated", (), gui=True).gui
+    assert Setup(gui=True).as_dict() == Setup().as_dict()  # not part of what a run is
 
 
 def test_lean_sensing_reads_less_and_scores_the_same(scored):

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
 from hexagait.cli.base import (
     damage_from,
     damage_option,
-    emit,
-    exit_for_status,
+    finish_run,
     fmt_phases,
     gui_option,
     json_option,
@@ -66,7 +66,7 @@ from hexagait.infra import logs
 )
 @user_errors
 def adapt(
-    legs, damage, policy, seed, max_cycles, settle_tolerance, out, as_json, weights, sim, plot
+    legs, damage, policy, seed, max_cycles, settle_tolerance, out, as_json, weights, sim, plot, gui
 ) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
@@ -79,14 +79,13 @@ def adapt(
     from hexagait.methods.adapt import AdaptParams, run_adapt, validate
     from hexagait.model.damage import told_amputated
     from hexagait.model.legs import reference_leg
-    from hexagait.sim.episode import write_run
 
     params = AdaptParams(max_cycles=max_cycles, settle_tolerance=settle_tolerance)
     injury = damage_from(damage)
     told = told_amputated(legs, injury, policy)
     validate(told, params, injury is not None and bool(injury.injuries))
     amputated = walkable_legs(legs)
-    setup = setup_from(weights, sim)
+    setup = setup_from(weights, sim, gui)
     tag = leg_tag(told) if injury is None else f"{injury.spec.replace(':', '')}-{policy}"
     out = out or Path("runs") / "adapt" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
@@ -99,14 +98,8 @@ def adapt(
         "seed": seed,
         "params": params.as_dict(),
     }
-    paths = write_run(out, "log", result, data, config, setup)
-    data["log"] = str(paths["csv"])
-    if plot:
-        from hexagait.figures.plots import plot_run
 
-        data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
-
-    def human() -> None:
+    def human(data: dict[str, Any], paths: dict[str, Path]) -> None:
         r = data["r_gp"]
         click.echo(
             f"r_GP        {r:.2f}" if r is not None else f"r_GP        none ({data['status']})"
@@ -124,5 +117,4 @@ def adapt(
         for f in data.get("figures", []):
             click.echo(f"figure      {f}")
 
-    emit(data, as_json, human)
-    exit_for_status(result.status)
+    finish_run(out, result, data, config, setup, as_json, human, plot)

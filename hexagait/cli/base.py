@@ -17,9 +17,12 @@ import sys
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
+
+if TYPE_CHECKING:
+    from hexagait.sim.episode import Setup
 
 from hexagait.infra import logs
 from hexagait.model.damage import POLICIES
@@ -97,6 +100,31 @@ def emit(data: dict[str, Any], as_json: bool, human: Callable[[], None]) -> None
         human()
 
 
+def finish_run(
+    out: Path,
+    result: Any,
+    summary: dict[str, Any],
+    config: dict[str, Any],
+    setup: Setup,
+    as_json: bool,
+    human: Callable[[dict[str, Any], dict[str, Path]], None],
+    plot: bool = False,
+) -> None:
+    """The end of every single-run command: write ``log.csv`` and ``log.json`` into ``out``,
+    draw the run's figure with ``plot``, print the summary (``--json`` or ``human(data,
+    paths)``) and exit with EXIT_RUN_FAILED when the run tipped over or blew up."""
+    from hexagait.sim.episode import write_run
+
+    paths = write_run(out, "log", result, summary, config, setup)
+    data = {**summary, "log": str(paths["csv"])}
+    if plot:
+        from hexagait.figures.plots import plot_run
+
+        data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
+    emit(data, as_json, lambda: human(data, paths))
+    exit_for_status(result.status)
+
+
 def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
     from hexagait.model.rules import check_walkable
 
@@ -141,19 +169,9 @@ out_option = click.option(
 )
 
 
-def _gui(ctx: click.Context, param: click.Parameter, value: bool) -> bool:
-    if value:
-        from hexagait.sim.episode import use_gui
-
-        use_gui(True)
-    return value
-
-
 gui_option = click.option(
     "--gui",
     is_flag=True,
-    expose_value=False,
-    callback=_gui,
     help="Watch the run in PyBullet's window, in real time (needs a display).",
 )
 
@@ -207,30 +225,24 @@ _sim = click.option(
     "sidecar).",
 )
 
-_ENGINE_KEY = "hexagait.engine"
-
-
-def _engine(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
-    if value is not None:
-        ctx.meta[_ENGINE_KEY] = value
-    return value
-
-
-# Not passed to the command: ``setup_from`` reads it, so every command with --sim has it.
 _engine_option = click.option(
     "--engine",
     type=click.Choice(["pybullet", "mujoco"]),
     default=None,
-    expose_value=False,
-    callback=_engine,
     help="Physics engine [default: pybullet]; mujoco needs pip install 'hexagait[mujoco]' "
     "(recorded in the sidecar as sim.engine).",
 )
 
 
 def sim_option(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """--sim NAME=VALUE (repeatable) and --engine pybullet|mujoco."""
-    return _sim(_engine_option(fn))
+    """--sim NAME=VALUE (repeatable) and --engine pybullet|mujoco, given to the command as one
+    ``sim`` tuple: --engine NAME is --sim engine=NAME put first, so an explicit --sim wins."""
+
+    @functools.wraps(fn)
+    def command(*args: Any, engine: str | None, sim: tuple[str, ...], **kwargs: Any) -> Any:
+        return fn(*args, sim=((f"engine={engine}",) if engine else ()) + tuple(sim), **kwargs)
+
+    return _sim(_engine_option(command))
 
 
 damage_option = click.option(
@@ -271,18 +283,14 @@ def damage_from(specs: tuple[str, ...]):
     return Damage.parse(specs) if specs else None
 
 
-def setup_from(weights: str, sim: tuple[str, ...] = ()):
-    """The Setup a command runs with: reward weights and ``--sim`` settings."""
+def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:
+    """The Setup a command runs with: reward weights, ``--sim`` settings and ``--gui``."""
     from hexagait.sim.episode import Setup
     from hexagait.sim.reward import load_weights
     from hexagait.sim.world import apply_sim_options
 
-    ctx = click.get_current_context(silent=True)
-    engine = ctx.meta.get(_ENGINE_KEY) if ctx is not None else None
-    # --engine is --sim engine=NAME, applied first so that an explicit --sim still wins
-    options = (f"engine={engine}", *sim) if engine else tuple(sim)
-    config, morphology = apply_sim_options(options)
-    return Setup(sim=config, morphology=morphology, weights=load_weights(weights))
+    config, morphology = apply_sim_options(sim)
+    return Setup(sim=config, morphology=morphology, weights=load_weights(weights), gui=gui)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

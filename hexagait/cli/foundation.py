@@ -11,7 +11,7 @@ from hexagait.cli.base import (
     damage_from,
     damage_option,
     emit,
-    exit_for_status,
+    finish_run,
     fmt_phases,
     gui_option,
     json_option,
@@ -91,14 +91,14 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @sim_option
 @gui_option
 @user_errors
-def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights, sim) -> None:
+def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights, sim, gui) -> None:
     """Score one fixed gait rhythm with the reward function."""
     from hexagait.methods.scoring import rhythm_from_options, score_rhythm, summary
 
     injury = damage_from(damage)
     amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
-    setup = setup_from(weights, sim)
+    setup = setup_from(weights, sim, gui)
     out = out or Path("runs") / "score" / f"{gait or 'custom'}-{leg_tag(amputated)}"
     logs.ensure_dir(out)
     result = score_rhythm(rhythm, amputated, cycles, setup, damage=injury)
@@ -115,21 +115,7 @@ def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights
         "seed": seed,
         "damage": data["damage"],
     }
-    paths = _write(out, "log", result, data, config, setup)
-
-    def human() -> None:
-        _report(data, paths)
-
-    emit(data, as_json, human)
-    exit_for_status(result.status)
-
-
-def _write(out, name, result, data, config, setup):
-    from hexagait.sim.episode import write_run
-
-    paths = write_run(out, name, result, data, config, setup)
-    data["log"] = str(paths["csv"])
-    return paths
+    finish_run(out, result, data, config, setup, as_json, _report)
 
 
 def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:

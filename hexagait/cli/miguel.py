@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+from typing import Any
 
 import click
 
 from hexagait.cli.base import (
-    EXIT_RUN_FAILED,
     damage_from,
     damage_option,
     emit,
     executor_options,
+    finish_run,
     fmt_phases,
     gui_option,
     json_option,
@@ -100,6 +100,7 @@ def miguel(
     as_json,
     weights,
     sim,
+    gui,
 ) -> None:
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
 
@@ -113,15 +114,14 @@ def miguel(
     summary to --out/sweep.json and sweep.csv.
     """
     from hexagait.methods.miguel import MiguelParams, parse_alphas, parse_seeds
-    from hexagait.sim.episode import SCORE_CYCLES
+    from hexagait.sim.episode import check_cycles
 
     injury = damage_from(damage)
     amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
-    if cycles < SCORE_CYCLES:
-        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    check_cycles(cycles)
     alphas = parse_alphas(fixed_alpha) if fixed_alpha is not None else ()
     sweep = seeds is not None or len(alphas) > 1
-    setup = setup_from(weights, sim)
+    setup = setup_from(weights, sim, gui)
     if sweep:
         if seed is not None:
             raise ValueError("--seed is for one run; a sweep takes --seeds")
@@ -155,7 +155,6 @@ def miguel(
 
 def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -> None:
     from hexagait.methods.miguel import config, run_miguel
-    from hexagait.sim.episode import write_run
 
     tag = leg_tag(amputated) if damage is None else damage.spec.replace(":", "")
     out = out or Path("runs") / "miguel" / f"{tag}-seed{seed}"
@@ -163,10 +162,8 @@ def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -
     result, data = run_miguel(amputated, seed, cycles, setup, params, damage)
     cfg = config(params, amputated, seed, cycles)
     cfg["damage"] = data["damage"]
-    paths = write_run(out, "log", result, data, cfg, setup)
-    data["log"] = str(paths["csv"])
 
-    def human() -> None:
+    def human(data: dict[str, Any], paths: dict[str, Path]) -> None:
         r = data["r_gp"]
         click.echo(f"r_GP      {r:.2f}" if r is not None else f"r_GP      none ({data['status']})")
         ref = data["phase_reference_leg"]
@@ -182,10 +179,7 @@ def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -
         click.echo(f"distance  {dx:.3f} m forward, {dy:+.3f} m left")
         click.echo(f"log       {paths['csv']}")
 
-    emit(data, as_json, human)
-    if result.status != "ok":
-        click.echo(f"hexagait: run failed: {result.status}", err=True)
-        sys.exit(EXIT_RUN_FAILED)
+    finish_run(out, result, data, cfg, setup, as_json, human)
 
 
 def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:

@@ -75,7 +75,15 @@ from hexagait.model.primitives import PrimitiveState, cf_swing, primitive_step
 from hexagait.model.rhythm import ITERATIONS_PER_MC, RBF_WINDOW, P
 from hexagait.model.rules import check_walkable
 from hexagait.model.trajectory import Trajectory, mc_phases
-from hexagait.sim.episode import SCORE_CYCLES, RunResult, Setup, damaged_setup, score, simulation
+from hexagait.sim.episode import (
+    SCORE_CYCLES,
+    RunResult,
+    Setup,
+    check_cycles,
+    damaged_setup,
+    score,
+    simulation,
+)
 
 DEFAULT_CYCLES = 25
 #: The learner variants (``MiguelParams.learner``); the first is the default.
@@ -649,8 +657,7 @@ def run_miguel(
     """
     from hexagait.methods.scoring import summary as common_summary
 
-    if cycles < SCORE_CYCLES:
-        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    check_cycles(cycles)
     setup = damaged_setup(setup or Setup(), damage)
     params = params or MiguelParams()
     legs = check_walkable((*amputated, *(damage.lost if damage else ())))
@@ -934,8 +941,7 @@ def alpha_sweep(
     legs = check_walkable(amputated)
     setup = setup or Setup()
     params = params or MiguelParams()
-    if cycles < SCORE_CYCLES:
-        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    check_cycles(cycles)
     conds = sweep_conditions(alphas, learners)
     seeds = tuple(int(s) for s in seeds)
     if not seeds:

@@ -22,6 +22,7 @@ from hexagait.sim.episode import (
     SCORE_CYCLES,
     RunResult,
     Setup,
+    check_cycles,
     damaged_setup,
     phases_json,
     play,
@@ -43,8 +44,7 @@ def score_rhythm(
     """Walk ``rhythm`` for ``cycles`` MCs and score it (``full=False``: lean sensing, enough
     for r_GP, as the evolution uses it). ``damage`` acts from the start: its lost legs join
     ``amputated``, its shortened legs change the robot, its joint damage the servos."""
-    if cycles < SCORE_CYCLES:
-        raise ValueError(f"--cycles must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    check_cycles(cycles)
     setup = damaged_setup(setup or Setup(), damage)
     lost = (*amputated, *(damage.lost if damage else ()))
     amp = damage_vector(check_walkable(lost))

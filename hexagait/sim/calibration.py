@@ -19,7 +19,7 @@ import numpy as np
 from hexagait.methods.scoring import score_rhythm
 from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.sim.episode import Setup
-from hexagait.sim.reward import ALPHA, TERMS, RewardWeights, r_gp
+from hexagait.sim.reward import ALPHA, TERM_NAMES, RewardWeights, r_gp
 
 
 def beta_for(mean_magnitude: float) -> float:
@@ -48,8 +48,8 @@ def calibrate(setup: Setup | None = None) -> dict[str, Any]:
         "beta": list(beta),
         "rule": "beta_j = 10^-ceil(log10 mean|r_j|) over intact tripod, ripple, wave (5 MCs)",
         "mean_abs_terms": {
-            name: dict(zip(TERMS, map(float, m), strict=True)) for name, m in means.items()
+            name: dict(zip(TERM_NAMES, map(float, m), strict=True)) for name, m in means.items()
         },
-        "mean_abs_overall": dict(zip(TERMS, map(float, overall), strict=True)),
+        "mean_abs_overall": dict(zip(TERM_NAMES, map(float, overall), strict=True)),
         "r_gp": scored,
     }

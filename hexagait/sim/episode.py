@@ -24,7 +24,15 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology
 from hexagait.model.trajectory import Trajectory
 from hexagait.sim._pybullet import pybullet
-from hexagait.sim.reward import RewardWeights, r_gp, reward_terms, total_reward, weighted_terms
+from hexagait.sim.reward import (
+    RAW_COLUMNS,
+    WEIGHTED_COLUMNS,
+    RewardWeights,
+    r_gp,
+    reward_terms,
+    total_reward,
+    weighted_terms,
+)
 from hexagait.sim.world import Recording, SimConfig, Simulation, roll_pitch, yaw
 
 SCORE_CYCLES = 5
@@ -40,6 +48,9 @@ class Setup:
     morphology: Morphology = field(default_factory=Morphology)
     mapping: JointMapping = field(default_factory=JointMapping)
     weights: RewardWeights = field(default_factory=RewardWeights)
+    #: Show the world in PyBullet's window, paced to real time (``--gui``). How a run is
+    #: watched, not what it is: left out of ``as_dict``, so sidecars and identities ignore it.
+    gui: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -62,21 +73,16 @@ def damaged_setup(setup: Setup, damage: Damage | None) -> Setup:
     return replace(setup, morphology=replace(setup.morphology, tibia_scale=scale))
 
 
+#: This process's one engine instance, kept for reuse (a cache, not configuration: a new
+#: setup replaces it).
 _SIMS: dict[tuple, Simulation] = {}
-_GUI = False
-
-
-def use_gui(on: bool = True) -> None:
-    """Open this process's simulation in PyBullet's window (``--gui``; needs a display)."""
-    global _GUI
-    _GUI = on
 
 
 def simulation(setup: Setup) -> Simulation:
     """The process's simulation for this setup: one engine instance per process, reused.
 
     ``setup.sim.engine`` picks the class; MuJoCo's is imported only when asked for."""
-    key = (setup.sim, setup.morphology, _GUI)
+    key = (setup.sim, setup.morphology, setup.gui)
     cached = _SIMS.get(key)
     if cached is not None:
         return cached
@@ -87,9 +93,9 @@ def simulation(setup: Setup) -> Simulation:
     if setup.sim.engine == "mujoco":
         from hexagait.sim.mujoco_world import MujocoSimulation
 
-        sim = MujocoSimulation(setup.sim, setup.morphology, gui=_GUI)  # type: ignore[assignment]
+        sim = MujocoSimulation(setup.sim, setup.morphology, gui=setup.gui)  # type: ignore[assignment]
     else:
-        sim = Simulation(setup.sim, setup.morphology, gui=_GUI)
+        sim = Simulation(setup.sim, setup.morphology, gui=setup.gui)
     _SIMS[key] = sim
     return sim
 
@@ -170,6 +176,13 @@ def score(
     return result
 
 
+def check_cycles(cycles: int, name: str = "--cycles") -> int:
+    """``cycles`` MCs are enough for r_GP's 5-MC window, or a ValueError naming ``name``."""
+    if cycles < SCORE_CYCLES:
+        raise ValueError(f"{name} must be at least {SCORE_CYCLES}: r_GP uses a 5-MC window")
+    return cycles
+
+
 def window_start(n: int) -> int:
     return max(0, n - SCORE_CYCLES * ITERATIONS_PER_MC)
 
@@ -208,10 +221,10 @@ def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
         for j, name in enumerate(JOINT_COLUMNS):
             cols[name] = rec.joint_positions[:, j]
     weighted = result.weighted
-    for j in range(5):
-        cols[f"r{j + 1}"] = result.terms[:, j]
-    for j in range(5):
-        cols[f"w{j + 1}"] = weighted[:, j]
+    for j, column in enumerate(RAW_COLUMNS):
+        cols[column] = result.terms[:, j]
+    for j, column in enumerate(WEIGHTED_COLUMNS):
+        cols[column] = weighted[:, j]
     reward = total_reward(weighted)
     cols["r"] = reward
     start = window_start(n)

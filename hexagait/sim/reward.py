@@ -27,11 +27,13 @@ import numpy as np
 from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.sim.world import Recording, heading
 
-TERMS = ("r1", "r2", "r3", "r4", "r5")
 #: What each term measures, in the order r1..r5 (the keys of ``reward_terms`` in the JSON).
 TERM_NAMES = ("forward", "acceleration", "effort", "heading", "unwanted")
 #: Their columns in the study's results.csv.
 TERM_COLUMNS = tuple(f"r_gp_{name}" for name in TERM_NAMES)
+#: Their columns in a run's log: raw per iteration (r_j of eq. 33) and weighted (α_jβ_j r_j).
+RAW_COLUMNS = tuple(f"r_{name}" for name in TERM_NAMES)
+WEIGHTED_COLUMNS = tuple(f"w_{name}" for name in TERM_NAMES)
 ALPHA = (5.0, -0.2, -0.5, -1.0, -0.5)
 THESIS_BETA = (1e2, 1e1, 1e0, 1e1, 1e3)
 #: Normalisers derived by ``hexagait calibrate`` for our model (docs/deviations.md).

@@ -14,7 +14,7 @@ from hexagait.methods.evolution.run import TOP
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
 from hexagait.model.rules import check_walkable
-from hexagait.sim.episode import SCORE_CYCLES
+from hexagait.sim.episode import check_cycles
 
 #: The study's methods. The order fixes every run's seed (``run_seed``): append, never insert.
 METHODS = ("adapt", "miguel", "evolve")
@@ -50,8 +50,7 @@ class StudyConfig:
             raise ValueError(f"runs: must be at least 1, got {self.runs}")
         if not 1 <= self.top:
             raise ValueError(f"top: the evolution's top must be at least 1, got {self.top}")
-        if self.miguel_cycles < SCORE_CYCLES:
-            raise ValueError(f"miguel_cycles: the competitor needs at least {SCORE_CYCLES} MCs")
+        check_cycles(self.miguel_cycles, "miguel_cycles")
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
