@@ -17,10 +17,10 @@ from click.testing import CliRunner
 from hexagait.cli import main
 from hexagait.methods.scoring import score_rhythm
 from hexagait.model.legs import MIRROR
-from hexagait.model.mjcf import REPO_MJCF, to_mjcf
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
 from hexagait.model.robot import Morphology
 from hexagait.sim.episode import Setup, simulation
+from hexagait.sim.mjcf import REPO_MJCF, to_mjcf
 from hexagait.sim.world import SimConfig, apply_sim_options
 
 MUJOCO = Setup(sim=SimConfig(engine="mujoco"))
@@ -156,7 +156,7 @@ def test_score_engine_mujoco_json_and_sidecar(tmp_path):
 
 @needs_mujoco
 def test_bench_engine_mujoco_reports_rate_and_overhead():
-    from hexagait.sim.bench import run_bench
+    from hexagait.study.bench import run_bench
 
     data = run_bench(MUJOCO, cycles=5, repeats=1)
     assert data["engine"] == "mujoco"

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from hexagait.infra import logs
-from hexagait.sim.calibration import beta_for, calibrate
 from hexagait.sim.reward import (
     ALPHA,
     CALIBRATED_BETA,
@@ -24,6 +23,7 @@ from hexagait.sim.reward import (
     weighted_terms,
 )
 from hexagait.sim.world import Recording
+from hexagait.study.calibration import beta_for, calibrate
 
 
 def _recording(pos, yaw, tau=None):

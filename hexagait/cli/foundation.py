@@ -143,8 +143,8 @@ def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
 @user_errors
 def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     """Derive the reward normalisers beta from the intact reference gaits."""
-    from hexagait.sim.calibration import calibrate as run
     from hexagait.sim.reward import CALIBRATED_BETA
+    from hexagait.study.calibration import calibrate as run
 
     out = out or Path("runs") / "calibration.json"
     logs.ensure_dir(out.parent)
@@ -173,7 +173,7 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
 @user_errors
 def bench(repeats: int, as_json: bool, sim: tuple[str, ...]) -> None:
     """Bare physics rate vs. the full scoring loop (overhead = loop time / bare time)."""
-    from hexagait.sim.bench import run_bench
+    from hexagait.study.bench import run_bench
 
     data = run_bench(setup_from("calibrated", sim), repeats=repeats)
 

@@ -2,7 +2,7 @@
 
 One compiled model and one ``MjData`` per process (``episode.simulation`` caches the object);
 ``reset`` clears the data (``mj_resetData``), so every episode starts from the same state and
-the same inputs give identical recordings. The model is the MJCF that ``hexagait.model.mjcf``
+the same inputs give identical recordings. The model is the MJCF that ``hexagait.sim.mjcf``
 generates from the same ``Morphology`` and ``SimConfig`` as PyBullet's URDF.
 
 The servo is the same physical model: at every physics step the loop computes the 18 torques
@@ -25,8 +25,8 @@ import numpy as np
 from hexagait.model.actuator import servo_torque
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS
-from hexagait.model.mjcf import to_mjcf
 from hexagait.model.robot import Morphology
+from hexagait.sim.mjcf import to_mjcf
 from hexagait.sim.world import (
     CF_JOINTS,
     LOCK_TORQUE,

@@ -1,0 +1,81 @@
+"""The package's layers: imports flow only downwards, and no module imports itself back."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import hexagait
+
+PACKAGE = Path(hexagait.__file__).parent
+#: From the bottom up; a module may import its own layer and the layers below it.
+LAYERS = ("infra", "model", "sim", "methods", "analysis", "study", "figures", "cli")
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = path
+    return out
+
+
+def _imports(path: Path) -> set[str]:
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module)
+            found.update(f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+    return {m for m in found if m.startswith("hexagait.")}
+
+
+def _layer(module: str) -> int | None:
+    parts = module.split(".")
+    return LAYERS.index(parts[1]) if len(parts) > 1 and parts[1] in LAYERS else None
+
+
+def test_every_module_is_in_a_layer():
+    loose = [m for m in _modules() if m != "hexagait" and _layer(m) is None]
+    assert not loose, f"modules outside the layers {LAYERS}: {loose}"
+
+
+def test_imports_flow_only_downwards():
+    upward = []
+    for name, path in _modules().items():
+        own = _layer(name)
+        for imported in _imports(path):
+            theirs = _layer(imported)
+            if own is not None and theirs is not None and theirs > own:
+                upward.append(f"{name} imports {imported}")
+    assert not upward, "\n".join(sorted(upward))
+
+
+def test_no_import_cycles_between_modules():
+    modules = _modules()
+    graph = {
+        name: {
+            m for m in _imports(path) if m in modules and m != name and not name.startswith(m + ".")
+        }  # a package's own __init__ is its face, not a cycle
+        for name, path in modules.items()
+    }
+    state: dict[str, int] = {}
+    cycle: list[str] = []
+
+    def visit(node: str, stack: list[str]) -> bool:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycle.extend(stack[stack.index(nxt) :] + [nxt] if nxt in stack else [node, nxt])
+                return True
+            if nxt not in state and visit(nxt, stack + [nxt]):
+                return True
+        state[node] = 2
+        return False
+
+    for start in sorted(graph):
+        if start not in state and visit(start, [start]):
+            break
+    assert not cycle, " -> ".join(cycle)
