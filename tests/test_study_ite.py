@@ -179,3 +179,27 @@ def test_an_old_record_without_trials_loads_and_resumes(ite_study, tmp_path):
     rows = read_results(out / "results.csv")
     evaluations = json.loads((out / "experiment.json").read_text())["evolutions"]["4"]
     assert [r.trials for r in rows] == [0] + [evaluations["evaluations"]] * 2
+
+
+def test_the_trials_figure_draws_all_four_methods(ite_study, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hexagait.figures.trials import best_so_far, draw_trials, fig_trials, trial_curves
+
+    assert np.array_equal(
+        best_so_far(np.array([np.nan, 2.0, 1.0, 3.0])), [np.nan, 2.0, 2.0, 3.0], equal_nan=True
+    )
+    x, curves = trial_curves([np.array([1.0, 3.0]), np.array([2.0])])
+    assert list(x) == [1, 2] and curves.tolist() == [[1.0, 3.0], [2.0, 2.0]]
+    root, _, _ = ite_study
+    study = load_study(root / "study")
+    fig, ax = plt.subplots()
+    draw_trials(study, (4,), ax)
+    labels = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    for name in ("Miguel", "proposed", "evolution", "IT&E"):
+        assert name in labels
+    plt.close(fig)
+    assert fig_trials(study, tmp_path).is_file()

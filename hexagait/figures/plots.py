@@ -192,8 +192,13 @@ def plot_run(path: Path, out: Path | None = None, fmt: str = "png") -> list[Path
 
 #: Methods in the order of Table 1 and Figs. 7-10; their labels and colours in every figure
 #: (the thesis's colours: Miguel orange, the proposed method green, the evolution blue).
-METHOD_LABELS = {"adapt": "proposed (rules)", "miguel": "Miguel", "evolve": "evolution"}
-METHOD_COLOURS = {"miguel": "#ff7f0e", "adapt": "#2ca02c", "evolve": "#1f77b4"}
+METHOD_LABELS = {
+    "adapt": "proposed (rules)",
+    "miguel": "Miguel",
+    "evolve": "evolution",
+    "ite": "IT&E",
+}
+METHOD_COLOURS = {"miguel": "#ff7f0e", "adapt": "#2ca02c", "evolve": "#1f77b4", "ite": "#9467bd"}
 OTHER_COLOUR = "0.4"
 #: Column order of the pair maps (Figs. 11-16) and row order of the gait figures (17-19),
 #: as the thesis's captions give them.
