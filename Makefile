@@ -25,10 +25,14 @@ test-slow: install
 demo: install
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/demo
 
-# The whole study of the thesis (about 15 minutes on 2 cores); --resume keeps finished runs,
-# `rm -rf runs/study` starts afresh. Figures and Table 1 go to docs/figures.
+# The whole study of the thesis (about 15 minutes on 2 cores) and IT&E as a fourth method:
+# first its behaviour map (5000 episodes, about 10 minutes on 2 cores; resumable), then the
+# study; --resume keeps finished runs (and a finished map), `rm -rf runs/study` starts
+# afresh. Figures and Table 1 go to docs/figures.
 study: install
-	$(BIN)/hexagait experiment --out runs/study --resume
+	$(BIN)/hexagait map --out runs/map --workers 2 --resume
+	$(BIN)/hexagait experiment --out runs/study --resume --methods adapt,miguel,evolve,ite \
+	  --map runs/map/map.csv
 	$(BIN)/hexagait plot runs/study --out docs/figures
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif

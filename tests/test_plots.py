@@ -58,6 +58,7 @@ FIGURES = [
     "fig19_gaits_leg2",
     "fig20_evolution",
     "fig21_evolution_best",
+    "fig_trials",
 ]
 MAGIC = {"png": b"\x89PNG", "pdf": b"%PDF", "svg": b"<svg"}
 
@@ -158,6 +159,7 @@ def build_study(root, *, rewards=None, evolve=True, references=True, scored=None
                 "cycles": "50" if adapt else "25" if method == "miguel" else "5",
                 "speed": "" if r is None else "0.1",
                 "path": name,
+                "trials": {"adapt": "0", "miguel": "0"}.get(method, "30"),
                 # the five terms add up to r_GP: forward carries it, the others cost
                 **{
                     c: "" if r is None else repr(share * r + offset)
@@ -260,8 +262,13 @@ def test_table1_matches_a_hand_computation(study_dir, tmp_path):
     check(("0", "evolve"), 4, 0, 18.0, 20.0, 18.75, 18.875, math.sqrt(2.1875 / 4))
     # -2, 9 (one failed): mean 3.5, deviations +-5.5
     check(("2", "miguel"), 2, 1, -2.0, 9.0, 3.5, 3.5, 5.5)
+    assert [float(by[("0", m)]["trials_median"]) for m in ("adapt", "miguel", "evolve")] == [
+        0.0,
+        0.0,
+        30.0,
+    ]
     md = (tmp_path / "table1.md").read_text()
-    assert "ddof = 0" in md and "std (ddof=0)" in md
+    assert "ddof = 0" in md and "std (ddof=0)" in md and "trials on the damaged robot" in md
     assert "| front-left (0) | Miguel | 3 | 1 | -5.0 | 5.0 | 0.0 | 0.0 | 4.1 |" in md
     assert "|  | proposed (rules) | 4 | 0 | 1.0 | 10.0 | 2.5 | 4.0 | 3.5 |" in md
 
@@ -313,6 +320,7 @@ def test_absent_parts_are_skipped_with_a_notice(tmp_path):
                 "fig17_gaits_leg0",
                 "measured_leg1",  # not a thesis scenario: no figure number
                 "gaits_leg1",
+                "fig_trials",  # the online runs at 0 trials
             )
         ]
     )

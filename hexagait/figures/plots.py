@@ -912,7 +912,18 @@ def fig21_evolution_best(study: LoadedStudy, out: Path, fmt: str = "png") -> Pat
 
 
 # -- Table 1 ---------------------------------------------------------------------------------
-TABLE_COLUMNS = ("legs", "method", "n", "failed", "min", "max", "median", "mean", "std_ddof0")
+TABLE_COLUMNS = (
+    "legs",
+    "method",
+    "n",
+    "failed",
+    "min",
+    "max",
+    "median",
+    "mean",
+    "std_ddof0",
+    "trials_median",
+)
 
 
 def table1_rows(study: LoadedStudy) -> list[dict[str, object]]:
@@ -936,8 +947,10 @@ def table1_rows(study: LoadedStudy) -> list[dict[str, object]]:
                 if len(v)
                 else (None,) * 5
             )
-            for key, value in zip(TABLE_COLUMNS[4:], stats, strict=True):
+            for key, value in zip(TABLE_COLUMNS[4:9], stats, strict=True):
                 row[key] = None if value is None else float(value)
+            trials = [r.trials for r in runs if np.isfinite(r.trials)]  # nan: not recorded
+            row["trials_median"] = float(np.median(trials)) if trials else None
             out.append(row)
     if not out:
         raise NoData("results.csv has no runs")
@@ -951,10 +964,13 @@ def write_table1(study: LoadedStudy, out: Path) -> list[Path]:
         "# Table 1: r_GP per amputated leg and method",
         "",
         "n: scored runs; failed: runs that tipped over or blew up (not in the statistics);",
-        "std: population standard deviation (NumPy's default, ddof = 0).",
+        "std: population standard deviation (NumPy's default, ddof = 0); trials: median over",
+        "the runs of the trials spent on the damaged robot (candidate gaits walked there: 0 for",
+        "the proposed method and Miguel, the evaluations of the evolution, IT&E's trials).",
         "",
-        "| amputated leg | method | n | failed | min | max | median | mean | std (ddof=0) |",
-        "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| amputated leg | method | n | failed | min | max | median | mean | std (ddof=0) "
+        "| trials on the damaged robot |",
+        "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     previous = None
     for row in rows:
@@ -962,7 +978,8 @@ def write_table1(study: LoadedStudy, out: Path) -> list[Path]:
         cells = [scenario if row["legs"] != previous else "", method_label(str(row["method"]))]
         previous = row["legs"]
         cells += [str(row["n"]), str(row["failed"])]
-        cells += ["–" if row[k] is None else f"{row[k]:.1f}" for k in TABLE_COLUMNS[4:]]
+        cells += ["–" if row[k] is None else f"{row[k]:.1f}" for k in TABLE_COLUMNS[4:9]]
+        cells.append("–" if row["trials_median"] is None else f"{row['trials_median']:g}")
         lines.append("| " + " | ".join(cells) + " |")
     md = write_text(Path(out) / "table1.md", "\n".join(lines) + "\n")
     buf = io.StringIO()
@@ -1025,6 +1042,13 @@ def check_format(fmt: str) -> str:
     return fmt
 
 
+def fig_trials(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
+    """Reward reached against trials on the damaged robot (``figures.trials``)."""
+    from hexagait.figures.trials import fig_trials as draw
+
+    return draw(study, out, fmt)
+
+
 def plot_study(
     study_dir: Path,
     out_dir: Path | None = None,
@@ -1061,6 +1085,7 @@ def plot_study(
     jobs += [
         ("Fig. 20", lambda: fig20_evolution(study, out, fmt)),
         ("Fig. 21", lambda: fig21_evolution_best(study, out, fmt)),
+        ("Reward against trials", lambda: fig_trials(study, out, fmt)),
     ]
     written: list[Path] = []
     for name, job in jobs:

@@ -118,9 +118,11 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
     j = ite["best"]["map_row"] if ite["best"] is not None else history[-1]["map_row"]
     result, rhythm = episodes[j], bmap.gaits[j].rhythm
     amp = task.scenario.damage_vector
+    ref = rhythm.phases[task.scenario.reference_leg]  # 0 unless leg 3 is lost: the map's phi3
+    aligned = [float((p - ref) % (2 * np.pi)) for p in rhythm.phases]
     summary = {
         **ite,
-        "phases": [None if amp[i] else float(rhythm.phases[i]) for i in range(len(amp))],
+        "phases": [None if amp[i] else aligned[i] for i in range(len(amp))],
         "swing": float(rhythm.swing),
         "cycles": SCORE_CYCLES,
         "history": history,
