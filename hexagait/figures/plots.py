@@ -554,8 +554,9 @@ def measured_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndar
     """Every scored rhythm of a scenario: (phases (n, 6) aligned, r_GP (n,)).
 
     The evolution's simulated individuals (elite copies count once; failed ones have no
-    reward) and the online methods' runs. The evolution's rows of results.csv are its
-    individuals walked again, so they are left out when the individuals are there.
+    reward) and the online methods' runs (adapt, miguel; not IT&E's). The evolution's rows
+    of results.csv are its individuals walked again, so they are left out when the
+    individuals are there.
     """
     phases, rewards = [], []
     ind = study.individuals.get(legs)
@@ -565,7 +566,8 @@ def measured_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndar
         ref = reference_leg(legs)
         phases.append(np.mod(raw - raw[:, [ref]], P))
         rewards.append(ind["r_gp"][keep])
-    runs = [r for r in study.runs if r.legs == legs and r.ok]
+    # the thesis's methods only: IT&E's runs of one map would add one gait many times over
+    runs = [r for r in study.runs if r.legs == legs and r.ok and r.method in PAIR_MAP_METHODS]
     if ind is not None:
         runs = [r for r in runs if r.method != "evolve"]
     if runs:
