@@ -182,12 +182,10 @@ def test_an_old_record_without_trials_loads_and_resumes(ite_study, tmp_path):
 
 
 def test_the_trials_figure_draws_all_four_methods(ite_study, tmp_path):
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from hexagait.figures.trials import best_so_far, draw_trials, fig_trials, trial_curves
+    from hexagait.analysis.trials import best_so_far, trial_curves
+    from hexagait.figures.trials import draw_trials, fig_trials
 
     assert np.array_equal(
         best_so_far(np.array([np.nan, 2.0, 1.0, 3.0])), [np.nan, 2.0, 2.0, 3.0], equal_nan=True
@@ -196,10 +194,9 @@ def test_the_trials_figure_draws_all_four_methods(ite_study, tmp_path):
     assert list(x) == [1, 2] and curves.tolist() == [[1.0, 3.0], [2.0, 2.0]]
     root, _, _ = ite_study
     study = load_study(root / "study")
-    fig, ax = plt.subplots()
-    draw_trials(study, (4,), ax)
+    ax = Figure().subplots()
+    draw_trials(ax, study, (4,))
     labels = " ".join(t.get_text() for t in ax.get_legend().get_texts())
     for name in ("Miguel", "proposed", "evolution", "IT&E"):
         assert name in labels
-    plt.close(fig)
     assert fig_trials(study, tmp_path).is_file()

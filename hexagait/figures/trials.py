@@ -6,19 +6,23 @@ the interquartile range (thick) and the range (thin). The evolution: its best-so
 its evaluations, in the order it made them (evolve/<scenario>/individuals.csv, elite copies
 left out: they were not walked again). IT&E: the median over its runs of the best-so-far r_GP
 after each trial, with the interquartile band (each run's trials from its record's
-``summary.history``); a run that has stopped keeps its best. The x axis is symmetric-log
-(linear below one trial), so that 0 trials has a place.
+``summary.history``); a run that has stopped keeps its best. A dotted line marks 90 % of the
+evolution's median r_GP (the issue's target). The x axis is symmetric-log (linear below one
+trial), so that 0 trials has a place.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-import matplotlib.pyplot as plt
+import matplotlib.ticker
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-from hexagait.figures.plots import _fig_path, method_colour, method_label, save
+from hexagait.analysis.trials import column_quantiles, evolution_curve, trial_curves
+from hexagait.figures.plots import _fig_path as fig_path
+from hexagait.figures.plots import method_colour, method_label, save
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import LoadedStudy, NoData
 
@@ -26,43 +30,6 @@ from hexagait.study.files import LoadedStudy, NoData
 ZERO_TRIAL_METHODS = {"miguel": -0.12, "adapt": 0.12}
 #: The issue's target: this fraction of the evolution's median r_GP.
 TARGET_FRACTION = 0.9
-
-
-def best_so_far(values: np.ndarray) -> np.ndarray:
-    """Running maximum, failed (nan) values skipped; nan until the first finite value."""
-    v = np.where(np.isfinite(values), values, -np.inf)
-    out = np.maximum.accumulate(v) if len(v) else v
-    return np.where(np.isfinite(out), out, np.nan)
-
-
-def evolution_curve(individuals: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """(evaluation 1..n, best-so-far r_GP) over the individuals the evolution walked."""
-    walked = individuals["elite"] == 0
-    r = individuals["r_gp"][walked]
-    return np.arange(1, len(r) + 1), best_so_far(r)
-
-
-def trial_curves(histories: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """(trial 1..T, best-so-far per run and trial, shape (runs, T)); a run shorter than T
-    keeps its final best (it stopped: its gait does not change)."""
-    if not histories:
-        raise NoData("no IT&E trial history")
-    longest = max(len(h) for h in histories)
-    curves = np.full((len(histories), longest), np.nan)
-    for i, h in enumerate(histories):
-        b = best_so_far(np.asarray(h, dtype=float))
-        curves[i, : len(b)] = b
-        curves[i, len(b) :] = b[-1]
-    return np.arange(1, longest + 1), curves
-
-
-def _nanquantiles(curves: np.ndarray, q: tuple[float, ...]) -> np.ndarray:
-    out = np.full((len(q), curves.shape[1]), np.nan)
-    for j in range(curves.shape[1]):
-        col = curves[:, j][np.isfinite(curves[:, j])]
-        if len(col):
-            out[:, j] = np.quantile(col, q)
-    return out
 
 
 def has_trials_data(study: LoadedStudy, legs: tuple[int, ...]) -> bool:
@@ -73,7 +40,7 @@ def has_trials_data(study: LoadedStudy, legs: tuple[int, ...]) -> bool:
     )
 
 
-def draw_trials(study: LoadedStudy, legs: tuple[int, ...], ax: plt.Axes) -> None:
+def draw_trials(ax: Axes, study: LoadedStudy, legs: tuple[int, ...]) -> None:
     """One scenario's panel onto ``ax``."""
     for m, dx in ZERO_TRIAL_METHODS.items():
         v = np.array([r.r_gp for r in study.select(legs, m, True)])
@@ -84,53 +51,34 @@ def draw_trials(study: LoadedStudy, legs: tuple[int, ...], ax: plt.Axes) -> None
         ax.vlines(dx, v.min(), v.max(), color=c, lw=1)
         ax.vlines(dx, q1, q3, color=c, lw=4)
         ax.plot(
-            [dx],
-            [med],
-            "o",
-            color=c,
-            ms=6,
-            mec="black",
-            mew=0.6,
+            [dx], [med], "o", color=c, ms=6, mec="black", mew=0.6,
             label=f"{method_label(m)}, 0 trials ({med:.0f})",
-        )
-    evolve = [r.r_gp for r in study.select(legs, "evolve", True)]
+        )  # fmt: skip
     if legs in study.individuals:
         x, best = evolution_curve(study.individuals[legs])
         ax.step(
-            x,
-            best,
-            where="post",
-            color=method_colour("evolve"),
-            lw=1.5,
+            x, best, where="post", color=method_colour("evolve"), lw=1.5,
             label=f"{method_label('evolve')}, best so far ({len(x)} evaluations)",
-        )
+        )  # fmt: skip
+    evolve = [r.r_gp for r in study.select(legs, "evolve", True)]
     if evolve:
         target = TARGET_FRACTION * float(np.median(evolve))
         ax.axhline(
-            target,
-            color=method_colour("evolve"),
-            ls=":",
-            lw=1,
+            target, color=method_colour("evolve"), ls=":", lw=1,
             label=f"{TARGET_FRACTION:.0%} of the evolution's median ({target:.0f})",
-        )
+        )  # fmt: skip
     histories = study.trial_histories.get(legs)
     if histories:
         x, curves = trial_curves(histories)
-        q1, med, q3 = _nanquantiles(curves, (0.25, 0.5, 0.75))
+        q1, med, q3 = column_quantiles(curves, (0.25, 0.5, 0.75))
         c = method_colour("ite")
         ax.fill_between(x, q1, q3, step="post", color=c, alpha=0.25, lw=0)
-        trials = [len(h) for h in histories]
+        trials = np.median([len(h) for h in histories])
         ax.step(
-            x,
-            med,
-            where="post",
-            color=c,
-            lw=2,
-            marker="o",
-            ms=3,
+            x, med, where="post", color=c, lw=2, marker="o", ms=3,
             label=f"{method_label('ite')}, median best so far "
-            f"({len(histories)} runs, median {np.median(trials):g} trials)",
-        )
+            f"({len(histories)} runs, median {trials:g} trials)",
+        )  # fmt: skip
     ax.set_xscale("symlog", linthresh=1.0, linscale=0.5)
     ax.set_xlim(-0.4, None)
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _p: f"{v:g}"))
@@ -140,15 +88,19 @@ def draw_trials(study: LoadedStudy, legs: tuple[int, ...], ax: plt.Axes) -> None
     ax.legend(fontsize=6.5, loc="lower right")
 
 
-def fig_trials(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
-    """Every scenario's panel side by side: ``fig_trials.<fmt>``."""
+def trials_figure(study: LoadedStudy) -> Figure:
+    """Every scenario with data, one panel each (``draw_trials``)."""
     scenarios = [s for s in study.scenarios() if has_trials_data(study, s)]
     if not scenarios:
         raise NoData("no run or evolution to draw against trials")
-    fig, axes = plt.subplots(
-        1, len(scenarios), figsize=(5 * len(scenarios), 4.2), layout="constrained", squeeze=False
-    )
+    fig = Figure(figsize=(5 * len(scenarios), 4.2), layout="constrained")
+    axes = fig.subplots(1, len(scenarios), squeeze=False)
     for ax, legs in zip(axes[0], scenarios, strict=True):
-        draw_trials(study, legs, ax)
+        draw_trials(ax, study, legs)
     fig.suptitle("Reward reached against trials on the damaged robot")
-    return save(fig, _fig_path(out, "fig_trials", fmt))
+    return fig
+
+
+def fig_trials(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
+    """``fig_trials.<fmt>``: ``trials_figure`` saved."""
+    return save(trials_figure(study), fig_path(out, "fig_trials", fmt))
