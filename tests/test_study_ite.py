@@ -185,7 +185,8 @@ def test_the_trials_figure_draws_all_four_methods(ite_study, tmp_path):
     from matplotlib.figure import Figure
 
     from hexagait.analysis.trials import best_so_far, trial_curves
-    from hexagait.figures.trials import draw_trials, fig_trials
+    from hexagait.figures.plots import fig_trials
+    from hexagait.figures.trials import draw_trials
 
     assert np.array_equal(
         best_so_far(np.array([np.nan, 2.0, 1.0, 3.0])), [np.nan, 2.0, 2.0, 3.0], equal_nan=True

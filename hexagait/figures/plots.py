@@ -1046,9 +1046,9 @@ def check_format(fmt: str) -> str:
 
 def fig_trials(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
     """Reward reached against trials on the damaged robot (``figures.trials``)."""
-    from hexagait.figures.trials import fig_trials as draw
+    from hexagait.figures.trials import trials_figure
 
-    return draw(study, out, fmt)
+    return save(trials_figure(study), _fig_path(out, "fig_trials", fmt))
 
 
 def plot_study(

@@ -13,16 +13,12 @@ trial), so that 0 trials has a place.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import matplotlib.ticker
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from hexagait.analysis.trials import column_quantiles, evolution_curve, trial_curves
-from hexagait.figures.plots import _fig_path as fig_path
-from hexagait.figures.plots import method_colour, method_label, save
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import LoadedStudy, NoData
 
@@ -30,6 +26,19 @@ from hexagait.study.files import LoadedStudy, NoData
 ZERO_TRIAL_METHODS = {"miguel": -0.12, "adapt": 0.12}
 #: The issue's target: this fraction of the evolution's median r_GP.
 TARGET_FRACTION = 0.9
+
+
+# Until figures.common exists (the split of plots.py), plots.py hands over its labels and
+# colours (importing plots here would be a cycle: plots.plot_study draws this figure).
+def method_label(method: str) -> str:
+    return {"adapt": "proposed (rules)", "miguel": "Miguel", "evolve": "evolution"}.get(
+        method, "IT&E" if method == "ite" else method
+    )
+
+
+def method_colour(method: str) -> str:
+    colours = {"miguel": "#ff7f0e", "adapt": "#2ca02c", "evolve": "#1f77b4", "ite": "#9467bd"}
+    return colours.get(method, "0.4")
 
 
 def has_trials_data(study: LoadedStudy, legs: tuple[int, ...]) -> bool:
@@ -99,8 +108,3 @@ def trials_figure(study: LoadedStudy) -> Figure:
         draw_trials(ax, study, legs)
     fig.suptitle("Reward reached against trials on the damaged robot")
     return fig
-
-
-def fig_trials(study: LoadedStudy, out: Path, fmt: str = "png") -> Path:
-    """``fig_trials.<fmt>``: ``trials_figure`` saved."""
-    return save(trials_figure(study), fig_path(out, "fig_trials", fmt))
