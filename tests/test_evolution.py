@@ -161,8 +161,10 @@ def test_elites_are_the_best_keep_their_reward_and_are_not_evaluated():
     assert np.array_equal(c.inherited[-m_best:], rewards[order])
     assert len(c.to_evaluate) == 20 - m_best
     new = [1000.0 + i for i in range(20 - m_best)]
-    s2 = tell(s, c, new)
+    s2, metrics = tell(s, c, new)
     assert s2.generation == 2
+    assert metrics.generation == 2 and metrics.failed == int(np.isnan(s2.rewards).sum())
+    assert metrics.best == np.nanmax(s2.rewards) and metrics.worst == np.nanmin(s2.rewards)
     assert np.array_equal(s2.rewards[-m_best:], rewards[order])
     assert s2.rewards[: 20 - m_best].tolist() == new
     assert s2.elite.tolist() == c.elite.tolist()
@@ -268,7 +270,7 @@ def test_full_thesis_loop_is_elitist_and_finds_a_smooth_optimum():
         c = ask(s)
         r = _fitness(c.to_evaluate)
         evaluations += len(r)
-        s = tell(s, c, list(r))
+        s, _ = tell(s, c, list(r))
         best.append(np.nanmax(s.rewards))
     assert s.generation == 50 and len(s.genes) == 20
     assert evaluations == sum(EvolutionConfig().evaluations())
@@ -282,7 +284,7 @@ def test_checkpoint_round_trip_resumes_the_same_draws():
         c = ask(s)
         r = list(_fitness(c.to_evaluate))
         r[0] = None  # a failed run
-        s = tell(s, c, r)
+        s, _ = tell(s, c, r)
     back = state_from_json(json.loads(json.dumps(state_to_json(s))))
     assert back.generation == 3 and back.amputated == (3,)
     assert np.array_equal(back.genes, s.genes)

@@ -100,9 +100,9 @@ def simulation(setup: Setup) -> Simulation:
     return sim
 
 
-@dataclass
+@dataclass(frozen=True)
 class RunResult:
-    """A scored episode."""
+    """A scored episode (``score`` makes it; nothing changes it afterwards)."""
 
     trajectory: Trajectory
     recording: Recording
@@ -169,11 +169,12 @@ def score(
     n = recording.n
     functional = ~trajectory.amputated[:n]
     terms = reward_terms(recording, functional)
-    result = RunResult(trajectory, recording, terms, setup.weights, None, extra_columns or {})
     complete = recording.status == "ok" and n == trajectory.n
+    value = None
     if complete and n >= SCORE_CYCLES * ITERATIONS_PER_MC:
-        result.r_gp = r_gp(result.reward, ITERATIONS_PER_MC, SCORE_CYCLES)
-    return result
+        reward = total_reward(weighted_terms(terms, setup.weights))
+        value = r_gp(reward, ITERATIONS_PER_MC, SCORE_CYCLES)
+    return RunResult(trajectory, recording, terms, setup.weights, value, extra_columns or {})
 
 
 def check_cycles(cycles: int, name: str = "--cycles") -> int:

@@ -8,7 +8,7 @@ is the amputated one; the swing duration is fixed at P/3. Everything here is pur
     while not state.done:
         cands = ask(state)                       # state in -> candidates out
         rewards = evaluate(cands.to_evaluate)    # anything: a loop, a process pool, a cluster
-        state = tell(state, cands, rewards)      # rewards in -> next state out
+        state, metrics = tell(state, cands, rewards)  # rewards in -> next state out
 
 Every random number is drawn from a ``numpy.random.Generator`` rebuilt from the bit-generator
 state held in the state object, and the state after the draws travels with the candidates,
@@ -331,11 +331,23 @@ def ask(state: EvolutionState) -> Candidates:
     )
 
 
+@dataclass(frozen=True)
+class GenerationMetrics:
+    """What one generation achieved (as evosax's ``tell`` returns its metrics)."""
+
+    generation: int
+    best: float | None  # None: every individual failed
+    mean: float | None
+    worst: float | None
+    failed: int
+
+
 def tell(
     state: EvolutionState, candidates: Candidates, rewards: Sequence[float | None]
-) -> EvolutionState:
-    """The state after ``candidates`` were scored; ``rewards`` (None or NaN = failed run)
-    align with ``candidates.pending``. Elites keep their inherited reward."""
+) -> tuple[EvolutionState, GenerationMetrics]:
+    """The state after ``candidates`` were scored, and the generation's metrics; ``rewards``
+    (None or NaN = failed run) align with ``candidates.pending``. Elites keep their inherited
+    reward."""
     if candidates.generation != state.generation + 1:
         raise ValueError(
             f"candidates of generation {candidates.generation} do not follow "
@@ -346,7 +358,15 @@ def tell(
         raise ValueError(f"expected {len(pending)} rewards, got {len(rewards)}")
     merged = np.array(candidates.inherited, dtype=float)
     merged[pending] = [np.nan if r is None else float(r) for r in rewards]
-    return EvolutionState(
+    scored = merged[np.isfinite(merged)]
+    metrics = GenerationMetrics(
+        candidates.generation,
+        float(scored.max()) if len(scored) else None,
+        float(scored.mean()) if len(scored) else None,
+        float(scored.min()) if len(scored) else None,
+        int(len(merged) - len(scored)),
+    )
+    new_state = EvolutionState(
         state.config,
         state.amputated,
         candidates.generation,
@@ -355,6 +375,7 @@ def tell(
         candidates.elite,
         candidates.rng_state,
     )
+    return new_state, metrics
 
 
 # -- checkpoints -----------------------------------------------------------------------------

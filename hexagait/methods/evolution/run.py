@@ -316,7 +316,7 @@ class EvolutionRun:
                     tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)
                 ]
                 evals = map_batches(executor, fn, phases, batch_size, on_batch)
-                self.state = tell(self.state, cands, [e.r_gp for e in evals])
+                self.state, _ = tell(self.state, cands, [e.r_gp for e in evals])
                 self._record(cands, evals)
                 self._save()
                 if on_generation is not None:
