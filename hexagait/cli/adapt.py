@@ -15,7 +15,6 @@ from hexagait.cli.base import (
     gui_option,
     json_option,
     leg_option,
-    leg_tag,
     main,
     out_option,
     policy_option,
@@ -26,6 +25,7 @@ from hexagait.cli.base import (
     weights_option,
 )
 from hexagait.infra import logs
+from hexagait.model.scenario import Scenario
 
 
 @main.command()
@@ -86,7 +86,7 @@ def adapt(
     validate(told, params, injury is not None and bool(injury.injuries))
     amputated = walkable_legs(legs)
     setup = setup_from(weights, sim, gui)
-    tag = leg_tag(told) if injury is None else f"{injury.spec.replace(':', '')}-{policy}"
+    tag = Scenario(told).file_tag if injury is None else f"{injury.spec.replace(':', '')}-{policy}"
     out = out or Path("runs") / "adapt" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_adapt(amputated, seed, setup, params, injury, policy)

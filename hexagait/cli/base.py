@@ -131,10 +131,6 @@ def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
     return check_walkable(values)
 
 
-def leg_tag(amputated: tuple[int, ...]) -> str:
-    return "intact" if not amputated else "leg" + "-".join(map(str, amputated))
-
-
 def fmt_phases(phases: list[float | None]) -> str:
     return ", ".join("  -  " if p is None else f"{p:5.3f}" for p in phases)
 

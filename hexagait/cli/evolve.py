@@ -28,6 +28,7 @@ from hexagait.cli.base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.model.scenario import Scenario
 
 #: The thesis's scenarios (5.5): the right side mirrors them.
 THESIS_LEGS = (0, 4, 2)
@@ -111,7 +112,7 @@ def evolve(
         from hexagait.model.damage import told_amputated
 
         scenarios = [walkable_legs(told_amputated(legs, injury, policy))]
-        tag = f"leg{'-'.join(map(str, scenarios[0]))}"
+        tag = Scenario(scenarios[0]).file_tag
         if injury is not None:
             tag = f"{injury.spec.replace(':', '')}-{policy}"
         base = out or Path("runs") / "evolve" / f"{tag}-seed{seed}"

@@ -16,7 +16,6 @@ from hexagait.cli.base import (
     gui_option,
     json_option,
     leg_option,
-    leg_tag,
     main,
     out_option,
     setup_from,
@@ -26,6 +25,7 @@ from hexagait.cli.base import (
     weights_option,
 )
 from hexagait.infra import logs
+from hexagait.model.scenario import Scenario
 
 
 # -- rules -----------------------------------------------------------------------------------
@@ -99,12 +99,14 @@ def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights
     amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
     setup = setup_from(weights, sim, gui)
-    out = out or Path("runs") / "score" / f"{gait or 'custom'}-{leg_tag(amputated)}"
+    out = out or Path("runs") / "score" / f"{gait or 'custom'}-{Scenario(amputated).file_tag}"
     logs.ensure_dir(out)
     result = score_rhythm(rhythm, amputated, cycles, setup, damage=injury)
-    data = summary(result, amputated, cycles, seed, setup.morphology)
-    data["gait"] = gait or "custom"
-    data["damage"] = injury.spec if injury else "intact"
+    data = {
+        **summary(result, amputated, cycles, seed, setup.morphology),
+        "gait": gait or "custom",
+        "damage": injury.spec if injury else "intact",
+    }
     config = {
         "command": "score",
         "gait": gait,

@@ -24,6 +24,7 @@ from hexagait.cli.base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.model.scenario import Scenario
 
 _D: dict[str, Any] = {"show_default": True}
 
@@ -246,8 +247,7 @@ def ite_command(
     )
     bmap = read_map(map_path)
     setup = setup_from(weights, sim)
-    tag = "-".join(map(str, amputated))
-    out = out or Path("runs") / "ite" / f"leg{tag}-seed{seed}"
+    out = out or Path("runs") / "ite" / f"{Scenario(amputated).file_tag}-seed{seed}"
     summary, history = run_ite(bmap, amputated, seed, setup, params)
     config = {
         "amputated": list(amputated),

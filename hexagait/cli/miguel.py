@@ -17,7 +17,6 @@ from hexagait.cli.base import (
     gui_option,
     json_option,
     leg_option,
-    leg_tag,
     main,
     out_option,
     setup_from,
@@ -27,6 +26,7 @@ from hexagait.cli.base import (
     weights_option,
 )
 from hexagait.infra import logs
+from hexagait.model.scenario import Scenario
 
 
 @main.command()
@@ -156,7 +156,7 @@ def miguel(
 def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -> None:
     from hexagait.methods.miguel import config, run_miguel
 
-    tag = leg_tag(amputated) if damage is None else damage.spec.replace(":", "")
+    tag = Scenario(amputated).file_tag if damage is None else damage.spec.replace(":", "")
     out = out or Path("runs") / "miguel" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_miguel(amputated, seed, cycles, setup, params, damage)
@@ -189,7 +189,7 @@ def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out,
 
     workers, executor, scheduler = where
     params = MiguelParams(drive=drive)
-    out = out or Path("runs") / "miguel-sweep" / f"{leg_tag(amputated)}-{drive}"
+    out = out or Path("runs") / "miguel-sweep" / f"{Scenario(amputated).file_tag}-{drive}"
     logs.ensure_dir(out)
     ex = make_executor(executor, workers, scheduler, initializer=init_worker, initargs=(setup,))
     try:

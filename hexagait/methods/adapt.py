@@ -405,25 +405,25 @@ def run_adapt(
     trajectory = trajectory_of(rhythm, setup.mapping)
     recording = play(trajectory, setup, True, damage, at)
     result = score(trajectory, recording, setup, log_columns(rhythm))
-    data = summary(result, amp, rhythm.cycles, seed, setup.morphology)
     phases, swing = rhythm.final_rhythm()
     tail = slice(window_start(rhythm.n), rhythm.n)
     rel = relations(amp)
-    data.update(
-        amputation_phase=rhythm.amputation_phase,
-        amputation_iteration=at,
-        adaptation_cycles=rhythm.adaptation_cycles,
-        settled=rhythm.settled,
-        settled_at_mc=rhythm.settled_at_mc,
-        phases_aligned=phases_json(aligned(phases, amp), damage_vector(amp)),
-        violation_fraction=float(rhythm.violation[tail].any(axis=1).mean()),
-        conflict_overlap=conflict_overlap(rhythm.s_sw[tail], rel),
-        support_fraction=float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
-        damage=(damage or Damage()).spec,
-        policy=policy,
-        damage_from_start=bool(damage is not None and damage.changes_geometry),
-    )
-    data["swing"] = swing
+    data = {
+        **summary(result, amp, rhythm.cycles, seed, setup.morphology),
+        "swing": swing,  # the final rhythm's (summary's is the last iteration's)
+        "amputation_phase": rhythm.amputation_phase,
+        "amputation_iteration": at,
+        "adaptation_cycles": rhythm.adaptation_cycles,
+        "settled": rhythm.settled,
+        "settled_at_mc": rhythm.settled_at_mc,
+        "phases_aligned": phases_json(aligned(phases, amp), damage_vector(amp)),
+        "violation_fraction": float(rhythm.violation[tail].any(axis=1).mean()),
+        "conflict_overlap": conflict_overlap(rhythm.s_sw[tail], rel),
+        "support_fraction": float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
+        "damage": (damage or Damage()).spec,
+        "policy": policy,
+        "damage_from_start": bool(damage is not None and damage.changes_geometry),
+    }
     return result, data
 
 

@@ -729,9 +729,11 @@ def run_miguel(
         targets=mapping.joint_targets(commands[..., 0], commands[..., 1], amp),
     )
     result = score(trajectory, recording, setup, _extra_columns(log, commands, amp))
-    data = common_summary(result, legs, cycles, seed, setup.morphology)
-    data.update(_method_summary(result, rhythm, state, amp))
-    data["damage"] = (damage or Damage()).spec
+    data = {
+        **common_summary(result, legs, cycles, seed, setup.morphology),
+        **_method_summary(result, rhythm, state, amp),
+        "damage": (damage or Damage()).spec,
+    }
     return result, data
 
 

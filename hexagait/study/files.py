@@ -17,6 +17,7 @@ before anyone uses it; a damaged file is one ValueError naming it.
 from __future__ import annotations
 
 import csv
+import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -88,6 +89,12 @@ def write_path(root: Path, name: str, columns: Mapping[str, Iterable[float]]) ->
     return logs.write_columns(
         path_file(root, name), {c: np.asarray(columns[c]) for c in PATH_COLUMNS}, fmt=PATH_FORMAT
     )
+
+
+def as_stored(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A row exactly as its record stores it (NumPy scalars become JSON numbers), so that
+    results.csv is the same whether a row was just run or read back by ``--resume``."""
+    return json.loads(logs.to_json(row))
 
 
 def write_record(root: Path, name: str, record: Mapping[str, Any]) -> Path:

@@ -42,6 +42,8 @@ class StudyRun:
     out: Path
     timings: dict[str, float] = field(default_factory=dict)
     _records: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
+    #: Every finished run's row by file stem: just run, or kept from its record by resume.
+    _rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -91,6 +93,7 @@ class StudyRun:
                     f"{path.name}); resume with the same options or choose another --out"
                 )
             self._records[path.stem] = record
+            self._rows[path.stem] = record["row"]
 
     def identity(self) -> dict[str, Any]:
         """What makes a finished run reusable: everything but the study's size."""
@@ -117,21 +120,19 @@ class StudyRun:
             return
         assert out.path is not None and out.row is not None and out.summary is not None
         files.write_path(self.out, task.name, out.path)
+        row = files.as_stored(out.row)
         record = {
             "seed": task.seed,
             "identity": self.identity(),
-            "row": out.row,
+            "row": row,
             "summary": out.summary,
         }
         files.write_record(self.out, task.name, record)
+        self._rows[task.name] = row
 
     def rows(self, tasks: list[Task]) -> list[dict[str, Any]]:
-        """The finished runs' rows, from their records."""
-        return [
-            files.read_record(files.record_file(self.out, t.name))["row"]
-            for t in tasks
-            if t.kind != "reference"
-        ]
+        """The finished runs' rows (``save`` and ``load_records`` keep them)."""
+        return [self._rows[t.name] for t in tasks if t.kind != "reference"]
 
 
 def _run_all(
@@ -328,7 +329,7 @@ def _check_rescored(study: StudyRun, rescore: list[Task]) -> None:
             except (KeyError, TypeError):
                 raise ValueError(f"{path}: not an evolution sidecar (no summary.top)") from None
         expected = by_legs[t.legs][t.run]["r_gp"]
-        got = files.read_record(files.record_file(study.out, t.name))["row"]["r_gp"]
+        got = study.rows([t])[0]["r_gp"]
         if got != expected:
             raise RuntimeError(
                 f"{t.name}: re-walked r_GP {got} differs from the evolution's "
