@@ -102,7 +102,7 @@ def adapt(
     paths = write_run(out, "log", result, data, config, setup)
     data["log"] = str(paths["csv"])
     if plot:
-        from hexagait.figures.plots import plot_run
+        from hexagait.figures import plot_run
 
         data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
 

@@ -54,7 +54,7 @@ def plot(inputs: tuple[str, ...], out: Path | None, fmt: str) -> None:
     figure whose data the study lacks is skipped with a notice on stderr. A run's log gives
     its adaptation figure. The written files are printed, one per line.
     """
-    from hexagait.figures.plots import check_format, plot_run, plot_study
+    from hexagait.figures import check_format, plot_run, plot_study
     from hexagait.sim.episode import read_log
     from hexagait.study.files import load_study
 

@@ -14,13 +14,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from hexagait.analysis import expected
+from hexagait import figures
 from hexagait.cli import main
-from hexagait.figures import plots
+from hexagait.figures import tables
 from hexagait.infra import logs
 from hexagait.methods.scoring import summary
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, P, swing_from_phase
-from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, write_run
 from hexagait.sim.reward import TERM_COLUMNS
 from hexagait.study import files
@@ -206,7 +205,7 @@ def study_dir(tmp_path_factory, scored):
 @pytest.mark.parametrize("fmt", ["png", "svg"])
 def test_every_figure_and_the_table(study_dir, tmp_path, fmt):
     notices = []
-    written = plots.plot_study(study_dir, tmp_path, fmt, notice=notices.append)
+    written = figures.plot_study(study_dir, tmp_path, fmt, notice=notices.append)
     assert notices == []
     names = [f"{n}.{fmt}" for n in FIGURES] + ["table1.md", "table1.csv", "table1_terms.md"]
     assert sorted(p.name for p in written) == sorted(names)
@@ -237,7 +236,7 @@ def test_cli_draws_a_run_log(study_dir, tmp_path):
 
 # -- Table 1 ---------------------------------------------------------------------------------
 def test_table1_matches_a_hand_computation(study_dir, tmp_path):
-    plots.write_table1(files.load_study(study_dir), tmp_path)
+    tables.write_table1(files.load_study(study_dir), tmp_path)
     with open(tmp_path / "table1.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     # the thesis's order: scenarios 0, 4, 2; Miguel, proposed, evolution
@@ -267,7 +266,7 @@ def test_table1_matches_a_hand_computation(study_dir, tmp_path):
 
 
 def test_table1_terms_gives_the_median_of_each_terms_contribution(study_dir, tmp_path):
-    plots.write_table1_terms(files.load_study(study_dir), tmp_path)
+    tables.write_table1_terms(files.load_study(study_dir), tmp_path)
     md = (tmp_path / "table1_terms.md").read_text()
     assert "forward (r1) | acceleration (r2) | effort (r3) | heading (r4) | unwanted (r5)" in md
     # leg 0, adapt: r_GP 1, 2, 3, 10 -> forward r + 40 (median 42.5), the others -10 each
@@ -287,7 +286,7 @@ def test_a_study_without_term_columns_still_loads_and_skips_the_term_table(study
     runs = files.read_results(old)
     assert runs and all(np.isnan(r.terms).all() for r in runs)
     with pytest.raises(files.NoData):
-        plots.write_table1_terms(files.LoadedStudy(root=tmp_path, runs=runs), tmp_path)
+        tables.write_table1_terms(files.LoadedStudy(root=tmp_path, runs=runs), tmp_path)
 
 
 # -- absent and malformed data ---------------------------------------------------------------
@@ -297,7 +296,7 @@ def test_absent_parts_are_skipped_with_a_notice(tmp_path):
     rewards[("adapt", "1")] = [2.0, 3.0, 2.5]
     build_study(tmp_path, rewards=rewards, evolve=False, references=False)
     notices = []
-    written = plots.plot_study(tmp_path, tmp_path / "fig", "png", notice=notices.append)
+    written = figures.plot_study(tmp_path, tmp_path / "fig", "png", notice=notices.append)
     assert sorted(p.name for p in written) == sorted(
         ["table1.md", "table1.csv", "table1_terms.md"]
         + [
@@ -375,121 +374,4 @@ def test_bad_arguments_are_one_error_line(tmp_path):
 
 def test_unknown_format_in_the_library():
     with pytest.raises(ValueError, match="format"):
-        plots.plot_study("nowhere", None, "jpg")
-
-
-# -- the pieces ------------------------------------------------------------------------------
-def test_expected_hand_worked_values():
-    pi = math.pi
-    # leg 2 lost, (0, 4): off(0, 4) = pi, off(4, 3) = pi, off(0, 3) = 0 all met
-    assert expected.expected_value(2, (0, 4), 0.0, pi) == pytest.approx(1.0)
-    # swapped, only off(0, 4) = pi is met; the other two miss by pi
-    assert expected.expected_value(2, (0, 4), pi, 0.0) == pytest.approx(1 / 3)
-    # leg 0 lost, (1, 5): offsets are unsigned, so phi_5 = 4pi/3 is as good as 2pi/3
-    assert expected.expected_value(0, (1, 5), 2 * pi / 3, 4 * pi / 3) == pytest.approx(1.0)
-    # leg 0 lost, (4, 5) at phi_4 = 0, phi_5 = 2pi/3: off(4, 5) = 0 misses by 2pi/3
-    assert expected.expected_value(0, (4, 5), 0.0, 2 * pi / 3) == pytest.approx(7 / 9)
-    # leg 4 lost, (0, 2): phi_0 ~ 0 (the paragraph before B.2's "phi_0 ~ pi")
-    assert expected.expected_value(4, (0, 2), 0.0, pi) == pytest.approx(1.0)
-    half = expected.Corollary(0, 1, pi).closeness({0: np.array(0.0), 1: np.array(pi / 2)})
-    assert half == pytest.approx(0.5)
-    # wrap-around: 0.1 and 2pi - 0.1 are 0.2 apart
-    near = expected.Corollary(0, 1, 0.0).closeness({0: np.array(0.1), 1: np.array(P - 0.1)})
-    assert near == pytest.approx(1 - 0.2 / pi)
-
-
-def test_expected_table_covers_the_free_pairs_and_its_contradictions():
-    contradictory = {0: {(1, 4), (4, 5)}, 4: {(0, 1), (0, 5), (1, 2)}, 2: {(0, 1), (0, 5)}}
-    for lost, table in expected.COROLLARIES.items():
-        assert list(table) == Scenario((lost,)).leg_pairs
-        for pair, corollaries in table.items():
-            assert corollaries
-            for c in corollaries:
-                assert {c.a, c.b} <= {*pair, 3} and c.a != c.b and 0 <= c.target <= math.pi
-            grid, values = expected.expected_map(lost, pair, 361)  # every pi/180
-            assert values.min() >= 0 and values.max() <= 1 + 1e-12
-            best = values.max()
-            assert (best < 1 - 1e-9) == (pair in contradictory[lost]), (lost, pair, best)
-
-
-def test_expected_refuses_other_scenarios():
-    assert not expected.has_expected((1,)) and not expected.has_expected((0, 3))
-    with pytest.raises(ValueError, match="0, 4 or 2"):
-        expected.expected_value(1, (0, 2), 0.0, 0.0)
-    with pytest.raises(ValueError, match="no corollaries"):
-        expected.expected_value(0, (2, 1), 0.0, 0.0)
-
-
-def test_smoothed_map_is_a_local_periodic_mean():
-    centres, m = plots.smoothed_map(
-        np.array([1.0, 1.0, 4.0]), np.array([1.0, 1.0, 4.0]), np.array([2.0, 4.0, 10.0])
-    )
-    cell = lambda phi: int(phi / (P / plots.MAP_CELLS))  # noqa: E731
-    assert m[cell(1.0), cell(1.0)] == pytest.approx(3.0)  # mean of the two samples there
-    assert m[cell(4.0), cell(4.0)] == pytest.approx(10.0, abs=1e-6)
-    assert np.isnan(m[cell(1.0), cell(4.0)])  # no sample within three bandwidths
-    # a sample just above 0 also covers the cells just below 2pi
-    _, w = plots.smoothed_map(np.array([0.02]), np.array([3.0]), np.array([5.0]))
-    assert w[cell(3.0), -1] == pytest.approx(5.0)
-    assert np.isnan(w[cell(3.0), cell(P / 2)])
-
-
-def test_paths_start_at_the_origin_heading_forward():
-    cols = {"x": np.array([1.0, 2.0, 2.0]), "y": np.array([1.0, 1.0, 2.0])}
-    cols["yaw"] = np.zeros(3)
-    x, y = plots.forward_path(cols)
-    assert x == pytest.approx([0.0, 0.0, -1.0]) and y == pytest.approx([0.0, 1.0, 1.0])
-    cols["yaw"] = np.full(3, math.pi / 2)  # already heading along +y: only translated
-    x, y = plots.forward_path(cols)
-    assert x == pytest.approx([0.0, 1.0, 1.0]) and y == pytest.approx([0.0, 0.0, 1.0])
-
-
-def test_final_cycle_starts_at_the_reference_legs_last_lift_off():
-    n = 3 * ITERATIONS_PER_MC
-    cols = {f"sw{leg}": np.zeros(n) for leg in range(6)}
-    for start in (50, 50 + ITERATIONS_PER_MC, 50 + 2 * ITERATIONS_PER_MC):
-        cols["sw3"][start : start + 30] = 1  # the last lift-off has no whole MC after it
-    cols["sw1"][100:120] = 1
-    s_sw, phase = plots.final_cycle(cols, (0,))
-    assert len(s_sw) == ITERATIONS_PER_MC and phase[0] == 0
-    assert s_sw[0, 3] and s_sw[29, 3] and not s_sw[30, 3]
-    # with leg 3 lost the reference is leg 2, which never lifts: the last MC as it is
-    s_sw, _ = plots.final_cycle(cols, (3,))
-    assert not s_sw[:, 1].any() and s_sw[50, 3]
-
-
-def test_worst_median_best_and_correlation():
-    runs = [
-        files.Run(
-            "adapt",
-            (0,),
-            i,
-            i,
-            r,
-            "ok" if r == r else "blew_up",
-            np.zeros(6),
-            1.0,
-            0.0,
-            0.0,
-            1.0,
-            5.0,
-            0.1,
-            None,
-        )
-        for i, r in enumerate([3.0, math.nan, 1.0, 2.0, 4.0])
-    ]
-    picks = plots.pick_runs(runs)
-    assert [(w, r.r_gp) for w, r in picks] == [("worst", 1.0), ("median", 2.0), ("best", 4.0)]
-    assert plots.correlation([1, 2, 3, 4], [2, 4, 6, 8]) == pytest.approx(1.0)
-    assert plots.correlation([1, 2, 3, 4], [8, 6, 4, math.nan]) == pytest.approx(-1.0)
-    assert math.isnan(plots.correlation([1, 2, 3], [5, 5, 5]))
-
-
-def test_normal_fit_density():
-    x = np.linspace(-50, 50, 200001)
-    pdf = plots.normal_pdf(x, 1.5, 4.0)
-    assert np.sum(pdf) * (x[1] - x[0]) == pytest.approx(1.0, abs=1e-9)
-    assert x[np.argmax(pdf)] == pytest.approx(1.5, abs=1e-3)
-    assert plots.normal_pdf(0.0, 2.0, 2.0) == pytest.approx(
-        math.exp(-0.5) / (2 * math.sqrt(2 * math.pi))
-    )
+        figures.plot_study("nowhere", None, "jpg")

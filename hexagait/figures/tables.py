@@ -1,0 +1,116 @@
+"""Table 1 (table1.md, table1.csv) and Table 1 by reward term (table1_terms.md).
+
+The statistics come from :func:`hexagait.analysis.stats.statistics` (std: ddof = 0)."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+
+from hexagait.analysis.stats import statistics
+from hexagait.figures.common import method_label
+from hexagait.infra.logs import write_text
+from hexagait.model.scenario import Scenario
+from hexagait.sim.reward import TERM_NAMES
+from hexagait.study.files import LoadedStudy, NoData
+
+TABLE_COLUMNS = ("legs", "method", "n", "failed", "min", "max", "median", "mean", "std_ddof0")
+#: Table 1's statistic columns and the keys of ``statistics`` they show.
+_STATISTICS = {"min": "min", "max": "max", "median": "median", "mean": "mean", "std_ddof0": "std"}
+
+
+def table1_rows(study: LoadedStudy) -> list[dict[str, object]]:
+    """Per scenario (0, 4, 2, then others) and method (Miguel, proposed, evolution): the
+    statistics of r_GP over the scored runs; failed runs are only counted."""
+    out = []
+    for legs in study.scenarios():
+        for m in study.methods(legs):
+            runs = study.select(legs, m)
+            if not runs:
+                continue
+            scored = [r.r_gp for r in runs if r.ok]
+            st = statistics(scored)
+            row: dict[str, object] = {
+                "legs": Scenario(legs).tag,
+                "method": m,
+                "n": len(scored),
+                "failed": len(runs) - len(scored),
+            }
+            row.update({column: st[key] for column, key in _STATISTICS.items()})
+            out.append(row)
+    if not out:
+        raise NoData("results.csv has no runs")
+    return out
+
+
+def write_table1(study: LoadedStudy, out: Path) -> list[Path]:
+    """Table 1 as table1.md (Markdown) and table1.csv."""
+    rows = table1_rows(study)
+    lines = [
+        "# Table 1: r_GP per amputated leg and method",
+        "",
+        "n: scored runs; failed: runs that tipped over or blew up (not in the statistics);",
+        "std: population standard deviation (NumPy's default, ddof = 0).",
+        "",
+        "| amputated leg | method | n | failed | min | max | median | mean | std (ddof=0) |",
+        "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    previous = None
+    for row in rows:
+        scenario = Scenario.from_tag(str(row["legs"])).table_label
+        cells = [scenario if row["legs"] != previous else "", method_label(str(row["method"]))]
+        previous = row["legs"]
+        cells += [str(row["n"]), str(row["failed"])]
+        cells += ["–" if row[k] is None else f"{row[k]:.1f}" for k in TABLE_COLUMNS[4:]]
+        lines.append("| " + " | ".join(cells) + " |")
+    md = write_text(Path(out) / "table1.md", "\n".join(lines) + "\n")
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(TABLE_COLUMNS)
+    for row in rows:
+        writer.writerow(
+            [
+                "" if row[k] is None else (repr(row[k]) if isinstance(row[k], float) else row[k])
+                for k in TABLE_COLUMNS
+            ]
+        )
+    table = write_text(Path(out) / "table1.csv", buf.getvalue())
+    return [md, table]
+
+
+def write_table1_terms(study: LoadedStudy, out: Path) -> Path:
+    """Table 1 by reward term as table1_terms.md: per scenario and method, the median over the
+    scored runs of each term's contribution to r_GP (the terms add up to r_GP run by run, so
+    the medians need not add up to the median r_GP)."""
+    head = " | ".join(f"{n} (r{j + 1})" for j, n in enumerate(TERM_NAMES))
+    lines = [
+        "# Table 1 by reward term: median contribution to r_GP",
+        "",
+        "Each term's contribution is r_GP of that weighted term alone (thesis eq. 33 split into",
+        "its five terms); per run they add up to r_GP. n: scored runs with recorded terms.",
+        "",
+        f"| amputated leg | method | n | median r_GP | {head} |",
+        "| :--- | :--- | ---: | ---: |" + " ---: |" * len(TERM_NAMES),
+    ]
+    previous = None
+    count = 0
+    for legs in study.scenarios():
+        for m in study.methods(legs):
+            runs = [r for r in study.select(legs, m) if r.ok and np.all(np.isfinite(r.terms))]
+            if not runs:
+                continue
+            count += 1
+            terms = np.array([r.terms for r in runs])
+            tag = Scenario(legs).tag
+            scenario = Scenario(legs).table_label
+            cells = [scenario if tag != previous else "", method_label(m), str(len(runs))]
+            previous = tag
+            cells.append(f"{np.median([r.r_gp for r in runs]):.1f}")
+            cells += [f"{v:.1f}" for v in np.median(terms, axis=0)]
+            lines.append("| " + " | ".join(cells) + " |")
+    if not count:
+        raise NoData("results.csv has no reward terms (written before they were recorded)")
+    return write_text(Path(out) / "table1_terms.md", "\n".join(lines) + "\n")
