@@ -1,3 +1,4 @@
+import csv
 import json
 import math
 
@@ -125,3 +126,44 @@ def test_results_do_not_depend_on_the_number_of_workers(tiny_study, tmp_path):
 def test_experiment_cli_refuses_bad_input(args, needle, tmp_path):
     r = CliRunner().invoke(main, ["experiment", *args, "--out", str(tmp_path)])
     assert r.exit_code == 2 and needle in r.stderr and r.stdout == ""
+
+
+def test_a_tiny_study_plots_straight_from_its_directory(tiny_study, tmp_path):
+    from hexagait.figures import plot_study
+
+    out, _ = tiny_study
+    notices: list[str] = []
+    written = plot_study(out, tmp_path / "figures", "png", notice=notices.append)
+    figures = [
+        "fig02_reference_gaits",
+        "fig06_reference_reward",
+        "fig07_rewards",
+        "fig08_histograms",
+        "fig09_paths",
+        "fig10_adaptation",
+        "fig13_measured_leg4",
+        "fig14_expected_leg4",
+        "fig18_gaits_leg4",
+        "fig20_evolution",
+        "fig21_evolution_best",
+    ]
+    tables = ["table1.md", "table1.csv", "table1_terms.md"]
+    assert notices == []
+    assert sorted(p.name for p in written) == sorted(tables + [f"{f}.png" for f in figures])
+    for f in figures:
+        assert (tmp_path / "figures" / f"{f}.png").read_bytes().startswith(b"\x89PNG")
+    # Table 1's numbers are analysis.stats.statistics of the scored runs of results.csv
+    runs = read_results(out / "results.csv")
+    rows = list(csv.DictReader(open(tmp_path / "figures" / "table1.csv", newline="")))
+    assert [(r["legs"], r["method"]) for r in rows] == [
+        ("4", "miguel"),
+        ("4", "adapt"),
+        ("4", "evolve"),
+    ]
+    for row in rows:
+        mine = [r for r in runs if r.method == row["method"]]
+        st = statistics(r.r_gp for r in mine if r.ok)
+        assert int(row["n"]) == st["n"] and int(row["failed"]) == len(mine) - st["n"]
+        for column, key in (("min", "min"), ("median", "median"), ("std_ddof0", "std")):
+            assert row[column] == ("" if st[key] is None else repr(st[key]))
+    assert "| 4 (" not in (tmp_path / "figures" / "table1.md").read_text()  # labels, not tags

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import csv
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -375,3 +377,26 @@ def test_bad_arguments_are_one_error_line(tmp_path):
 def test_unknown_format_in_the_library():
     with pytest.raises(ValueError, match="format"):
         figures.plot_study("nowhere", None, "jpg")
+
+
+def test_importing_and_drawing_leave_matplotlibs_global_state_alone(tmp_path):
+    # no pyplot, no backend chosen: figures are matplotlib.figure.Figure objects
+    code = f"""
+import sys
+import matplotlib
+before = dict.__getitem__(matplotlib.rcParams, "backend")
+import hexagait.cli, hexagait.figures, hexagait.methods.ite.map, hexagait.study.fidelity
+from hexagait.figures.gaits import fig02_reference_gaits
+path = fig02_reference_gaits(None, {str(tmp_path)!r}, "png")
+assert path.read_bytes().startswith(b"\\x89PNG")
+assert "matplotlib.pyplot" not in sys.modules, "pyplot was imported"
+assert dict.__getitem__(matplotlib.rcParams, "backend") is before, "the backend was set"
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_every_thesis_output_is_one_entry_of_the_registry():
+    names = [o.name for o in figures.OUTPUTS]
+    assert names[:2] == ["Table 1", "Table 1 by term"]
+    assert [o.name for o in figures.OUTPUTS if o.per_scenario] == ["measured", "expected", "gaits"]
+    assert set(figures.__all__) >= {"plot_study", "plot_run", "check_format", "FORMATS"}

@@ -273,20 +273,16 @@ def test_ite_user_errors(reference, tmp_path):
 
 
 def test_plot_map_draws_every_elite_on_a_given_ax(reference):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from hexagait.methods.ite.map import plot_map
 
     bmap = read_map(reference[0])
-    fig, ax = plt.subplots()
+    ax = Figure().subplots()
     im = plot_map(bmap, ax)
     grid = im.get_array()
     assert grid.shape == (125, 125) and np.isfinite(grid).sum() == len(bmap)
     assert np.nanmax(grid) == bmap.r_gp.max()
-    plt.close(fig)
 
 
 def test_a_map_resumed_with_a_larger_budget_is_the_map_of_that_budget(reference, tmp_path):

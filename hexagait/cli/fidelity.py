@@ -101,19 +101,16 @@ def fidelity(ladder, workers, executor, scheduler, out, as_json, weights, sim) -
         bar.close()
     logs.write_json(out / "fidelity.json", data)
 
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig = Figure(figsize=(12, 4.5))  # no pyplot: no global backend, nothing to close
+    axes = fig.subplots(1, 2)
     draw_deviations(axes[0], data)
     draw_rewards(axes[1], data)
     fig.tight_layout()
     figure = out / "fidelity.png"
     with logs.atomic_open(figure, "wb") as f:
         fig.savefig(f, format="png", dpi=110)
-    plt.close(fig)
     data["files"] = {"json": str(out / "fidelity.json"), "figure": str(figure)}
 
     def human() -> None:

@@ -163,19 +163,16 @@ def _run_map(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
 
 
 def _plot_map(out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from hexagait.methods.ite.map import plot_map, read_map
 
-    fig, ax = plt.subplots(figsize=(7, 6))
+    fig = Figure(figsize=(7, 6))  # no pyplot: no global backend, nothing to close
+    ax = fig.subplots()
     im = plot_map(read_map(out), ax)
     fig.colorbar(im, ax=ax, label="r_GP")
     fig.tight_layout()
     fig.savefig(out / "map.png", dpi=120, metadata={"Software": None})
-    plt.close(fig)
 
 
 def _report_map(s: dict[str, Any], run, seconds: float) -> None:

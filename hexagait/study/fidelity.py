@@ -20,7 +20,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from functools import partial
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm, P
 from hexagait.sim.episode import Setup, window_start
 from hexagait.sim.slip import slip_ratios
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 #: Fixed rhythms with one leg lost (swing starts phi_0..phi_5, '-' legs are ignored): two
 #: rhythms that exposed the old servo's step dependence, the evolution's best rhythm of each
@@ -190,7 +193,7 @@ def run_fidelity(
     }
 
 
-def draw_deviations(ax: Any, data: dict[str, Any]) -> None:
+def draw_deviations(ax: Axes, data: dict[str, Any]) -> None:
     """Median and worst |r_GP - finest| / finest per setting, and the mirror differences."""
     names = [s["name"] for s in data["settings"]]
     x = np.arange(len(names))
@@ -210,7 +213,7 @@ def draw_deviations(ax: Any, data: dict[str, Any]) -> None:
     ax.legend(fontsize=7)
 
 
-def draw_rewards(ax: Any, data: dict[str, Any]) -> None:
+def draw_rewards(ax: Axes, data: dict[str, Any]) -> None:
     """r_GP of every panel walk along the ladder."""
     names = [s["name"] for s in data["settings"]]
     x = np.arange(len(names))

@@ -33,7 +33,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -52,6 +52,10 @@ from hexagait.sim.episode import (
     score,
     window_start,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.image import AxesImage
 
 GENOMES = ("rhythm", "rhythm+amplitudes")
 #: The leg held at phase 0 (the map is built on the intact robot).
@@ -571,7 +575,7 @@ def read_map(path: Path) -> BehaviourMap:
 
 
 # -- the figure -------------------------------------------------------------------------------
-def plot_map(bmap: BehaviourMap, ax) -> Any:
+def plot_map(bmap: BehaviourMap, ax: Axes) -> AxesImage:
     """r_GP over the 6-D grid nested into 2-D (Cully et al.'s Fig. 3 layout): the column is
     the bins of legs 0, 1, 2 (leg 0 slowest-varying), the row those of legs 3, 4, 5; empty
     cells are blank. Returns the image for a colour bar."""
