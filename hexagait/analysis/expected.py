@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hexagait.model.legs import reference_leg
 from hexagait.model.rhythm import P, ominus
@@ -118,7 +119,9 @@ def _check_lost(lost: int) -> None:
         )
 
 
-def expected_value(lost: int, pair: tuple[int, int], phi_i, phi_k) -> np.ndarray:
+def expected_value(
+    lost: int, pair: tuple[int, int], phi_i: ArrayLike, phi_k: ArrayLike
+) -> np.ndarray:
     """Expected reward of the pair map (i, k) at swing starts phi_i, phi_k (phi_3 = 0).
 
     ``phi_i`` and ``phi_k`` broadcast against each other; the result is in [0, 1].
