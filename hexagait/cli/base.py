@@ -118,7 +118,7 @@ def finish_run(
     paths = write_run(out, "log", result, summary, config, setup)
     data = {**summary, "log": str(paths["csv"])}
     if plot:
-        from hexagait.figures.plots import plot_run
+        from hexagait.figures import plot_run
 
         data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
     emit(data, as_json, lambda: human(data, paths))
