@@ -79,3 +79,17 @@ def test_no_import_cycles_between_modules():
         if start not in state and visit(start, [start]):
             break
     assert not cycle, " -> ".join(cycle)
+
+
+def test_every_subpackage_has_a_public_face():
+    import importlib
+
+    for name in (
+        *(f"hexagait.{layer}" for layer in LAYERS if layer != "cli"),
+        "hexagait.methods.evolution",
+        "hexagait.methods.ite",
+    ):
+        package = importlib.import_module(name)
+        names = getattr(package, "__all__", None)
+        assert names, f"{name} has no __all__"
+        assert [n for n in names if not hasattr(package, n)] == [], name

@@ -1,0 +1,22 @@
+"""The physics: the world (PyBullet; MuJoCo from an extra), episodes, the reward, foot slip."""
+
+from hexagait.sim.episode import RunResult, Setup, play, score, simulation, write_run
+from hexagait.sim.reward import TERM_NAMES, RewardWeights, r_gp, reward_terms
+from hexagait.sim.world import Recording, SimConfig, Simulation, apply_sim_options
+
+__all__ = [
+    "TERM_NAMES",
+    "Recording",
+    "RewardWeights",
+    "RunResult",
+    "Setup",
+    "SimConfig",
+    "Simulation",
+    "apply_sim_options",
+    "play",
+    "r_gp",
+    "reward_terms",
+    "score",
+    "simulation",
+    "write_run",
+]
