@@ -125,6 +125,13 @@ def finish_run(
     exit_for_status(result.status)
 
 
+def as_flags(error: ValueError, flags: dict[str, str]) -> ValueError:
+    """A library error that starts with its parameter's name (``runs: must be ...``) named by
+    the command's flag instead (``--runs must be ...``); other errors pass unchanged."""
+    name, sep, rest = str(error).partition(": ")
+    return ValueError(f"{flags[name]} {rest}") if sep and name in flags else error
+
+
 def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
     from hexagait.model.rules import check_walkable
 

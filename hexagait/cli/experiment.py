@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from hexagait.cli.base import (
+    as_flags,
     emit,
     executor_options,
     json_option,
@@ -21,6 +22,8 @@ from hexagait.cli.base import (
 )
 
 _D: dict[str, Any] = {"show_default": True}
+#: StudyConfig's parameters and the flags that set them.
+_FLAGS = {"scenarios": "--legs", "runs": "--runs", "methods": "--methods"}
 
 
 def _note(message: str) -> None:
@@ -105,15 +108,18 @@ def experiment(
     from hexagait.methods.evolution.run import init_worker
     from hexagait.study import StudyConfig, run_study
 
-    config = StudyConfig(
-        scenarios=_scenarios(legs),
-        runs=runs,
-        methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
-        seed=seed,
-        evolution=EvolutionConfig(
-            generations=generations, population=population, min_population=min_population
-        ),
-    )
+    try:
+        config = StudyConfig(
+            scenarios=_scenarios(legs),
+            runs=runs,
+            methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+            seed=seed,
+            evolution=EvolutionConfig(
+                generations=generations, population=population, min_population=min_population
+            ),
+        )
+    except ValueError as e:
+        raise as_flags(e, _FLAGS) from None
     setup = setup_from(weights, sim)
     out = out or Path("runs") / "study"
     ex = make_executor(executor, workers, scheduler, initializer=init_worker, initargs=(setup,))
