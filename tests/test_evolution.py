@@ -23,8 +23,6 @@ from hexagait.methods.evolution.optimiser import (
     EvolutionState,
     ask,
     crossover_bounds,
-    fixed_leg,
-    free_legs,
     generator,
     initial_state,
     parent_probabilities,
@@ -99,6 +97,9 @@ def test_config_validation(kwargs, needle):
 
 # -- search space ----------------------------------------------------------------------------
 def test_fixed_and_free_legs():
+    from hexagait.model.legs import free_legs
+    from hexagait.model.legs import reference_leg as fixed_leg
+
     assert fixed_leg((0,)) == 3 and free_legs((0,)) == (1, 2, 4, 5)
     assert fixed_leg((4,)) == 3 and free_legs((4,)) == (0, 1, 2, 5)
     assert fixed_leg((2,)) == 3 and free_legs((2,)) == (0, 1, 4, 5)

@@ -125,7 +125,9 @@ def test_one_reference_leg_for_every_module():
     assert reference_leg((2, 3)) == 5 and reference_leg((3, 2, 5)) == 4
     assert rhythm.reference_leg is reference_leg
     for amp in ((), (0,), (3,), (2, 3), (1, 3)):
-        assert evolution.fixed_leg(amp) == reference_leg(amp)
+        assert evolution.free_legs(amp) == tuple(
+            leg for leg in range(6) if leg not in amp and leg != reference_leg(amp)
+        )
         assert reference_leg(amp) not in amp
         assert reference_leg(amp) == next(leg for leg in FIXED_LEG_ORDER if leg not in amp)
     assert not hasattr(expected, "FIXED_LEG")

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.legs import N_LEGS, reference_leg
+from hexagait.model.legs import N_LEGS, free_legs, reference_leg
 from hexagait.model.rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
 
 
@@ -133,18 +133,6 @@ class EvolutionConfig:
         return asdict(self)
 
 
-def fixed_leg(amputated: Iterable[int]) -> int:
-    """The leg whose swing start is held at 0 (5.3.1): :func:`hexagait.model.legs.reference_leg`."""
-    return reference_leg(amputated)
-
-
-def free_legs(amputated: Iterable[int]) -> tuple[int, ...]:
-    """The legs whose swing starts are genes, in ascending label order (eq. 30)."""
-    amp = set(amputated)
-    fixed = fixed_leg(amp)
-    return tuple(leg for leg in range(N_LEGS) if leg not in amp and leg != fixed)
-
-
 def wrap(x: np.ndarray) -> np.ndarray:
     """x mod P in [0, P). ``np.mod`` of a tiny negative number rounds up to P itself; such a
     value is the phase 0."""
@@ -240,7 +228,8 @@ class EvolutionState:
 
     @property
     def fixed_leg(self) -> int:
-        return fixed_leg(self.amputated)
+        """The reference leg, whose swing start is held at 0 (5.3.1; ``legs.reference_leg``)."""
+        return reference_leg(self.amputated)
 
 
 @dataclass(frozen=True)
