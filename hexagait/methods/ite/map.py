@@ -39,7 +39,7 @@ import numpy as np
 
 from hexagait.infra import logs
 from hexagait.infra.parallel import map_batches
-from hexagait.model.legs import N_LEGS, damage_vector
+from hexagait.model.legs import N_LEGS, damage_vector, free_legs, reference_leg
 from hexagait.model.rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
 from hexagait.model.rules import check_walkable
 from hexagait.model.trajectory import Trajectory, fixed_rhythm
@@ -59,8 +59,8 @@ if TYPE_CHECKING:
 
 GENOMES = ("rhythm", "rhythm+amplitudes")
 #: The leg held at phase 0 (the map is built on the intact robot).
-FIXED_LEG = 3
-FREE_LEGS = tuple(leg for leg in range(N_LEGS) if leg != FIXED_LEG)
+FIXED_LEG = reference_leg(())
+FREE_LEGS = free_legs(())
 #: Range of the per-leg stride (BC) and lift (CF) scales of ``rhythm+amplitudes``.
 SCALE_MIN, SCALE_MAX = 0.25, 1.0
 #: Bins per duty factor and their range: centres 0, 0.25, 0.5, 0.75, 1 (Cully et al. 2015).
