@@ -6,6 +6,7 @@ from hexagait.methods.evolution.optimiser import (
     GenerationMetrics,
     ask,
     initial_state,
+    rhythm_of,
     tell,
 )
 from hexagait.methods.evolution.run import run_evolution
@@ -16,6 +17,7 @@ __all__ = [
     "GenerationMetrics",
     "ask",
     "initial_state",
+    "rhythm_of",
     "run_evolution",
     "tell",
 ]
