@@ -43,10 +43,10 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 @main.command()
 @click.option(
     "--legs",
-    default="0,4,2",
+    default=None,
     metavar="L,L,...",
-    **_D,
-    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once.",
+    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once "
+    "[default: 0,4,2; none with --damage].",
 )
 @click.option(
     "--runs", type=int, default=30, help="Seeded runs per online method and scenario.", **_D
@@ -65,6 +65,33 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 @click.option("--population", type=int, default=200, help="Evolution: first generation.", **_D)
 @click.option(
     "--min-population", type=int, default=20, help="Evolution: smallest generation.", **_D
+)
+@click.option(
+    "--damage",
+    multiple=True,
+    metavar="KIND:LEG=F,F,...",
+    help="The severity study: a damage spec or a severity ladder, e.g. weak:4=1.0,0.8,0.6 "
+    "(repeatable; kinds as for adapt --damage). At every point each method runs under both "
+    "policies, keep and drop.",
+)
+@click.option(
+    "--damage-runs",
+    type=int,
+    default=10,
+    help="Damage: runs of adapt and miguel per point and policy.",
+    **_D,
+)
+@click.option(
+    "--damage-evolutions",
+    type=int,
+    default=1,
+    help="Damage: evolutions per point and policy.",
+    **_D,
+)
+@click.option("--damage-generations", type=int, default=15, help="Damage: generations.", **_D)
+@click.option("--damage-population", type=int, default=60, help="Damage: first generation.", **_D)
+@click.option(
+    "--damage-min-population", type=int, default=12, help="Damage: smallest generation.", **_D
 )
 @executor_options
 @click.option("--resume", is_flag=True, help="Keep the finished runs in --out and do the rest.")
@@ -86,6 +113,12 @@ def experiment(
     generations,
     population,
     min_population,
+    damage,
+    damage_runs,
+    damage_evolutions,
+    damage_generations,
+    damage_population,
+    damage_min_population,
     workers,
     executor,
     scheduler,
@@ -97,6 +130,10 @@ def experiment(
 ) -> None:
     """Run the study: adapt and miguel `--runs` times per scenario, one evolution each.
 
+    With --damage, the severity study: at every point of every ladder adapt and miguel run
+    --damage-runs times and --damage-evolutions evolutions run, under both policies (keep the
+    damaged leg working, or drop it: give it up as a lost leg).
+
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
     """
@@ -105,13 +142,23 @@ def experiment(
     from hexagait.methods.evolution.run import init_worker
     from hexagait.study import StudyConfig, run_study
 
+    if legs is None:
+        legs = "" if damage else "0,4,2"
     config = StudyConfig(
-        scenarios=_scenarios(legs),
+        scenarios=_scenarios(legs) if legs.strip() else (),
         runs=runs,
         methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
         seed=seed,
         evolution=EvolutionConfig(
             generations=generations, population=population, min_population=min_population
+        ),
+        damage=tuple(damage),
+        damage_runs=damage_runs,
+        damage_evolutions=damage_evolutions,
+        damage_evolution=EvolutionConfig(
+            generations=damage_generations,
+            population=damage_population,
+            min_population=damage_min_population,
         ),
     )
     setup = setup_from(weights, sim)
@@ -146,18 +193,20 @@ def experiment(
             bar.close()  # type: ignore[attr-defined]
     data["wall_s"] = time.perf_counter() - t0
 
+    width = max([9] + [len(tag) + 1 for tag in data["summary"]])
+
     def human() -> None:
         click.echo(
-            f"{'scenario':<9}{'method':<8}{'n':>4}{'failed':>7}{'min':>10}{'median':>10}"
+            f"{'scenario':<{width}}{'method':<8}{'n':>4}{'failed':>7}{'min':>10}{'median':>10}"
             f"{'mean':>10}{'max':>10}{'std':>9}"
         )
         for tag, by_method in data["summary"].items():
             for method, s in by_method.items():
                 if s["n"] == 0:
-                    click.echo(f"{tag:<9}{method:<8}{0:>4}{s['failed']:>7}")
+                    click.echo(f"{tag:<{width}}{method:<8}{0:>4}{s['failed']:>7}")
                     continue
                 click.echo(
-                    f"{tag:<9}{method:<8}{s['n']:>4}{s['failed']:>7}{s['min']:>10.1f}"
+                    f"{tag:<{width}}{method:<8}{s['n']:>4}{s['failed']:>7}{s['min']:>10.1f}"
                     f"{s['median']:>10.1f}{s['mean']:>10.1f}{s['max']:>10.1f}"
                     f"{s['std']:>9.1f}"
                 )

@@ -99,11 +99,14 @@ def rhythm_reward_terms(
     swing: float,
     amputated: Iterable[int],
     setup: Setup,
+    damage: Damage | None = None,
 ) -> dict[str, float] | None:
     """Walk a fixed rhythm once more (lean sensing, as the evolution scores it) and return
     its reward terms; ``phases`` may hold None for amputated legs."""
     rhythm = GaitRhythm(tuple(0.0 if p is None else float(p) for p in phases), swing)
-    return reward_terms_json(score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False))
+    return reward_terms_json(
+        score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
+    )
 
 
 def parse_phases(text: str, amputated: Iterable[int] = ()) -> tuple[float, ...]:

@@ -168,6 +168,18 @@ class Damage:
         return "+".join(i.spec for i in self.injuries) or "intact"
 
     @property
+    def site(self) -> str:
+        """Where the damage is, without how bad: 'weak:4', 'locked:2.cf' ('intact' if none).
+
+        Every point of a severity ladder has the same site (the study pairs them by it)."""
+        return "+".join(i.spec.partition("=")[0] for i in self.injuries) or "intact"
+
+    @property
+    def severity(self) -> float | None:
+        """The one injury's value (its fraction F or locked angle); None for several or none."""
+        return self.injuries[0].value if len(self.injuries) == 1 else None
+
+    @property
     def lost(self) -> tuple[int, ...]:
         return tuple(sorted(i.leg for i in self.injuries if i.kind == "lost"))
 

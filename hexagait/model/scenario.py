@@ -4,6 +4,12 @@ Every file, figure and table names a scenario through :class:`Scenario`, so its 
 cannot drift apart: ``tag`` in ``results.csv`` ('0', '0+3', '' for the intact robot),
 ``file_tag`` in file and directory names ('leg0', 'leg0+3', 'intact'), ``title`` in figures.
 The reference leg and the free legs come from :mod:`hexagait.model.legs`.
+
+A damage point of the severity study (``Scenario.damaged``) is a scenario too: its damage
+(the canonical spec, :mod:`hexagait.model.damage`) and the policy the method follows (keep or
+drop). Its ``lost`` legs are those the controller treats as lost (``told_amputated``: under
+drop the damaged leg too), so phases, the reference leg and the free legs follow as for an
+amputation; its ``file_tag`` is 'weak4=0.6-keep', 'locked2.cf=0.3-drop'.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hexagait.model.damage import POLICIES, Damage, told_amputated
 from hexagait.model.legs import LEG_NAMES, damage_vector, free_legs, parse_legs, reference_leg
 
 INTACT = "intact"
@@ -20,13 +27,26 @@ INTACT = "intact"
 
 @dataclass(frozen=True)
 class Scenario:
-    """The amputated legs, sorted and without duplicates (``Scenario.of``)."""
+    """The amputated legs, sorted and without duplicates (``Scenario.of``); for a damage
+    point also its damage spec and policy (``Scenario.damaged``), else both empty."""
 
     lost: tuple[int, ...] = ()
+    damage: str = ""  # the canonical damage spec ('weak:4=0.6'); '' for an amputation
+    policy: str = ""  # keep or drop with a damage; ''
 
     @classmethod
     def of(cls, legs: Iterable[int | str]) -> Scenario:
         return cls(parse_legs(legs))
+
+    @classmethod
+    def damaged(cls, damage: Damage, policy: str) -> Scenario:
+        """A damage point: the robot with ``damage``, its method following ``policy``."""
+        return cls(told_amputated((), damage, policy), damage.spec, policy)
+
+    @property
+    def injury(self) -> Damage | None:
+        """The parsed damage of a damage point (None for an amputation scenario)."""
+        return Damage.parse([self.damage]) if self.damage else None
 
     @classmethod
     def from_tag(cls, text: str) -> Scenario:
@@ -44,6 +64,18 @@ class Scenario:
         """'leg0+3' (or the older 'leg0-3') and 'intact'; None for a name not of this form."""
         if name == INTACT:
             return cls()
+        head, dash, policy = name.rpartition("-")
+        if dash and policy in POLICIES and not name.startswith("leg"):
+            try:  # 'weak4=0.6' -> 'weak:4=0.6' (each injury: its kind, then where)
+                specs = [
+                    p[: len(p) - len(p.lstrip("abcdefghijklmnopqrstuvwxyz"))]
+                    + ":"
+                    + p.lstrip("abcdefghijklmnopqrstuvwxyz")
+                    for p in head.split("+")
+                ]
+                return cls.damaged(Damage.parse(specs), policy)
+            except ValueError:
+                return None
         if not name.startswith("leg"):
             return None
         try:
@@ -58,12 +90,18 @@ class Scenario:
 
     @property
     def file_tag(self) -> str:
-        """How file and directory names carry it: 'leg0', 'leg0+3', 'intact'."""
+        """How file and directory names carry it: 'leg0', 'leg0+3', 'intact'; a damage
+        point 'weak4=0.6-keep' (no colon: file names stay portable)."""
+        if self.damage:
+            return f"{self.damage.replace(':', '')}-{self.policy}"
         return "leg" + self.tag if self.lost else INTACT
 
     @property
     def title(self) -> str:
-        """'leg 0 (front-left) lost', 'legs 0+3 (front-left, hind-right) lost'."""
+        """'leg 0 (front-left) lost', 'legs 0+3 (front-left, hind-right) lost'; a damage
+        point 'weak:4=0.6, leg kept'."""
+        if self.damage:
+            return f"{self.damage}, leg {'kept' if self.policy == 'keep' else 'dropped'}"
         if not self.lost:
             return "intact robot"
         names = ", ".join(LEG_NAMES[leg] for leg in self.lost)
@@ -72,7 +110,9 @@ class Scenario:
 
     @property
     def table_label(self) -> str:
-        """Table 1's first column: 'front-left (0)', or 'intact'."""
+        """Table 1's first column: 'front-left (0)', or 'intact'; a damage point its spec."""
+        if self.damage:
+            return self.damage
         return ", ".join(f"{LEG_NAMES[leg]} ({leg})" for leg in self.lost) or INTACT
 
     @property

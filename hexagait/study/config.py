@@ -1,7 +1,13 @@
-"""What a study runs (thesis 5.5): its configuration and every run's seed."""
+"""What a study runs (thesis 5.5): its configuration and every run's seed.
+
+Beyond the thesis, a severity study (``damage``): each ladder (``weak:4=1.0,0.8,0.6``) is
+expanded into its damage points (``damage_points``), and at each point every method runs
+under both policies (keep, drop; ``model.damage.POLICIES``).
+"""
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -13,6 +19,7 @@ from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import TOP
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
+from hexagait.model.damage import POLICIES, Damage, parse_ladder
 from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import SCORE_CYCLES
 
@@ -33,10 +40,19 @@ class StudyConfig:
     adapt: AdaptParams = field(default_factory=AdaptParams)
     miguel_cycles: int = MIGUEL_CYCLES
     miguel: MiguelParams = field(default_factory=MiguelParams)
+    #: The severity study: damage specs or ladders ('weak:4=1.0,0.8,0.6'), in their order.
+    damage: tuple[str, ...] = ()
+    #: Per damage point and policy: runs of adapt and of miguel, evolutions (each gives its
+    #: ``top`` best, re-walked) and the evolutions' settings.
+    damage_runs: int = 10
+    damage_evolutions: int = 1
+    damage_evolution: EvolutionConfig = field(
+        default_factory=lambda: EvolutionConfig(generations=15, population=60, min_population=12)
+    )
 
     def __post_init__(self) -> None:
-        if not self.scenarios:
-            raise ValueError("scenarios: needs at least one scenario")
+        if not self.scenarios and not self.damage:
+            raise ValueError("scenarios: needs at least one scenario or damage ladder")
         for s in self.scenarios:
             if not s:
                 raise ValueError("scenarios: every scenario needs an amputated leg")
@@ -52,15 +68,43 @@ class StudyConfig:
             raise ValueError(f"top: the evolution's top must be at least 1, got {self.top}")
         if self.miguel_cycles < SCORE_CYCLES:
             raise ValueError(f"miguel_cycles: the competitor needs at least {SCORE_CYCLES} MCs")
+        self.damage_points()  # a bad spec is one error before anything runs
+        if self.damage_runs < 1 or self.damage_evolutions < 1:
+            raise ValueError("damage_runs, damage_evolutions: must be at least 1")
+
+    def damage_points(self) -> list[tuple[Damage, ...]]:
+        """Each ladder's damage points, in the given order (a plain spec is one point)."""
+        ladders = [parse_ladder(spec) for spec in self.damage]
+        for ladder in ladders:
+            if len({d.site for d in ladder}) != 1 or any(not d.injuries for d in ladder):
+                raise ValueError(f"--damage {ladder[0].spec!r}: a ladder damages one site")
+        sites = [ladder[0].site for ladder in ladders]
+        if len(set(sites)) != len(sites):
+            raise ValueError(f"--damage: a site given twice ({', '.join(sites)})")
+        return ladders
+
+    @property
+    def policies(self) -> tuple[str, ...]:
+        return POLICIES
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["scenarios"] = [list(s) for s in self.scenarios]
+        if not self.damage:  # a study without damage keeps its manifest as before
+            for key in ("damage", "damage_runs", "damage_evolutions", "damage_evolution"):
+                d.pop(key)
         return d
 
 
-def run_seed(root: int, method: str, legs: Sequence[int], run: int) -> int:
-    """The seed of one run: independent streams per method, scenario and run index."""
+def run_seed(root: int, method: str, legs: Sequence[int], run: int, site: str = "") -> int:
+    """The seed of one run: independent streams per method, scenario and run index.
+
+    A damage point adds its site (``Damage.site``, 'weak:4'): its own streams, the thesis's
+    seeds unchanged. The severity and the policy are not in it, so the points of a ladder and
+    both policies run the same seeds (paired: common random numbers)."""
     code = sum((leg + 1) * 7**i for i, leg in enumerate(sorted(legs)))
-    ss = np.random.SeedSequence(root, spawn_key=(METHODS.index(method), code, run))
+    key: tuple[int, ...] = (METHODS.index(method), code, run)
+    if site:
+        key += (zlib.crc32(site.encode()),)
+    ss = np.random.SeedSequence(root, spawn_key=key)
     return int(ss.generate_state(1, np.uint32)[0])

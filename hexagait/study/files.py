@@ -10,8 +10,9 @@ it; docs/architecture.md lists it):
     reference/<gait>.csv                 full logs of the intact tripod, ripple and wave
     experiment.json                      configuration, seeds, setup, versions, wall times
 
-``<scenario>`` is :attr:`Scenario.file_tag` ('leg0', 'leg0+3'). Readers check everything
-before anyone uses it; a damaged file is one ValueError naming it.
+``<scenario>`` is :attr:`Scenario.file_tag` ('leg0', 'leg0+3'; a damage point of the severity
+study 'weak4=0.6-keep', its evolutions ``evolve/<scenario>-evo<NN>/``). Readers check
+everything before anyone uses it; a damaged file is one ValueError naming it.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 from hexagait.infra import logs
 from hexagait.methods.evolution.run import COLUMNS as INDIVIDUAL_FILE_COLUMNS
+from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
@@ -38,11 +40,15 @@ RESULT_COLUMNS = (
     + tuple(f"phi{leg}" for leg in range(N_LEGS))
     + ("swing", "amputation_phase", "adaptation_cycles", "settled", "cycles", "speed", "path")
     + TERM_COLUMNS  # each reward term's contribution to r_GP (reward.term_contributions)
+    + ("damage", "policy")  # a damage point's canonical spec and policy; empty otherwise
 )
+#: The severity study's columns: empty for the thesis's amputation scenarios.
+DAMAGE_COLUMNS = ("damage", "policy")
 #: Columns holding text; every other column is a number or empty.
-TEXT_COLUMNS = ("method", "legs", "status", "path")
-#: Columns a reader may miss: studies written before the reward terms were recorded.
-OPTIONAL_COLUMNS = TERM_COLUMNS
+TEXT_COLUMNS = ("method", "legs", "status", "path") + DAMAGE_COLUMNS
+#: Columns a reader may miss: studies (and run records) written before the reward terms or
+#: the damage columns were recorded; missing damage columns read as empty.
+OPTIONAL_COLUMNS = TERM_COLUMNS + DAMAGE_COLUMNS
 #: A path file: the scored window of one run (9 significant digits: sub-micrometre).
 PATH_COLUMNS = ("iteration", "mc", "phi_mc", "x", "y", "yaw", "r", "r_cum") + tuple(
     f"sw{leg}" for leg in range(N_LEGS)
@@ -71,8 +77,10 @@ def record_file(root: Path, name: str) -> Path:
     return Path(root) / "runs" / f"{name}.json"
 
 
-def evolution_dir(root: Path, scenario: Scenario) -> Path:
-    return Path(root) / "evolve" / scenario.file_tag
+def evolution_dir(root: Path, scenario: Scenario, index: int = 0) -> Path:
+    """An evolution's directory; a damage point's evolutions are numbered ('-evo00')."""
+    name = scenario.file_tag + (f"-evo{index:02d}" if scenario.damage else "")
+    return Path(root) / "evolve" / name
 
 
 def reference_file(root: Path, gait: str) -> Path:
@@ -128,6 +136,8 @@ def read_record(path: Path) -> dict[str, Any]:
     if not ok:
         raise ValueError(f"{path}: not a study run record (seed, identity, row or summary)")
     row = data["row"]
+    for c in DAMAGE_COLUMNS:  # a record from before the severity study
+        row.setdefault(c, "")
     missing = [c for c in RESULT_COLUMNS if c not in row]
     if missing:
         raise ValueError(f"{path}: the record's row lacks {', '.join(missing)}")
@@ -162,6 +172,8 @@ class Run:
     path: Path | None
     #: (5,) each reward term's contribution to r_GP (TERM_NAMES order); nan when not recorded
     terms: np.ndarray = field(default_factory=lambda: np.full(len(TERM_NAMES), np.nan))
+    damage: str = ""  # a damage point's canonical spec; '' for an amputation scenario
+    policy: str = ""  # keep or drop with a damage; ''
 
     @property
     def ok(self) -> bool:
@@ -170,7 +182,7 @@ class Run:
 
     @property
     def scenario(self) -> Scenario:
-        return Scenario(self.legs)
+        return Scenario(self.legs, self.damage, self.policy)
 
 
 def _number(text: str | None, where: str, column: str) -> float:
@@ -205,6 +217,7 @@ def read_results(path: Path) -> list[Run]:
     if missing:
         raise ValueError(f"{path}: not a study's results.csv (missing {', '.join(missing)})")
     has_terms = all(c in header for c in TERM_COLUMNS)
+    has_damage = all(c in header for c in DAMAGE_COLUMNS)
     runs = []
     with logs.csv_rows(path) as reader:  # a binary or malformed file is one error naming it
         lines = list(reader)[1:]
@@ -228,6 +241,19 @@ def read_results(path: Path) -> list[Run]:
         if not method:
             raise ValueError(f"{where}: empty method")
         rel = (row["path"] or "").strip()
+        damage, policy = ((row[c] or "").strip() if has_damage else "" for c in DAMAGE_COLUMNS)
+        if damage:
+            try:
+                scenario = Scenario.damaged(Damage.parse([damage]), policy)
+            except ValueError as e:
+                raise ValueError(f"{where}: {e}") from None
+            if scenario.lost != legs:
+                raise ValueError(
+                    f"{where}: damage {damage!r} with policy {policy!r} does not give legs "
+                    f"{row['legs']!r}"
+                )
+        elif policy:
+            raise ValueError(f"{where}: a policy ({policy!r}) without a damage")
         runs.append(
             Run(
                 method=method,
@@ -247,6 +273,8 @@ def read_results(path: Path) -> list[Run]:
                 terms=np.array(
                     [_number(row[c], where, c) if has_terms else math.nan for c in TERM_COLUMNS]
                 ),
+                damage=damage,
+                policy=policy,
             )
         )
     return runs
@@ -278,21 +306,42 @@ class LoadedStudy:
     references: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
     def scenarios(self) -> list[tuple[int, ...]]:
-        """Amputated-leg sets present, the thesis's first (0, 4, 2), then the others."""
-        present = {r.legs for r in self.runs} | set(self.individuals)
+        """Amputated-leg sets present, the thesis's first (0, 4, 2), then the others (the
+        severity study's damage points are not among them: ``damage_points``)."""
+        present = {r.legs for r in self.runs if not r.damage} | set(self.individuals)
         first = [s for s in THESIS_SCENARIOS if s in present]
         return first + sorted(present - set(first), key=lambda s: (len(s), s))
 
     def select(self, legs: tuple[int, ...], method: str, ok_only: bool = False) -> list[Run]:
+        """An amputation scenario's runs of ``method`` (no damage point's)."""
         return [
-            r for r in self.runs if r.legs == legs and r.method == method and (r.ok or not ok_only)
+            r
+            for r in self.runs
+            if r.legs == legs and r.method == method and not r.damage and (r.ok or not ok_only)
+        ]
+
+    def damage_points(self) -> list[str]:
+        """The severity study's damage specs, in the order of results.csv."""
+        return list(dict.fromkeys(r.damage for r in self.runs if r.damage))
+
+    def select_damage(
+        self, damage: str, policy: str, method: str, ok_only: bool = False
+    ) -> list[Run]:
+        """A damage point's runs of ``method`` under ``policy``."""
+        return [
+            r
+            for r in self.runs
+            if r.damage == damage
+            and r.policy == policy
+            and r.method == method
+            and (r.ok or not ok_only)
         ]
 
     def methods(
         self, legs: tuple[int, ...] | None = None, order: tuple[str, ...] = METHOD_ORDER
     ) -> list[str]:
         """Methods with at least one run (in ``order``, the others after them, sorted)."""
-        present = {r.method for r in self.runs if legs is None or r.legs == legs}
+        present = {r.method for r in self.runs if legs is None or (r.legs == legs and not r.damage)}
         return [m for m in order if m in present] + sorted(present - set(order))
 
     def path_of(self, run: Run) -> dict[str, np.ndarray]:
@@ -327,7 +376,7 @@ def load_study(path: Path) -> LoadedStudy:
             study.paths[run.path] = cols
     for ind in sorted(study.root.glob("evolve/*/individuals.csv")):
         scenario = Scenario.from_file_tag(ind.parent.name)
-        if scenario is not None:
+        if scenario is not None and not scenario.damage:
             study.individuals[scenario.lost] = _read_checked(
                 ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
             )

@@ -5,6 +5,10 @@ coordination-rule method (``adapt``) and of the competitor (``miguel``), and one
 (``evolve``) whose ``top`` best individuals enter the comparison. Every seed derives from one
 root seed (``config.run_seed``), so the whole study is reproducible; the results do not
 depend on the executor or on the number of workers. ``files`` owns the directory's format.
+
+The severity study (``StudyConfig.damage``) adds, for every damage point of every ladder and
+both policies (keep, drop), ``damage_runs`` runs of adapt and of miguel and
+``damage_evolutions`` evolutions (``damage_evolution``) whose ``top`` best are re-walked.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from hexagait.analysis.stats import statistics
 from hexagait.infra import logs
 from hexagait.infra.lock import locked
 from hexagait.methods.evolution.run import differences, run_evolution
+from hexagait.model.damage import POLICIES, Damage
 from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
@@ -62,7 +67,26 @@ class StudyRun:
                         Task(method, legs, r, run_seed(c.seed, method, legs, r))
                         for r in range(c.runs)
                     ]
+        for damage in self.damage_points():
+            for policy in POLICIES:
+                for method in ("adapt", "miguel"):
+                    if method in c.methods:
+                        out += [
+                            Task(
+                                method,
+                                (),
+                                r,
+                                run_seed(c.seed, method, (), r, damage.site),
+                                damage=damage.spec,
+                                policy=policy,
+                            )
+                            for r in range(c.damage_runs)
+                        ]
         return out
+
+    def damage_points(self) -> list[Damage]:
+        """Every ladder's points, one after the other."""
+        return [d for ladder in self.config.damage_points() for d in ladder]
 
     def done(self, task: Task) -> bool:
         """Whether ``task`` finished earlier with this study's identity (``load_records``)."""
@@ -203,16 +227,10 @@ def run_study(
         if "evolve" in config.methods:
             evolutions, rescore = _run_evolutions(study, executor, resume, progress)
         rows = study.rows(tasks + rescore)
-        rows.sort(
-            key=lambda r: (
-                METHODS.index(r["method"]),
-                _scenario_index(config, r["legs"]),
-                r["run"],
-            )
-        )
+        rows.sort(key=_order(study))
         files.write_results(out / "results.csv", rows)
         study.timings["total_s"] = time.perf_counter() - t0
-        summary = _summary(config, rows)
+        summary = _summary(study, rows)
         _write_manifest(study, evolutions, summary)
         return {
             "summary": summary,
@@ -247,37 +265,65 @@ def _run_online(
 def _run_evolutions(
     study: StudyRun, executor: cf.Executor, resume: bool, progress: Progress | None
 ) -> tuple[dict[str, Any], list[Task]]:
-    """One evolution per scenario, then its ``top`` best walked again as the method's runs."""
+    """One evolution per scenario (and ``damage_evolutions`` per damage point and policy),
+    then each one's ``top`` best walked again as the method's runs."""
     config, out = study.config, study.out
     t1 = time.perf_counter()
     evolutions: dict[str, Any] = {}
     rescore: list[Task] = []
-    for legs in config.scenarios:
-        scenario = Scenario(legs)
-        seed = run_seed(config.seed, "evolve", legs, 0)
-        ev_out = files.evolution_dir(out, scenario)
+    sources: dict[Task, tuple[Path, int]] = {}  # a rescore task: its evolution's dir, rank
+    jobs: list[tuple[Scenario, int, Damage | None, int]] = [
+        (Scenario(legs), 0, None, run_seed(config.seed, "evolve", legs, 0))
+        for legs in config.scenarios
+    ]
+    for point in study.damage_points():
+        for policy in POLICIES:
+            for e in range(config.damage_evolutions):
+                seed = run_seed(config.seed, "evolve", (), e, point.site)
+                jobs.append((Scenario.damaged(point, policy), e, point, seed))
+    for scenario, e, damage, seed in jobs:
+        ev_config = config.evolution if damage is None else config.damage_evolution
+        ev_out = files.evolution_dir(out, scenario, e)
+        label = f"evolve leg {scenario.tag}" if damage is None else f"evolve {ev_out.name}"
 
-        def on_generation(p: dict[str, Any], tag: str = scenario.tag) -> None:
+        def on_generation(
+            p: dict[str, Any], label: str = label, total: int = ev_config.generations
+        ) -> None:
             if progress:
-                progress(f"evolve leg {tag}", int(p["generation"]), config.evolution.generations)
+                progress(label, int(p["generation"]), total)
 
         summary = run_evolution(
-            config.evolution,
-            legs,
+            ev_config,
+            scenario.lost,
             seed,
             study.setup,
             ev_out,
             executor,
             resume=resume and (ev_out / "checkpoint.json").exists(),
             on_generation=on_generation,
+            damage=damage,
         )
-        evolutions[scenario.tag] = {
+        evolutions[scenario.tag if damage is None else ev_out.name] = {
             k: summary[k]
             for k in ("generations", "evaluations", "failed_evaluations", "physics_steps", "seed")
         }
         for rank, ind in enumerate(summary["top"][: config.top]):
             phases = tuple(0.0 if p is None else float(p) for p in ind["phases"])
-            rescore.append(Task("rescore", tuple(legs), rank, seed, phases, config.evolution.swing))
+            if damage is None:
+                task = Task("rescore", scenario.lost, rank, seed, phases, ev_config.swing)
+            else:
+                task = Task(
+                    "rescore",
+                    (),
+                    e * config.top + rank,
+                    seed,
+                    phases,
+                    ev_config.swing,
+                    damage=damage.spec,
+                    policy=scenario.policy,
+                )
+            rescore.append(task)
+            sources[task] = (ev_out, rank)
     study.timings["evolve_s"] = time.perf_counter() - t1
     t2 = time.perf_counter()
     todo = [t for t in rescore if not (resume and study.done(t))]
@@ -286,7 +332,7 @@ def _run_evolutions(
     )
     _run_all(study, executor, todo, counter, per_batch=5)
     study.timings["rescore_s"] = time.perf_counter() - t2
-    _check_rescored(study, rescore)
+    _check_rescored(study, rescore, sources)
     return evolutions, rescore
 
 
@@ -317,17 +363,40 @@ def _scenario_index(config: StudyConfig, tag: str) -> int:
     return tags.index(tag) if tag in tags else len(tags)
 
 
-def _check_rescored(study: StudyRun, rescore: list[Task]) -> None:
+def _order(study: StudyRun) -> Callable[[dict[str, Any]], tuple]:
+    """results.csv's row order: the thesis's rows as before (method, scenario, run), then the
+    damage points in their ladders' order, each by method, policy and run."""
+    config = study.config
+    points = [d.spec for d in study.damage_points()]
+
+    def key(r: dict[str, Any]) -> tuple:
+        damage, policy = r.get("damage") or "", r.get("policy") or ""
+        point = points.index(damage) + 1 if damage in points else (len(points) + 1 if damage else 0)
+        return (
+            point,
+            METHODS.index(r["method"]),
+            _scenario_index(config, r["legs"]) if not damage else 0,
+            POLICIES.index(policy) if policy in POLICIES else -1,
+            r["run"],
+        )
+
+    return key
+
+
+def _check_rescored(
+    study: StudyRun, rescore: list[Task], sources: dict[Task, tuple[Path, int]]
+) -> None:
     """Walking an evolved individual again must give the reward the evolution recorded."""
-    by_legs: dict[tuple[int, ...], list[dict[str, Any]]] = {}
+    by_dir: dict[Path, list[dict[str, Any]]] = {}
     for t in rescore:
-        if t.legs not in by_legs:
-            path = files.evolution_dir(study.out, t.scenario) / "evolve.json"
+        ev_dir, rank = sources[t]
+        if ev_dir not in by_dir:
+            path = ev_dir / "evolve.json"
             try:
-                by_legs[t.legs] = logs.read_json(path, "evolution sidecar")["summary"]["top"]
+                by_dir[ev_dir] = logs.read_json(path, "evolution sidecar")["summary"]["top"]
             except (KeyError, TypeError):
                 raise ValueError(f"{path}: not an evolution sidecar (no summary.top)") from None
-        expected = by_legs[t.legs][t.run]["r_gp"]
+        expected = by_dir[ev_dir][rank]["r_gp"]
         got = files.read_record(files.record_file(study.out, t.name))["row"]["r_gp"]
         if got != expected:
             raise RuntimeError(
@@ -336,14 +405,21 @@ def _check_rescored(study: StudyRun, rescore: list[Task]) -> None:
             )
 
 
-def _summary(config: StudyConfig, rows: list[dict[str, Any]]) -> dict[str, Any]:
+def _summary(study: StudyRun, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """r_GP statistics per scenario ('0') or damage point and policy ('weak:4=0.6 keep')."""
+    config = study.config
+    names = [Scenario(legs).tag for legs in config.scenarios]
+    names += [f"{d.spec} {p}" for d in study.damage_points() for p in POLICIES]
+
+    def group(r: dict[str, Any]) -> str:
+        return f"{r['damage']} {r['policy']}" if r.get("damage") else r["legs"]
+
     out: dict[str, Any] = {}
-    for legs in config.scenarios:
-        tag = Scenario(legs).tag
-        out[tag] = {}
+    for name in names:
+        out[name] = {}
         for method in config.methods:
-            sel = [r for r in rows if r["legs"] == tag and r["method"] == method]
+            sel = [r for r in rows if group(r) == name and r["method"] == method]
             stats = statistics([r["r_gp"] for r in sel])
             stats["failed"] = sum(1 for r in sel if r["r_gp"] is None)
-            out[tag][method] = stats
+            out[name][method] = stats
     return out

@@ -17,6 +17,7 @@ import numpy as np
 from hexagait.methods.adapt import run_adapt
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
+from hexagait.model.damage import Damage
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import SCORE_CYCLES, RunResult, Setup, log_columns, window_start
@@ -35,10 +36,20 @@ class Task:
     phases: tuple[float, ...] = ()  # rescore: the individual's six swing starts
     swing: float = 0.0
     gait: str = ""  # reference: the gait's name
+    damage: str = ""  # a damage point: its canonical spec ('weak:4=0.6'); '' for amputation
+    policy: str = ""  # with a damage: keep or drop
+
+    @property
+    def injury(self) -> Damage | None:
+        return Damage.parse([self.damage]) if self.damage else None
 
     @property
     def scenario(self) -> Scenario:
-        return Scenario(self.legs)
+        """The amputation scenario, or the damage point (its ``lost``: the legs told lost)."""
+        injury = self.injury
+        if injury is None:
+            return Scenario(self.legs)
+        return Scenario.damaged(injury, self.policy)
 
     @property
     def method(self) -> str:
@@ -68,16 +79,31 @@ Runner = Callable[[Setup, Mapping[str, Any], Task], tuple[RunResult, dict[str, A
 
 
 def _adapt(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    return run_adapt(task.legs, task.seed, setup, params["adapt"])
+    if task.injury is None:
+        return run_adapt(task.legs, task.seed, setup, params["adapt"])
+    return run_adapt(task.legs, task.seed, setup, params["adapt"], task.injury, task.policy)
 
 
 def _miguel(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    return run_miguel(task.legs, task.seed, params["miguel_cycles"], setup, params["miguel"])
+    """The competitor; at a damage point it is not told of the damage (keep: its load
+    feedback copes), or (drop) the damaged leg is given up as a lost one: its controller
+    removed, the leg lifted (its joint damage still acts, as for adapt's drop)."""
+    cycles, miguel = params["miguel_cycles"], params["miguel"]
+    if task.injury is None:
+        return run_miguel(task.legs, task.seed, cycles, setup, miguel)
+    result, summary = run_miguel(task.scenario.lost, task.seed, cycles, setup, miguel, task.injury)
+    summary["policy"] = task.policy
+    return result, summary
 
 
 def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    """An evolved individual walked again (its reward must equal the evolution's)."""
-    result = score_rhythm(GaitRhythm(task.phases, task.swing, "evolved"), task.legs, setup=setup)
+    """An evolved individual walked again (its reward must equal the evolution's); at a
+    damage point on the damaged robot, with the legs its policy gives up lifted."""
+    rhythm = GaitRhythm(task.phases, task.swing, "evolved")
+    if task.injury is None:
+        result = score_rhythm(rhythm, task.legs, setup=setup)
+    else:
+        result = score_rhythm(rhythm, task.scenario.lost, setup=setup, damage=task.injury)
     amp = task.scenario.damage_vector
     summary = {
         "phases": [None if amp[i] else task.phases[i] for i in range(len(amp))],
@@ -115,6 +141,8 @@ def result_row(task: Task, result: RunResult, summary: Mapping[str, Any]) -> dic
         "cycles": int(summary["cycles"]),
         "speed": result.speed,
         "path": f"paths/{task.name}.csv",
+        "damage": task.damage,
+        "policy": task.policy,
     }
     terms = reward_terms_json(result)
     for name, column in zip(TERM_NAMES, TERM_COLUMNS, strict=True):

@@ -238,7 +238,8 @@ class EvolutionRun:
         self.amputated = check_walkable(amputated)  # the intact robot () is allowed too
         self.config, self.seed, self.out = config, seed, Path(out)
         self.damage = damage if damage is not None and damage.injuries else None
-        self.setup = damaged_setup(setup, self.damage)
+        self.setup = damaged_setup(setup, self.damage)  # the robot (identity, sidecar)
+        self._base_setup = setup  # what score_rhythm damages itself (once)
         self.identity = identity(config, self.amputated, seed, self.setup, self.damage)
         self.state: EvolutionState = initial_state(config, self.amputated, seed)
         self.rows: dict[str, list[float]] = {c: [] for c in COLUMNS}
@@ -306,7 +307,9 @@ class EvolutionRun:
     ) -> dict[str, Any]:
         """Evolve until the last generation, checkpointing after each; returns the summary.
         The directory stays locked until it returns (``open`` takes the lock first)."""
-        fn = partial(score_batch, self.setup, self.amputated, self.config.swing, damage=self.damage)
+        fn = partial(
+            score_batch, self._base_setup, self.amputated, self.config.swing, damage=self.damage
+        )
         self._lock.acquire()
         try:
             self._save()  # a resumed run's files come from its checkpoint, whatever was there
@@ -425,7 +428,7 @@ class EvolutionRun:
 
 @lru_cache(maxsize=4)
 def _best_terms(run: EvolutionRun, phases: tuple[float | None, ...]) -> dict | None:
-    return rhythm_reward_terms(phases, run.config.swing, run.amputated, run.setup)
+    return rhythm_reward_terms(phases, run.config.swing, run.amputated, run._base_setup, run.damage)
 
 
 def run_evolution(
