@@ -88,10 +88,10 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     help="Damage: evolutions per point and policy.",
     **_D,
 )
-@click.option("--damage-generations", type=int, default=15, help="Damage: generations.", **_D)
-@click.option("--damage-population", type=int, default=60, help="Damage: first generation.", **_D)
+@click.option("--damage-generations", type=int, default=12, help="Damage: generations.", **_D)
+@click.option("--damage-population", type=int, default=40, help="Damage: first generation.", **_D)
 @click.option(
-    "--damage-min-population", type=int, default=12, help="Damage: smallest generation.", **_D
+    "--damage-min-population", type=int, default=10, help="Damage: smallest generation.", **_D
 )
 @executor_options
 @click.option("--resume", is_flag=True, help="Keep the finished runs in --out and do the rest.")

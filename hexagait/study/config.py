@@ -47,7 +47,7 @@ class StudyConfig:
     damage_runs: int = 10
     damage_evolutions: int = 1
     damage_evolution: EvolutionConfig = field(
-        default_factory=lambda: EvolutionConfig(generations=15, population=60, min_population=12)
+        default_factory=lambda: EvolutionConfig(generations=12, population=40, min_population=10)
     )
 
     def __post_init__(self) -> None:
