@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from hexagait.infra import logs
-from hexagait.sim.calibration import beta_for, calibrate
 from hexagait.sim.reward import (
     ALPHA,
     CALIBRATED_BETA,
@@ -24,6 +23,7 @@ from hexagait.sim.reward import (
     weighted_terms,
 )
 from hexagait.sim.world import Recording
+from hexagait.study.calibration import beta_for, calibrate
 
 
 def _recording(pos, yaw, tau=None):
@@ -106,8 +106,8 @@ def test_logged_total_equals_weighted_sum_of_logged_terms_exactly(scored, tmp_pa
         tmp_path / "log.csv", __import__("hexagait.sim.episode").sim.episode.log_columns(run, 0.005)
     )
     cols = logs.read_columns(path)
-    w = np.stack([cols[f"w{j}"] for j in range(1, 6)], 1)
-    raw = np.stack([cols[f"r{j}"] for j in range(1, 6)], 1)
+    w = np.stack([cols[f"w_{name}"] for name in TERM_NAMES], 1)
+    raw = np.stack([cols[f"r_{name}"] for name in TERM_NAMES], 1)
     assert (cols["r"] == total_reward(w)).all()
     assert (w == weighted_terms(raw, run.weights)).all()
     assert (w == raw * run.weights.weights).all()

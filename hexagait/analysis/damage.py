@@ -65,7 +65,11 @@ class Crossing:
         return self.severity is not None
 
 
-def crossing(severities: Sequence[float], keep: Sequence[float], drop: Sequence[float]) -> Crossing:
+def crossing(
+    severities: Sequence[float] | np.ndarray,
+    keep: Sequence[float] | np.ndarray,
+    drop: Sequence[float] | np.ndarray,
+) -> Crossing:
     """The first point at which ``drop`` > ``keep`` (medians along the ladder, in its order).
 
     Points where either median is nan (no scored run) are skipped. Between the last point

@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from hexagait.cli.base import (
+    as_flags,
     emit,
     executor_options,
     json_option,
@@ -21,6 +22,14 @@ from hexagait.cli.base import (
 )
 
 _D: dict[str, Any] = {"show_default": True}
+#: StudyConfig's parameters and the flags that set them.
+_FLAGS = {
+    "scenarios": "--legs",
+    "runs": "--runs",
+    "methods": "--methods",
+    "damage_runs": "--damage-runs",
+    "damage_evolutions": "--damage-evolutions",
+}
 
 
 def _note(message: str) -> None:
@@ -144,23 +153,26 @@ def experiment(
 
     if legs is None:
         legs = "" if damage else "0,4,2"
-    config = StudyConfig(
-        scenarios=_scenarios(legs) if legs.strip() else (),
-        runs=runs,
-        methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
-        seed=seed,
-        evolution=EvolutionConfig(
-            generations=generations, population=population, min_population=min_population
-        ),
-        damage=tuple(damage),
-        damage_runs=damage_runs,
-        damage_evolutions=damage_evolutions,
-        damage_evolution=EvolutionConfig(
-            generations=damage_generations,
-            population=damage_population,
-            min_population=damage_min_population,
-        ),
-    )
+    try:
+        config = StudyConfig(
+            scenarios=_scenarios(legs) if legs.strip() else (),
+            runs=runs,
+            methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+            seed=seed,
+            evolution=EvolutionConfig(
+                generations=generations, population=population, min_population=min_population
+            ),
+            damage=tuple(damage),
+            damage_runs=damage_runs,
+            damage_evolutions=damage_evolutions,
+            damage_evolution=EvolutionConfig(
+                generations=damage_generations,
+                population=damage_population,
+                min_population=damage_min_population,
+            ),
+        )
+    except ValueError as e:
+        raise as_flags(e, _FLAGS) from None
     setup = setup_from(weights, sim)
     out = out or Path("runs") / "study"
     ex = make_executor(executor, workers, scheduler, initializer=init_worker, initargs=(setup,))

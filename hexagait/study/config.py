@@ -19,9 +19,9 @@ from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import TOP
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
-from hexagait.model.damage import POLICIES, Damage, parse_ladder
+from hexagait.model.damage import Damage, parse_ladder
 from hexagait.model.rules import check_walkable
-from hexagait.sim.episode import SCORE_CYCLES
+from hexagait.sim.episode import check_cycles
 
 #: The study's methods. The order fixes every run's seed (``run_seed``): append, never insert.
 METHODS = ("adapt", "miguel", "evolve")
@@ -66,11 +66,12 @@ class StudyConfig:
             raise ValueError(f"runs: must be at least 1, got {self.runs}")
         if not 1 <= self.top:
             raise ValueError(f"top: the evolution's top must be at least 1, got {self.top}")
-        if self.miguel_cycles < SCORE_CYCLES:
-            raise ValueError(f"miguel_cycles: the competitor needs at least {SCORE_CYCLES} MCs")
+        check_cycles(self.miguel_cycles, "miguel_cycles")
         self.damage_points()  # a bad spec is one error before anything runs
-        if self.damage_runs < 1 or self.damage_evolutions < 1:
-            raise ValueError("damage_runs, damage_evolutions: must be at least 1")
+        if self.damage_runs < 1:
+            raise ValueError(f"damage_runs: must be at least 1, got {self.damage_runs}")
+        if self.damage_evolutions < 1:
+            raise ValueError(f"damage_evolutions: must be at least 1, got {self.damage_evolutions}")
 
     def damage_points(self) -> list[tuple[Damage, ...]]:
         """Each ladder's damage points, in the given order (a plain spec is one point)."""
@@ -82,10 +83,6 @@ class StudyConfig:
         if len(set(sites)) != len(sites):
             raise ValueError(f"--damage: a site given twice ({', '.join(sites)})")
         return ladders
-
-    @property
-    def policies(self) -> tuple[str, ...]:
-        return POLICIES
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
