@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -212,3 +213,29 @@ def test_experiment_refuses_a_bad_damage_in_one_line(spec, needle, tmp_path):
     r = CliRunner().invoke(main, ["experiment", "--damage", spec, "--out", str(tmp_path)])
     assert r.exit_code == 2 and needle in r.stderr and r.stdout == ""
     assert r.stderr.count("\n") == 1 and not any(tmp_path.iterdir())
+
+
+def test_plot_draws_each_ladder_and_table_1_gains_a_damage_column(tiny_damage_study, tmp_path):
+    from hexagait.figures import plot_study
+
+    out, _ = tiny_damage_study
+    written = {p.name for p in plot_study(out, tmp_path, "png", notice=None)}
+    assert {"damage_weak4.png", "damage.md", "table1.md", "table1.csv"} <= written
+    table = (tmp_path / "table1.csv").read_text().splitlines()
+    assert table[0].startswith("legs,damage,policy,method,")
+    assert any(line.startswith("4,weak:4=0.5,drop,adapt,") for line in table)
+    assert any(line.startswith("4,,,adapt,") for line in table)  # the thesis's rows
+    md = (tmp_path / "damage.md").read_text()
+    assert "## weak:4" in md and "Where drop overtakes keep" in md
+
+
+def test_table_1_of_a_study_without_damage_keeps_its_columns(tmp_path):
+    from hexagait.figures.tables import TABLE_COLUMNS, write_table1
+    from hexagait.study.files import LoadedStudy, Run
+
+    runs = [
+        Run("adapt", (4,), 0, 1, 1.0, "ok", np.zeros(6), 2.0, 0, 0, 1, 5, 0.1, None),
+    ]
+    write_table1(LoadedStudy(tmp_path, runs), tmp_path)
+    assert (tmp_path / "table1.csv").read_text().splitlines()[0] == ",".join(TABLE_COLUMNS)
+    assert "damage" not in (tmp_path / "table1.md").read_text()

@@ -169,6 +169,8 @@ def build_study(root, *, rewards=None, evolve=True, references=True, scored=None
                         strict=True,
                     )
                 },
+                "damage": "",  # the thesis's amputation scenarios: no damage point
+                "policy": "",
             }
             lines.append([row[c] for c in header])
         if method == "evolve":

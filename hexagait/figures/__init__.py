@@ -7,7 +7,8 @@ figure whose data are absent is skipped with a notice.
 
 One module per figure family: ``common`` (colours, labels, ``save``), ``run``, ``rewards``
 (Figs. 6-8), ``paths`` (9), ``adaptation`` (10), ``maps`` (11-16), ``gaits`` (2, 17-19),
-``evolution`` (20-21), ``tables`` (Table 1), ``render`` (GIFs of a logged walk). Their
+``evolution`` (20-21), ``tables`` (Table 1), ``damage`` (the severity study), ``render``
+(GIFs of a logged walk). Their
 ``draw_*(ax, ...)`` functions draw one panel onto a given axes, their ``*_figure`` functions
 lay panels out on a ``matplotlib.figure.Figure`` (no pyplot: importing hexagait leaves
 matplotlib's global state alone), and the caller saves. A family joins ``hexagait plot``
@@ -22,7 +23,7 @@ from functools import partial
 from pathlib import Path
 from typing import NamedTuple
 
-from hexagait.figures import adaptation, evolution, gaits, maps, paths, rewards, tables
+from hexagait.figures import adaptation, damage, evolution, gaits, maps, paths, rewards, tables
 from hexagait.figures.common import FORMATS, check_format, figure_name
 from hexagait.figures.run import plot_run
 from hexagait.infra.logs import ensure_dir
@@ -46,7 +47,7 @@ class Output(NamedTuple):
 
 
 #: What ``plot_study`` writes, in order: Table 1, Figs. 2 and 6-10, the pair maps (11-16)
-#: and gaits (17-19) of each scenario, the evolution (20-21).
+#: and gaits (17-19) of each scenario, the evolution (20-21), the severity study's figures.
 OUTPUTS: list[Output] = [
     Output("Table 1", lambda study, out, fmt: tables.write_table1(study, out)),
     Output("Table 1 by term", lambda study, out, fmt: tables.write_table1_terms(study, out)),
@@ -61,6 +62,7 @@ OUTPUTS: list[Output] = [
     Output("gaits", gaits.fig_gaits, per_scenario=True),
     Output("Fig. 20", evolution.fig20_evolution),
     Output("Fig. 21", evolution.fig21_evolution_best),
+    Output("Severity study", damage.plot_damage),
 ]
 
 

@@ -13,34 +13,44 @@ import numpy as np
 from hexagait.analysis.stats import statistics
 from hexagait.figures.common import method_label
 from hexagait.infra.logs import write_text
+from hexagait.model.damage import POLICIES
 from hexagait.model.scenario import Scenario
 from hexagait.sim.reward import TERM_NAMES
-from hexagait.study.files import LoadedStudy, NoData
+from hexagait.study.files import LoadedStudy, NoData, Run
 
 TABLE_COLUMNS = ("legs", "method", "n", "failed", "min", "max", "median", "mean", "std_ddof0")
+#: Table 1 of a study with damage points (``experiment --damage``): a damage column (the
+#: canonical spec and the policy) after the legs; a study without keeps ``TABLE_COLUMNS``.
+DAMAGE_TABLE_COLUMNS = ("legs", "damage", "policy") + TABLE_COLUMNS[1:]
 #: Table 1's statistic columns and the keys of ``statistics`` they show.
 _STATISTICS = {"min": "min", "max": "max", "median": "median", "mean": "mean", "std_ddof0": "std"}
 
 
+def _stats_row(runs: list[Run], **head: object) -> dict[str, object]:
+    scored = [r.r_gp for r in runs if r.ok]
+    st = statistics(scored)
+    row: dict[str, object] = {**head, "n": len(scored), "failed": len(runs) - len(scored)}
+    row.update({column: st[key] for column, key in _STATISTICS.items()})
+    return row
+
+
 def table1_rows(study: LoadedStudy) -> list[dict[str, object]]:
     """Per scenario (0, 4, 2, then others) and method (Miguel, proposed, evolution): the
-    statistics of r_GP over the scored runs; failed runs are only counted."""
+    statistics of r_GP over the scored runs; failed runs are only counted. Then, in a study
+    with damage points, each point and policy (its rows carry ``damage`` and ``policy``)."""
     out = []
     for legs in study.scenarios():
         for m in study.methods(legs):
             runs = study.select(legs, m)
-            if not runs:
-                continue
-            scored = [r.r_gp for r in runs if r.ok]
-            st = statistics(scored)
-            row: dict[str, object] = {
-                "legs": Scenario(legs).tag,
-                "method": m,
-                "n": len(scored),
-                "failed": len(runs) - len(scored),
-            }
-            row.update({column: st[key] for column, key in _STATISTICS.items()})
-            out.append(row)
+            if runs:
+                out.append(_stats_row(runs, legs=Scenario(legs).tag, method=m))
+    for spec in study.damage_points():
+        for policy in POLICIES:
+            for m in study.methods():
+                runs = study.select_damage(spec, policy, m)
+                if runs:
+                    tag = runs[0].scenario.tag
+                    out.append(_stats_row(runs, legs=tag, damage=spec, policy=policy, method=m))
     if not out:
         raise NoData("results.csv has no runs")
     return out
@@ -49,33 +59,39 @@ def table1_rows(study: LoadedStudy) -> list[dict[str, object]]:
 def write_table1(study: LoadedStudy, out: Path) -> list[Path]:
     """Table 1 as table1.md (Markdown) and table1.csv."""
     rows = table1_rows(study)
+    damaged = any(row.get("damage") for row in rows)
+    columns = DAMAGE_TABLE_COLUMNS if damaged else TABLE_COLUMNS
     lines = [
         "# Table 1: r_GP per amputated leg and method",
         "",
         "n: scored runs; failed: runs that tipped over or blew up (not in the statistics);",
         "std: population standard deviation (NumPy's default, ddof = 0).",
         "",
-        "| amputated leg | method | n | failed | min | max | median | mean | std (ddof=0) |",
-        "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| amputated leg | "
+        + ("damage | " if damaged else "")
+        + "method | n | failed | min | max | median | mean | std (ddof=0) |",
+        "| :--- | " + (":--- | " if damaged else "") + ":--- |" + " ---: |" * 7,
     ]
     previous = None
     for row in rows:
         scenario = Scenario.from_tag(str(row["legs"])).table_label
-        cells = [scenario if row["legs"] != previous else "", method_label(str(row["method"]))]
-        previous = row["legs"]
-        cells += [str(row["n"]), str(row["failed"])]
+        group = (row["legs"], row.get("damage"), row.get("policy"))
+        cells = [scenario if group != previous else ""]
+        if damaged:
+            label = f"{row['damage']}, {row['policy']}" if row.get("damage") else "–"
+            cells.append(label if group != previous else "")
+        previous = group
+        cells += [method_label(str(row["method"])), str(row["n"]), str(row["failed"])]
         cells += ["–" if row[k] is None else f"{row[k]:.1f}" for k in TABLE_COLUMNS[4:]]
         lines.append("| " + " | ".join(cells) + " |")
     md = write_text(Path(out) / "table1.md", "\n".join(lines) + "\n")
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(TABLE_COLUMNS)
+    writer.writerow(columns)
     for row in rows:
+        values = [row.get(k, "") for k in columns]
         writer.writerow(
-            [
-                "" if row[k] is None else (repr(row[k]) if isinstance(row[k], float) else row[k])
-                for k in TABLE_COLUMNS
-            ]
+            ["" if v is None else (repr(v) if isinstance(v, float) else v) for v in values]
         )
     table = write_text(Path(out) / "table1.csv", buf.getvalue())
     return [md, table]

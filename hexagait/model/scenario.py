@@ -110,10 +110,14 @@ class Scenario:
 
     @property
     def table_label(self) -> str:
-        """Table 1's first column: 'front-left (0)', or 'intact'; a damage point its spec."""
-        if self.damage:
-            return self.damage
+        """Table 1's first column: 'front-left (0)', or 'intact' (a damage point's: the legs
+        its policy gives up)."""
         return ", ".join(f"{LEG_NAMES[leg]} ({leg})" for leg in self.lost) or INTACT
+
+    @property
+    def damage_label(self) -> str:
+        """Table 1's damage column: 'weak:4=0.6, drop'; '' for an amputation scenario."""
+        return f"{self.damage}, {self.policy}" if self.damage else ""
 
     @property
     def reference_leg(self) -> int:
