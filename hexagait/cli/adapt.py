@@ -86,7 +86,8 @@ def adapt(
     validate(told, params, injury is not None and bool(injury.injuries))
     amputated = walkable_legs(legs)
     setup = setup_from(weights, sim, gui)
-    tag = Scenario(told).file_tag if injury is None else f"{injury.spec.replace(':', '')}-{policy}"
+    scenario = Scenario(told) if injury is None else Scenario.damaged(injury, policy)
+    tag = scenario.file_tag
     out = out or Path("runs") / "adapt" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_adapt(amputated, seed, setup, params, injury, policy)

@@ -112,9 +112,8 @@ def evolve(
         from hexagait.model.damage import told_amputated
 
         scenarios = [walkable_legs(told_amputated(legs, injury, policy))]
-        tag = Scenario(scenarios[0]).file_tag
-        if injury is not None:
-            tag = f"{injury.spec.replace(':', '')}-{policy}"
+        scenario = Scenario(scenarios[0]) if injury is None else Scenario.damaged(injury, policy)
+        tag = scenario.file_tag
         base = out or Path("runs") / "evolve" / f"{tag}-seed{seed}"
         dirs = [base]
     else:
