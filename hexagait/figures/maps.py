@@ -46,7 +46,7 @@ def study_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndarray
     """``measured_samples`` of a scenario of the study: the evolution's individuals and the
     scored runs (the evolution's runs only when its individuals are absent)."""
     ind = study.individuals.get(legs)
-    runs = [r for r in study.runs if r.legs == legs and r.ok]
+    runs = [r for r in study.runs if r.legs == legs and r.ok and not r.damage]  # no damage point
     if ind is not None:
         runs = [r for r in runs if r.method != "evolve"]
     phases = np.stack([r.phases for r in runs]) if runs else np.zeros((0, N_LEGS))
