@@ -118,21 +118,24 @@ def finish_run(
     paths = write_run(out, "log", result, summary, config, setup)
     data = {**summary, "log": str(paths["csv"])}
     if plot:
-        from hexagait.figures.plots import plot_run
+        from hexagait.figures import plot_run
 
         data["figures"] = [str(p) for p in plot_run(paths["csv"], out)]
     emit(data, as_json, lambda: human(data, paths))
     exit_for_status(result.status)
 
 
+def as_flags(error: ValueError, flags: dict[str, str]) -> ValueError:
+    """A library error that starts with its parameter's name (``runs: must be ...``) named by
+    the command's flag instead (``--runs must be ...``); other errors pass unchanged."""
+    name, sep, rest = str(error).partition(": ")
+    return ValueError(f"{flags[name]} {rest}") if sep and name in flags else error
+
+
 def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
     from hexagait.model.rules import check_walkable
 
     return check_walkable(values)
-
-
-def leg_tag(amputated: tuple[int, ...]) -> str:
-    return "intact" if not amputated else "leg" + "-".join(map(str, amputated))
 
 
 def fmt_phases(phases: list[float | None]) -> str:

@@ -28,6 +28,7 @@ from hexagait.cli.base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.model.scenario import Scenario
 
 #: The thesis's scenarios (5.5): the right side mirrors them.
 THESIS_LEGS = (0, 4, 2)
@@ -111,9 +112,8 @@ def evolve(
         from hexagait.model.damage import told_amputated
 
         scenarios = [walkable_legs(told_amputated(legs, injury, policy))]
-        tag = f"leg{'-'.join(map(str, scenarios[0]))}"
-        if injury is not None:
-            tag = f"{injury.spec.replace(':', '')}-{policy}"
+        scenario = Scenario(scenarios[0]) if injury is None else Scenario.damaged(injury, policy)
+        tag = scenario.file_tag
         base = out or Path("runs") / "evolve" / f"{tag}-seed{seed}"
         dirs = [base]
     else:

@@ -24,6 +24,7 @@ from hexagait.cli.base import (
     walkable_legs,
     weights_option,
 )
+from hexagait.model.scenario import Scenario
 
 _D: dict[str, Any] = {"show_default": True}
 
@@ -163,19 +164,16 @@ def _run_map(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
 
 
 def _plot_map(out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from hexagait.methods.ite.map import plot_map, read_map
 
-    fig, ax = plt.subplots(figsize=(7, 6))
+    fig = Figure(figsize=(7, 6))  # no pyplot: no global backend, nothing to close
+    ax = fig.subplots()
     im = plot_map(read_map(out), ax)
     fig.colorbar(im, ax=ax, label="r_GP")
     fig.tight_layout()
     fig.savefig(out / "map.png", dpi=120, metadata={"Software": None})
-    plt.close(fig)
 
 
 def _report_map(s: dict[str, Any], run, seconds: float) -> None:
@@ -246,8 +244,7 @@ def ite_command(
     )
     bmap = read_map(map_path)
     setup = setup_from(weights, sim)
-    tag = "-".join(map(str, amputated))
-    out = out or Path("runs") / "ite" / f"leg{tag}-seed{seed}"
+    out = out or Path("runs") / "ite" / f"{Scenario(amputated).file_tag}-seed{seed}"
     summary, history = run_ite(bmap, amputated, seed, setup, params)
     config = {
         "amputated": list(amputated),

@@ -33,13 +33,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hexagait.infra import logs
 from hexagait.infra.parallel import map_batches
-from hexagait.model.legs import N_LEGS, damage_vector
+from hexagait.model.legs import N_LEGS, damage_vector, free_legs, reference_leg
 from hexagait.model.rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
 from hexagait.model.rules import check_walkable
 from hexagait.model.trajectory import Trajectory, fixed_rhythm
@@ -53,10 +53,14 @@ from hexagait.sim.episode import (
     window_start,
 )
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.image import AxesImage
+
 GENOMES = ("rhythm", "rhythm+amplitudes")
 #: The leg held at phase 0 (the map is built on the intact robot).
-FIXED_LEG = 3
-FREE_LEGS = tuple(leg for leg in range(N_LEGS) if leg != FIXED_LEG)
+FIXED_LEG = reference_leg(())
+FREE_LEGS = free_legs(())
 #: Range of the per-leg stride (BC) and lift (CF) scales of ``rhythm+amplitudes``.
 SCALE_MIN, SCALE_MAX = 0.25, 1.0
 #: Bins per duty factor and their range: centres 0, 0.25, 0.5, 0.75, 1 (Cully et al. 2015).
@@ -575,7 +579,7 @@ def read_map(path: Path) -> BehaviourMap:
 
 
 # -- the figure -------------------------------------------------------------------------------
-def plot_map(bmap: BehaviourMap, ax) -> Any:
+def plot_map(bmap: BehaviourMap, ax: Axes) -> AxesImage:
     """r_GP over the 6-D grid nested into 2-D (Cully et al.'s Fig. 3 layout): the column is
     the bins of legs 0, 1, 2 (leg 0 slowest-varying), the row those of legs 3, 4, 5; empty
     cells are blank. Returns the image for a colour bar."""
