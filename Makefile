@@ -34,12 +34,12 @@ study: install
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
 
-# The severity study of graded leg damage (docs/damage.md): a weakened middle leg, a shortened
-# front leg and a locked hind CF joint, each at its ladder's points, every method under both
-# policies (keep, drop) with experiment's damage defaults (10 runs per point and policy, one
-# 12-generation evolution); about 20 minutes on 2 cores. --resume keeps finished runs.
-DAMAGE_LADDERS := --damage weak:4=1.0,0.8,0.6,0.4,0.2 --damage short:0=1.0,0.75,0.5 \
-  --damage locked:2.cf=0.0,0.3
+# The severity study of graded leg damage (docs/damage.md): weakened, shortened and CF-locked
+# legs 0, 4 and 2, each at its ladder's points, every method under both policies (keep, drop)
+# with experiment's damage defaults (10 runs per point and policy, one 12-generation
+# evolution); about 25 minutes on 2 cores. --resume keeps finished runs.
+DAMAGE_LADDERS := $(foreach leg,0 4 2,--damage weak:$(leg)=1.0,0.8,0.6,0.4,0.2 \
+  --damage short:$(leg)=1.0,0.75,0.5 --damage locked:$(leg).cf=0.0,0.3)
 damage-study: install
 	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume
 	$(BIN)/hexagait plot runs/damage-study --out docs/figures/damage
