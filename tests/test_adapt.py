@@ -22,8 +22,8 @@ from hexagait.methods.adapt import (
 )
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, TRIPOD, P, ominus
 from hexagait.model.rules import relations
+from hexagait.sim.config import SimConfig
 from hexagait.sim.episode import Setup
-from hexagait.sim.world import SimConfig
 
 N = ITERATIONS_PER_MC
 PARAMS = AdaptParams()

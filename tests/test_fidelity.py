@@ -15,8 +15,8 @@ from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import TRIPOD, WAVE
 from hexagait.model.robot import Morphology
 from hexagait.sim.episode import Setup
+from hexagait.sim.recording import Recording
 from hexagait.sim.slip import foot_positions, kinematic_slip, measured_slip
-from hexagait.sim.world import Recording
 from hexagait.study.fidelity import Walk, panel, run_fidelity
 
 

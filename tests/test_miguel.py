@@ -39,8 +39,8 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.primitives import JointMapping
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, RBF_WINDOW, TRIPOD, GaitRhythm, P
 from hexagait.model.trajectory import fixed_rhythm
+from hexagait.sim.config import SimConfig
 from hexagait.sim.episode import Setup
-from hexagait.sim.world import SimConfig
 
 PARAMS = MiguelParams()
 

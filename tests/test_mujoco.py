@@ -19,9 +19,9 @@ from hexagait.methods.scoring import score_rhythm
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
 from hexagait.model.robot import Morphology
+from hexagait.sim.config import SimConfig, apply_sim_options
 from hexagait.sim.episode import Setup, simulation
 from hexagait.sim.mjcf import REPO_MJCF, to_mjcf
-from hexagait.sim.world import SimConfig, apply_sim_options
 
 MUJOCO = Setup(sim=SimConfig(engine="mujoco"))
 needs_mujoco = pytest.mark.skipif(

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from hexagait.infra import logs
+from hexagait.sim.recording import Recording
 from hexagait.sim.reward import (
     ALPHA,
     CALIBRATED_BETA,
@@ -22,7 +23,6 @@ from hexagait.sim.reward import (
     total_reward,
     weighted_terms,
 )
-from hexagait.sim.world import Recording
 from hexagait.study.calibration import beta_for, calibrate
 
 

@@ -9,8 +9,9 @@ from hexagait.methods.scoring import score_rhythm
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, WAVE
 from hexagait.model.robot import REPO_URDF, Morphology
+from hexagait.sim.config import SimConfig
 from hexagait.sim.episode import Setup, simulation
-from hexagait.sim.world import SimConfig, heading
+from hexagait.sim.recording import heading
 
 
 def test_committed_urdf_is_the_generator_output():

@@ -288,9 +288,9 @@ def damage_from(specs: tuple[str, ...]):
 
 def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:
     """The Setup a command runs with: reward weights, ``--sim`` settings and ``--gui``."""
+    from hexagait.sim.config import apply_sim_options
     from hexagait.sim.episode import Setup
     from hexagait.sim.reward import load_weights
-    from hexagait.sim.world import apply_sim_options
 
     config, morphology = apply_sim_options(sim)
     return Setup(sim=config, morphology=morphology, weights=load_weights(weights), gui=gui)

@@ -2,7 +2,7 @@
 
 Every method ends in a :class:`RunResult`: what the controller commanded (a
 :class:`~hexagait.model.trajectory.Trajectory`), what the simulation measured (a
-:class:`~hexagait.sim.world.Recording`), the reward terms per iteration and r_GP over the final
+:class:`~hexagait.sim.recording.Recording`), the reward terms per iteration and r_GP over the final
 five MCs. ``log_columns`` turns it into the per-iteration CSV and ``write_run`` writes the
 CSV and the JSON sidecar.
 """
@@ -24,6 +24,8 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology
 from hexagait.model.trajectory import Trajectory
 from hexagait.sim._pybullet import pybullet
+from hexagait.sim.config import SimConfig
+from hexagait.sim.recording import Recording, roll_pitch, yaw
 from hexagait.sim.reward import (
     RAW_COLUMNS,
     WEIGHTED_COLUMNS,
@@ -33,7 +35,7 @@ from hexagait.sim.reward import (
     total_reward,
     weighted_terms,
 )
-from hexagait.sim.world import Recording, SimConfig, Simulation, roll_pitch, yaw
+from hexagait.sim.world import Simulation
 
 SCORE_CYCLES = 5
 #: Measured joint angles in the log, in URDF joint order: q0_bc, q0_cf, q0_ft, q1_bc, ...

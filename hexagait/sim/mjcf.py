@@ -27,7 +27,7 @@ from pathlib import Path
 
 from hexagait.model.legs import LEG_NAMES, N_LEGS
 from hexagait.model.robot import Morphology, _box_inertia, _rod_inertia_x
-from hexagait.sim.world import SimConfig
+from hexagait.sim.config import SimConfig
 
 REPO_MJCF = Path(__file__).resolve().parents[2] / "urdf" / "hexapod.xml"
 #: Bullet's default lateral friction of a link the model does not set (everything but feet).

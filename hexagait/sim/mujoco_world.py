@@ -26,15 +26,9 @@ from hexagait.model.actuator import servo_torque
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS
 from hexagait.model.robot import Morphology
+from hexagait.sim.config import SimConfig
 from hexagait.sim.mjcf import to_mjcf
-from hexagait.sim.world import (
-    CF_JOINTS,
-    LOCK_TORQUE,
-    N_JOINTS,
-    SimConfig,
-    Simulation,
-    uniform_servos,
-)
+from hexagait.sim.world import CF_JOINTS, LOCK_TORQUE, N_JOINTS, Simulation, uniform_servos
 
 INSTALL_HINT = "--engine mujoco needs the MuJoCo extra: pip install 'hexagait[mujoco]'"
 #: qpos / qvel layout: the free joint (position 3 + quaternion 4 / 6 velocities), then the

@@ -25,7 +25,7 @@ import numpy as np
 
 from hexagait.model.legs import N_LEGS
 from hexagait.model.robot import Morphology
-from hexagait.sim.world import Recording
+from hexagait.sim.recording import Recording
 
 
 @dataclass(frozen=True)

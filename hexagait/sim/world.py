@@ -21,8 +21,7 @@ saved states is not.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -33,6 +32,8 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology, Servo, urdf_path
 from hexagait.sim._pybullet import pybullet
+from hexagait.sim.config import SimConfig
+from hexagait.sim.recording import Recording, check_failure
 
 N_JOINTS = 3 * N_LEGS
 CF_JOINTS = tuple(3 * leg + 1 for leg in range(N_LEGS))
@@ -40,198 +41,6 @@ TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
 #: Inertia axis of each joint's child link that the joint turns about: BC about z, CF and FT
 #: about y (the URDF's inertial frames are aligned with the joint frames).
 _JOINT_AXIS = tuple((2, 1, 1)[j % 3] for j in range(N_JOINTS))
-#: A physics step must divide the control step once both are rounded to this many decimals.
-_DT_DECIMALS = 8
-#: The engines a SimConfig may name; MuJoCo's simulation lives in ``hexagait.sim.mujoco_world``.
-ENGINES = ("pybullet", "mujoco")
-MUJOCO_INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """Engine and world settings; recorded in every run's sidecar, settable with ``--sim``."""
-
-    mc_seconds: float = 1.11  # simulated seconds per motion cycle (222 control iterations)
-    #: Seconds per physics step; must divide the control step (mc_seconds / 222). The servo
-    #: torques are recomputed at every physics step.
-    physics_dt: float = 0.005
-    #: Bullet's internal substeps per physics step (its numSubSteps), the servo torque held.
-    engine_substeps: int = 1
-    solver_iterations: int = 5  # docs/fidelity.md: more change nothing with the torque servo
-    gravity: float = 9.81
-    ground_friction: float = 1.0  # lateral friction of plane and feet (Bullet multiplies them)
-    #: Compliant feet (rubber tips). Soft contacts make the normal forces unique, which removes
-    #: most of the left/right bias of Bullet's sequential solver (docs/deviations.md).
-    foot_stiffness: float = 1e4  # N/m
-    foot_damping: float = 100.0  # N s/m
-    start_height: float = 0.16  # body centre at spawn, feet slightly above the plane
-    settle_seconds: float = 0.4  # standing still before the first logged iteration
-    tip_over_cos: float = 0.5  # body up-axis z below cos 60 deg counts as tipped over
-    blow_up_speed: float = 20.0  # m/s; faster means the integration exploded
-    #: The physics engine (``--engine``): PyBullet, or MuJoCo from the optional extra.
-    engine: str = "pybullet"
-    #: MuJoCo's integrator: RK4 is within 1 % of the converged gaits at 5 ms, implicitfast
-    #: costs half as much (docs/sim2sim.md). PyBullet ignores it.
-    mujoco_integrator: str = "RK4"
-
-    def __post_init__(self) -> None:
-        if self.engine not in ENGINES:
-            raise ValueError(f"--engine must be one of {', '.join(ENGINES)}, got {self.engine!r}")
-        if self.mujoco_integrator not in MUJOCO_INTEGRATORS:
-            raise ValueError(
-                f"--sim mujoco_integrator must be one of {', '.join(MUJOCO_INTEGRATORS)}, "
-                f"got {self.mujoco_integrator!r}"
-            )
-        positive = ("mc_seconds", "physics_dt", "gravity", "foot_stiffness", "start_height")
-        for name in positive:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"--sim {name} must be a positive number, got {value!r}")
-        for name in ("ground_friction", "foot_damping", "settle_seconds", "blow_up_speed"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"--sim {name} must be a non-negative number, got {value!r}")
-        for name in ("engine_substeps", "solver_iterations"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"--sim {name} must be an integer of at least 1, got {value!r}")
-        if not math.isfinite(self.tip_over_cos):
-            raise ValueError(f"--sim tip_over_cos must be a finite number, got {self.tip_over_cos}")
-        n = round(self.control_dt / self.physics_dt)
-        if n < 1 or round(self.control_dt / n, _DT_DECIMALS) != round(
-            self.physics_dt, _DT_DECIMALS
-        ):
-            raise ValueError(
-                f"--sim physics_dt={self.physics_dt:g} does not divide the control step "
-                f"{self.control_dt:g} s; use control step / n, e.g. {self.control_dt / 2:.8g} "
-                f"or {self.control_dt / 4:.8g}"
-            )
-
-    @property
-    def control_dt(self) -> float:
-        return self.mc_seconds / ITERATIONS_PER_MC
-
-    @property
-    def settle_iterations(self) -> int:
-        """Control iterations of standing still before an episode's first logged one."""
-        return max(1, round(self.settle_seconds / self.control_dt))
-
-    @property
-    def steps_per_iteration(self) -> int:
-        """Physics steps per control iteration."""
-        return round(self.control_dt / self.physics_dt)
-
-    @property
-    def step_dt(self) -> float:
-        """The physics step actually used: the control step divided exactly."""
-        return self.control_dt / self.steps_per_iteration
-
-    def as_dict(self) -> dict:
-        d = asdict(self)
-        d["control_dt"] = self.control_dt
-        d["steps_per_iteration"] = self.steps_per_iteration
-        d["step_dt"] = self.step_dt
-        return d
-
-
-#: What ``--sim NAME=VALUE`` may set: every SimConfig field, the servo's constants as
-#: servo.NAME and the robot's numeric dimensions and masses as model.NAME.
-SIM_FIELDS = tuple(f.name for f in fields(SimConfig))
-SERVO_FIELDS = tuple(f"servo.{f.name}" for f in fields(Servo))
-MODEL_FIELDS = tuple(f"model.{f.name}" for f in fields(Morphology) if f.type in (float, "float"))
-
-
-def _parse_value(name: str, text: str, kind: type) -> Any:
-    if kind is str:
-        return text
-    try:
-        if kind is int:
-            value = float(text)
-            if not value.is_integer():
-                raise ValueError
-            return int(value)
-        value = float(text)
-    except (TypeError, ValueError, OverflowError):
-        what = "an integer" if kind is int else "a number"
-        raise ValueError(f"--sim {name}={text}: the value must be {what}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"--sim {name}={text}: the value must be finite")
-    return value
-
-
-def apply_sim_options(
-    options: Iterable[str],
-    config: SimConfig | None = None,
-    morphology: Morphology | None = None,
-) -> tuple[SimConfig, Morphology]:
-    """``--sim NAME=VALUE`` settings applied to a SimConfig and a Morphology (its servo
-    under servo.NAME, its dimensions and masses under model.NAME).
-
-    Raises ValueError with a one-line message that lists the valid names.
-    """
-    config = config or SimConfig()
-    morphology = morphology or Morphology()
-    changes: dict[str, dict[str, Any]] = {"sim": {}, "servo": {}, "model": {}}
-    kinds: dict[str, dict[str, Any]] = {
-        "sim": {f.name: f.type for f in fields(SimConfig)},
-        "servo": {f.name: f.type for f in fields(Servo)},
-        "model": {n[6:]: float for n in MODEL_FIELDS},
-    }
-    for option in options:
-        name, sep, text = str(option).partition("=")
-        name = name.strip()
-        if not sep or not name:
-            raise ValueError(f"--sim {option!r}: expected NAME=VALUE, e.g. physics_dt=0.0025")
-        group, dot, key = name.partition(".")
-        if not dot:
-            group, key = "sim", name
-        if group not in kinds or key not in kinds[group]:
-            valid = ", ".join(SIM_FIELDS + SERVO_FIELDS + MODEL_FIELDS)
-            raise ValueError(f"--sim {name!r} is not a setting; valid names: {valid}")
-        changes[group][key] = _parse_value(name, text.strip(), _type_of(kinds[group][key]))
-    servo = replace(morphology.servo, **changes["servo"])
-    _check_servo(servo)
-    for key, value in changes["model"].items():
-        if not value > 0 and key != "corner_splay":
-            raise ValueError(f"--sim model.{key} must be positive, got {value}")
-    model = replace(morphology, servo=servo, **changes["model"])
-    return replace(config, **changes["sim"]), model
-
-
-def _type_of(annotation: Any) -> type:
-    if annotation in (str, "str"):
-        return str
-    return int if annotation in (int, "int") else float
-
-
-def _check_servo(servo: Servo) -> None:
-    for name in ("stall_torque", "compliance_margin", "armature"):
-        if not getattr(servo, name) >= 0:
-            raise ValueError(f"--sim servo.{name} must be non-negative")
-    for name in ("no_load_speed", "compliance_slope"):
-        if not getattr(servo, name) > 0:
-            raise ValueError(f"--sim servo.{name} must be positive")
-
-
-@dataclass
-class Recording:
-    """Raw per-iteration readings of one episode (index k = after control iteration k)."""
-
-    position: np.ndarray  # (n+1, 3) body position; row 0 is the state before iteration 0
-    quaternion: np.ndarray  # (n+1, 4) body orientation (x, y, z, w)
-    cf_torque: np.ndarray  # (n, 6) CF servo torque, mean over the iteration's steps, N m
-    contacts: np.ndarray | None  # (n, 6) bool, foot touching the ground (None: lean sensing)
-    body_contact: np.ndarray | None  # (n,) bool, any other link on the ground (None: lean)
-    targets: np.ndarray  # (n, 18) joint targets commanded to the servos
-    status: str = "ok"  # "ok", "tipped_over" or "blew_up"
-    failed_at: int | None = None  # first iteration at which the failure was detected
-    joint_positions: np.ndarray | None = None  # (n, 18) measured joint angles
-    #: (n, 6, 2) ground-plane position of each foot's contact point (NaN: no contact)
-    foot_contact_xy: np.ndarray | None = None
-
-    @property
-    def n(self) -> int:
-        return len(self.cf_torque)
 
 
 def _empty_buffers() -> dict[str, list]:
@@ -547,48 +356,3 @@ class Simulation:
 
     def _check(self, first: int) -> tuple[str, int | None]:
         return check_failure(self._buf["pos"], self._buf["orn"], first, self.config)
-
-
-def check_failure(
-    positions: list, orientations: list, first: int, config: SimConfig
-) -> tuple[str, int | None]:
-    """Detect blow-up (non-finite or absurd speed) and tip-over from iteration ``first`` on.
-
-    ``positions`` and ``orientations`` hold one more row than iterations (the pre-start
-    state), orientations as (x, y, z, w); shared by every engine's simulation."""
-    pos = np.asarray(positions[first:], dtype=float)
-    orn = np.asarray(orientations[first + 1 :], dtype=float)
-    if len(orn) == 0:
-        return "ok", None
-    bad = ~np.isfinite(pos[1:]).all(axis=1) | ~np.isfinite(orn).all(axis=1)
-    speed = np.linalg.norm(np.diff(pos, axis=0), axis=1)
-    bad |= ~(speed <= config.blow_up_speed * config.control_dt)
-    if bad.any():
-        return "blew_up", first + int(np.argmax(bad))
-    up_z = 1.0 - 2.0 * (orn[:, 0] ** 2 + orn[:, 1] ** 2)
-    tipped = up_z < config.tip_over_cos
-    if tipped.any():
-        return "tipped_over", first + int(np.argmax(tipped))
-    return "ok", None
-
-
-def heading(quaternion: np.ndarray) -> np.ndarray:
-    """Unit forward vector of the body projected on the ground plane, shape (n, 2)."""
-    x, y, z, w = (quaternion[:, i] for i in range(4))
-    fx = 1.0 - 2.0 * (y * y + z * z)
-    fy = 2.0 * (x * y + w * z)
-    norm = np.hypot(fx, fy)
-    norm = np.where(norm > 1e-12, norm, 1.0)
-    return np.stack([fx / norm, fy / norm], axis=1)
-
-
-def yaw(quaternion: np.ndarray) -> np.ndarray:
-    h = heading(quaternion)
-    return np.arctan2(h[:, 1], h[:, 0])
-
-
-def roll_pitch(quaternion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    x, y, z, w = (quaternion[:, i] for i in range(4))
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    return roll, pitch
