@@ -78,7 +78,7 @@ alpha-sweep: install
 	  $(SWEEP) --leg $$leg --drive direct --out runs/alpha-sweep/leg$$leg-direct || exit 1; \
 	  $(SWEEP) --leg $$leg --drive primitives --out runs/alpha-sweep/leg$$leg-primitives || exit 1; \
 	done
-	$(BIN)/python -c "import json, sys; from hexagait.methods.miguel import sweep_markdown; \
+	$(BIN)/python -c "import json, sys; from hexagait.study.alpha_sweep import sweep_markdown; \
 	print(sweep_markdown(json.load(open(f))['summary'] for f in sys.argv[1:]))" \
 	  runs/alpha-sweep/{intact,leg0,leg4,leg2}-direct/sweep.json \
 	  runs/alpha-sweep/leg{0,4,2}-primitives/sweep.json | tee runs/alpha-sweep/table.md

@@ -113,8 +113,9 @@ def miguel(
     the median r_GP per alpha; every run's files go to --out/<condition>/seed<S>/ and the
     summary to --out/sweep.json and sweep.csv.
     """
-    from hexagait.methods.miguel import MiguelParams, parse_alphas, parse_seeds
+    from hexagait.methods.miguel import MiguelParams
     from hexagait.sim.episode import check_cycles
+    from hexagait.study.alpha_sweep import parse_alphas, parse_seeds
 
     injury = damage_from(damage)
     amputated = walkable_legs((*legs, *(injury.lost if injury else ())))
@@ -185,7 +186,8 @@ def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -
 def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:
     from hexagait.infra.parallel import make_executor
     from hexagait.methods.evolution.run import init_worker
-    from hexagait.methods.miguel import MiguelParams, alpha_sweep
+    from hexagait.methods.miguel import MiguelParams
+    from hexagait.study.alpha_sweep import alpha_sweep
 
     workers, executor, scheduler = where
     params = MiguelParams(drive=drive)
