@@ -1,9 +1,10 @@
 """The study's unit of work: a ``Task``, run in a worker by the runner its kind names.
 
-``RUNNERS`` maps each kind to a function ``(setup, params, task) -> (method, result,
-summary)``; adding a method to the study is adding one entry (and its ``METHODS`` name).
-``run_task`` turns that into a :class:`TaskOutput`: the run's results.csv row, its summary
-and its path columns, all plain data that pickles back to the parent process.
+``RUNNERS`` maps each kind to a function ``(setup, params, task) -> (result, summary)``
+(``Task.method`` names the method it counts for); adding a method to the study is adding
+one entry (and its ``METHODS`` name). ``run_task`` turns that into a :class:`TaskOutput`:
+the run's results.csv row, its summary and its path columns, all plain data that pickles
+back to the parent process.
 
 Every summary says how many trials its run spent on the damaged robot (``trials``, the
 results.csv column): 0 for adapt (it adapts while walking) and miguel (it senses during its
