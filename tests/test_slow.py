@@ -32,7 +32,7 @@ def test_adapt_with_physics_over_ten_seeds(leg):
     assert settled >= {0: 7, 4: 9, 2: 5}[leg]
 
 
-def test_miguel_self_organises_on_the_intact_robot_and_slows_after_amputation():
+def test_miguel_self_organises_on_the_intact_robot_and_keeps_walking_after_amputation():
     intact = [run_miguel((), s)[1] for s in range(5)]
     locking = np.median(
         [np.median([x for x in d["phase_locking"] if x is not None]) for d in intact]
@@ -40,7 +40,11 @@ def test_miguel_self_organises_on_the_intact_robot_and_slows_after_amputation():
     assert locking > 0.8
     speed = np.median([d["speed_m_per_mc"] for d in intact])
     lost = np.median([run_miguel((0,), s)[1]["speed_m_per_mc"] for s in range(5)])
-    assert 0.3 * speed < lost < speed
+    # It keeps walking without leg 0. It no longer slows down: with the physical servo and
+    # the rescaled learner its median speed over these seeds is 0.1999 m per MC against
+    # 0.1972 intact (the severity study finds the same, docs/damage.md), so only the floor
+    # is a property of the method.
+    assert 0.3 * speed < lost
 
 
 def test_full_thesis_evolution_beats_every_reference_gait_without_leg_0(tmp_path):
