@@ -38,14 +38,13 @@ def _note(message: str) -> None:
 
 def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     """'0,4,2' -> ((0,), (4,), (2,)); '0+3' is one scenario losing legs 0 and 3."""
-    from hexagait.model.legs import parse_legs
+    from hexagait.model.scenario import Scenario
 
     out = []
     for part in text.split(","):
-        part = part.strip()
-        if not part:
+        if not part.strip():
             raise ValueError(f"--legs {text!r}: empty scenario (use e.g. 0,4,2 or 0+3)")
-        out.append(parse_legs(part.split("+")))
+        out.append(Scenario.from_tag(part).lost)
     return tuple(out)
 
 

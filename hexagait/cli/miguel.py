@@ -157,7 +157,7 @@ def miguel(
 def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -> None:
     from hexagait.methods.miguel import config, run_miguel
 
-    tag = Scenario(amputated).file_tag if damage is None else damage.spec.replace(":", "")
+    tag = Scenario(amputated).file_tag if damage is None else damage.file_tag
     out = out or Path("runs") / "miguel" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
     result, data = run_miguel(amputated, seed, cycles, setup, params, damage)

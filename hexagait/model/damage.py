@@ -24,6 +24,7 @@ This module only describes damage; the simulation and the methods apply it.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -166,6 +167,16 @@ class Damage:
     def spec(self) -> str:
         """The canonical spec ('intact' when nothing is damaged)."""
         return "+".join(i.spec for i in self.injuries) or "intact"
+
+    @property
+    def file_tag(self) -> str:
+        """The spec as a file-name part, without colons: 'weak4=0.6', 'locked2.cf=0.3'."""
+        return self.spec.replace(":", "")
+
+    @classmethod
+    def from_file_tag(cls, text: str) -> Damage:
+        """``file_tag`` read back ('weak4=0.6' -> weak:4=0.6); DamageError if it is none."""
+        return cls.parse(re.sub(r"^([a-z]*)", r"\1:", part, count=1) for part in text.split("+"))
 
     @property
     def site(self) -> str:

@@ -66,14 +66,8 @@ class Scenario:
             return cls()
         head, dash, policy = name.rpartition("-")
         if dash and policy in POLICIES and not name.startswith("leg"):
-            try:  # 'weak4=0.6' -> 'weak:4=0.6' (each injury: its kind, then where)
-                specs = [
-                    p[: len(p) - len(p.lstrip("abcdefghijklmnopqrstuvwxyz"))]
-                    + ":"
-                    + p.lstrip("abcdefghijklmnopqrstuvwxyz")
-                    for p in head.split("+")
-                ]
-                return cls.damaged(Damage.parse(specs), policy)
+            try:
+                return cls.damaged(Damage.from_file_tag(head), policy)
             except ValueError:
                 return None
         if not name.startswith("leg"):
@@ -93,7 +87,7 @@ class Scenario:
         """How file and directory names carry it: 'leg0', 'leg0+3', 'intact'; a damage
         point 'weak4=0.6-keep' (no colon: file names stay portable)."""
         if self.damage:
-            return f"{self.damage.replace(':', '')}-{self.policy}"
+            return f"{Damage.parse([self.damage]).file_tag}-{self.policy}"
         return "leg" + self.tag if self.lost else INTACT
 
     @property

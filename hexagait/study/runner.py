@@ -55,6 +55,8 @@ class StudyRun:
     _records: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
     #: Every finished run's row by file stem: just run, or kept from its record by resume.
     _rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
+    #: ``identity`` by method kind ('ite' or the others): config and setup never change.
+    _identities: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -157,8 +159,14 @@ class StudyRun:
         adapt, miguel and evolve share one identity (as before ite joined, so older study
         directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
         the digest of its map."""
+        kind = "ite" if method == "ite" else "online"
+        if kind not in self._identities:
+            self._identities[kind] = self._identity(kind)
+        return self._identities[kind]
+
+    def _identity(self, kind: str) -> dict[str, Any]:
         c = self.config
-        if method == "ite":
+        if kind == "ite":
             data = {
                 "format": files.FORMAT,
                 "seed": c.seed,
