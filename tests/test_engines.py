@@ -96,3 +96,42 @@ def test_environment_records_the_default_engine_and_the_run_engine():
     env = environment()
     assert list(env)[-1] == ENGINES["pybullet"].version_key
     assert "mujoco" not in env
+
+
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_last_readings_are_the_recordings_last_rows_and_after_reset_the_settled_state(engine):
+    # settling n iterations is settling n - 2 and playing the start pose twice: the readings
+    # after reset are the state the episode truly starts in, not the start targets
+    config = SimConfig(engine=engine)
+    n = config.settle_iterations
+    start = fixed_rhythm(TRIPOD, 1, np.zeros(6, bool), Setup().mapping).targets[0]
+    short = Setup(sim=SimConfig(engine=engine, settle_seconds=(n - 2) * config.control_dt))
+    sim = simulation(short)
+    sim.reset(start, True)
+    sim.advance(np.stack([start, start]))
+    played = sim.recording()
+    sim = simulation(Setup(sim=config))
+    sim.reset(start, True)
+    r = sim.last_readings()
+    assert list(r.joint_angles) == played.joint_positions[-1].tolist()
+    assert list(r.joint_angles_before) == played.joint_positions[-2].tolist()
+    assert list(r.position) == played.position[-1].tolist() == sim.recording().position[0].tolist()
+    assert list(r.position_before) == played.position[-2].tolist()
+    assert list(r.orientation) == played.quaternion[-1].tolist()
+    assert list(r.cf_torque) == played.cf_torque[-1].tolist()
+    assert list(r.contacts) == played.contacts[-1].tolist()
+    assert not np.array_equal(r.joint_angles, start)
+    # after iterations: the recording's last rows, the first one's before from the settle
+    rows = fixed_rhythm(TRIPOD, 3, np.zeros(6, bool), Setup().mapping).targets
+    for k, row in enumerate(rows):
+        sim.advance(row)
+        r, rec = sim.last_readings(), sim.recording()
+        before = played.joint_positions[-1] if k == 0 else rec.joint_positions[-2]
+        assert list(r.joint_angles_before) == before.tolist()
+        assert list(r.joint_angles) == rec.joint_positions[-1].tolist()
+        assert list(r.position_before) == rec.position[-2].tolist()
+        assert list(r.orientation) == rec.quaternion[-1].tolist()
+        assert list(r.contacts) == rec.contacts[-1].tolist()
+    sim.reset(start, False)  # lean sensing reads no joint angles and no contacts
+    r = sim.last_readings()
+    assert r.joint_angles is None and r.contacts is None and r.joint_angles_before is None

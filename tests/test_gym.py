@@ -256,19 +256,33 @@ def test_one_iteration_failure_check_is_the_array_check(pos, orn):
     assert (at is None and array_at is None) or at + 1 == array_at
 
 
-def test_observation_holds_the_engines_last_readings():
-    # latest() reads the engine's buffers; their last rows are the recording's last rows
-    env = gymnasium.make(HEXAPOD_ID, max_cycles=1)
-    env.reset()
-    target = tripod_targets(n=3)
-    for a in target:
+@pytest.mark.parametrize("engine", ENGINES)
+def test_observation_holds_the_engines_last_readings(engine):
+    env = gymnasium.make(HEXAPOD_ID, max_cycles=1, engine=engine, start_noise=0.05)
+    obs, _ = env.reset(seed=3)
+    sim = env.unwrapped._sim
+    settled = sim.last_readings()  # the settle's last iteration
+    dt = env.unwrapped.setup.sim.control_dt
+    # the first observation: the joint angles after the settle, not the (noisy) start targets
+    np.testing.assert_array_equal(obs[:18], settled.joint_angles)
+    assert not np.allclose(obs[:18], env.unwrapped._cpg_targets[0])
+    speeds = (np.array(settled.joint_angles) - settled.joint_angles_before) / dt
+    np.testing.assert_allclose(obs[18:36], speeds, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(obs[47:55], [*map(float, settled.contacts), 0.0, 1.0])
+    for a in tripod_targets(n=3):
         obs = env.step(a)[0]
-    rec: Recording = env.unwrapped._sim.recording()
+    rec: Recording = sim.recording()
     np.testing.assert_array_equal(obs[:18], rec.joint_positions[-1])
     np.testing.assert_array_equal(obs[36:40], rec.quaternion[-1])
-    dt = env.unwrapped.setup.sim.control_dt
+    assert obs[40] == rec.position[-1, 2]
+    np.testing.assert_allclose(obs[41:44], (rec.position[-1] - rec.position[-2]) / dt, rtol=1e-12)
+    np.testing.assert_array_equal(obs[47:53] == 1.0, rec.contacts[-1])
     speeds = (rec.joint_positions[-1] - rec.joint_positions[-2]) / dt
     np.testing.assert_allclose(obs[18:36], speeds, rtol=1e-12, atol=1e-12)
+    k = 3
+    np.testing.assert_allclose(
+        obs[53:], [math.sin(k * 2 * math.pi / MC), math.cos(k * 2 * math.pi / MC)]
+    )
 
 
 def test_joint_ranges_hold_every_target_of_a_walking_leg():

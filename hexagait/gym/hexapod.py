@@ -31,6 +31,7 @@ from hexagait.gym.base import HexapodBase, count
 from hexagait.model.legs import N_LEGS, damage_vector
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm
 from hexagait.model.trajectory import Trajectory, fixed_rhythm
+from hexagait.sim.engine import Readings
 from hexagait.sim.episode import SCORE_CYCLES, score
 from hexagait.sim.reward import TERM_NAMES, step_terms
 
@@ -51,13 +52,6 @@ OBSERVATION_SIZE = sum(n for _, n in OBSERVATION_PARTS)
 INFO_TERMS = tuple(f"reward_{name}" for name in TERM_NAMES)
 #: (sin, cos) of the CPG phase of each iteration of an MC.
 _PHASE = [(math.sin(k * DT), math.cos(k * DT)) for k in range(ITERATIONS_PER_MC)]
-
-
-def latest(sim: Any) -> dict[str, list]:
-    """The engine's per-iteration readings so far (its recording buffers: the last rows are
-    the iteration just played). Read in place, once per step; ``recording()`` would copy
-    the whole episode."""
-    return sim._buf
 
 
 def angular_velocity(q0: Any, q1: Any, dt: float) -> tuple[float, float, float]:
@@ -128,6 +122,8 @@ class HexapodEnv(HexapodBase):
         )  # the amputated pose of every joint
         self._sim: Any = None
         self._k = 0
+        self._obs = np.zeros(OBSERVATION_SIZE)
+        self._angles, self._speeds = self._obs[:N_JOINTS], self._obs[N_JOINTS : 2 * N_JOINTS]
 
     # -- episode ---------------------------------------------------------------------------
     def reset(
@@ -157,26 +153,18 @@ class HexapodEnv(HexapodBase):
         self._lost_joints = np.repeat(lost, 3)
         self._any_lost = bool(lost.any())
         self._functional = ((~lost).tolist(), [True] * N_LEGS)  # after, before the damage
-        self._weights = self.setup.weights.weights.tolist()
+        self._weights = tuple(self.setup.weights.weights.tolist())
         self._dt = setup.sim.control_dt
         self._k = 0
+        # every commanded row, written in place by step (no allocation per step)
+        self._commanded = np.empty((n, N_JOINTS))
+        # the settle's last iteration: the true state the episode starts in
+        r = sim.last_readings()
+        self._origin = r.position
+        v = _difference(r.position_before, r.position)
         self._v_before: tuple[float, float, float] | None = None
-        self._q_before = start.tolist()
-        self._commanded: list[np.ndarray] = []
-        buf = latest(sim)
-        contacts = [0.0 if (at <= 0 and lost[leg]) else 1.0 for leg in range(N_LEGS)]
-        obs = self._observation(
-            self._q_before,
-            [0.0] * N_JOINTS,
-            buf["orn"][-1],
-            buf["pos"][-1],
-            (0.0,) * 3,
-            (0.0,) * 3,
-            contacts,
-            0,
-        )
-        pos = buf["pos"][-1]
-        return obs, {"x_position": pos[0], "y_position": pos[1], "iteration": 0}
+        obs = self._observe(r, v, 0)
+        return obs, {"x_position": r.position[0], "y_position": r.position[1], "iteration": 0}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         sim, k = self._sim, self._k
@@ -187,55 +175,48 @@ class HexapodEnv(HexapodBase):
                 "another environment in this process reset the shared engine instance; "
                 "run several environments in their own processes (AsyncVectorEnv)"
             )
-        a = np.asarray(action, dtype=np.float64)
+        target = self._commanded[k]
+        # clipped into the ranges in place (np.clip costs three times as much)
         if self.residual:
-            a = a + self._cpg_targets[k]
-        target = np.minimum(np.maximum(a, self.low), self.high)  # np.clip, at a third the cost
+            np.add(action, self._cpg_targets[k], out=target)
+            np.maximum(target, self.low, out=target)
+        else:
+            np.maximum(action, self.low, out=target)
+        np.minimum(target, self.high, out=target)
         after = k >= self._at
         if after and self._any_lost:
-            target = np.where(self._lost_joints, self._pose, target)
+            np.copyto(target, self._pose, where=self._lost_joints)
         if k == self._at and k > 0:
             sim.set_damage(self._damage)
-        self._commanded.append(target)
         status = sim.advance(target)
         self._k = k = k + 1
-        buf = latest(sim)
-        p0, p1 = buf["pos"][-2], buf["pos"][-1]
-        q0, q1 = buf["orn"][-2], buf["orn"][-1]
-        terms = step_terms(
-            p0, p1, q0, q1, buf["tau"][-1], self._functional[0 if after else 1], self._v_before
-        )
-        w = self._weights
-        weighted = [t * wj for t, wj in zip(terms, w, strict=True)]
-        reward = weighted[0] + weighted[1] + weighted[2] + weighted[3] + weighted[4]
-        dt = self._dt
-        v = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
-        self._v_before = v
-        angles = buf["q"][-1]
-        # the previous angles go in the speeds' slots; one array operation turns them
-        obs = self._observation(
-            angles,
-            self._q_before,
-            q1,
+        r = sim.last_readings()
+        p1 = r.position
+        forward, acceleration, effort, turn, unwanted = step_terms(
+            r.position_before,
             p1,
-            (v[0] / dt, v[1] / dt, v[2] / dt),
-            angular_velocity(q0, q1, dt),
-            buf["contact"][-1],
-            k,
+            r.orientation_before,
+            r.orientation,
+            r.cf_torque,
+            self._functional[0 if after else 1],
+            self._v_before,
         )
-        speeds = obs[N_JOINTS : 2 * N_JOINTS]
-        np.subtract(obs[:N_JOINTS], speeds, out=speeds)
-        speeds *= 1.0 / dt
-        self._q_before = angles
+        w0, w1, w2, w3, w4 = self._weights
+        forward, acceleration, effort = forward * w0, acceleration * w1, effort * w2
+        turn, unwanted = turn * w3, unwanted * w4
+        reward = forward + acceleration + effort + turn + unwanted
+        v = _difference(r.position_before, p1)
+        self._v_before = v
+        obs = self._observe(r, v, k)
         terminated = status != "ok"
         truncated = not terminated and k >= self.iterations
-        origin = buf["pos"][0]
+        origin = self._origin
         info: dict[str, Any] = {
-            "reward_forward": weighted[0],
-            "reward_acceleration": weighted[1],
-            "reward_effort": weighted[2],
-            "reward_heading": weighted[3],
-            "reward_unwanted": weighted[4],
+            "reward_forward": forward,
+            "reward_acceleration": acceleration,
+            "reward_effort": effort,
+            "reward_heading": turn,
+            "reward_unwanted": unwanted,
             "x_position": p1[0],
             "y_position": p1[1],
             "distance_from_origin": math.hypot(p1[0] - origin[0], p1[1] - origin[1]),
@@ -247,22 +228,33 @@ class HexapodEnv(HexapodBase):
             info["r_gp"] = math.nan if result.r_gp is None else result.r_gp
         return obs, reward, terminated, truncated, info
 
-    def _observation(
-        self,
-        angles: Any,
-        speeds: Any,
-        quaternion: Any,
-        position: Any,
-        linear: Any,
-        angular: Any,
-        contacts: Any,
-        k: int,
-    ) -> np.ndarray:
+    def _observe(self, r: Readings, v: tuple[float, float, float], k: int) -> np.ndarray:
+        """The observation of readings ``r`` (body displacement ``v`` over the iteration)
+        before iteration ``k``: assembled in the preallocated buffer, returned as a copy
+        (callers keep observations)."""
+        angles, before, contacts = r.joint_angles, r.joint_angles_before, r.contacts
+        assert angles is not None and before is not None and contacts is not None  # full
+        dt = self._dt
         sin, cos = _PHASE[k % ITERATIONS_PER_MC]
-        return np.array(
-            [*angles, *speeds, *quaternion, position[2], *linear, *angular, *contacts, sin, cos],
-            dtype=np.float64,
-        )
+        obs = self._obs
+        # the previous angles go in the speeds' slots; one array operation turns them
+        obs[:] = [
+            *angles,
+            *before,
+            *r.orientation,
+            r.position[2],
+            v[0] / dt,
+            v[1] / dt,
+            v[2] / dt,
+            *angular_velocity(r.orientation_before, r.orientation, dt),
+            *contacts,
+            sin,
+            cos,
+        ]
+        speeds = self._speeds
+        np.subtract(self._angles, speeds, out=speeds)
+        speeds *= 1.0 / dt
+        return obs.copy()
 
     def result(self) -> Any:
         """The episode so far scored as every run is (``hexagait.sim.episode.score``): a
@@ -272,9 +264,14 @@ class HexapodEnv(HexapodBase):
         n = self._k
         played: Trajectory = replace(
             _head(self._cpg, n),
-            targets=np.array(self._commanded).reshape(n, N_JOINTS),
+            targets=self._commanded[:n].copy(),
         )
         return score(played, self._sim.recording(), self._episode_setup)
+
+
+def _difference(p0: Any, p1: Any) -> tuple[float, float, float]:
+    """``p1 - p0`` of two 3-vectors, in plain floats."""
+    return p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
 
 
 def _head(tr: Trajectory, n: int) -> Trajectory:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -43,6 +43,22 @@ LOCK_TORQUE = 50.0
 def empty_buffers() -> dict[str, list]:
     """The raw readings ``_drive`` appends to, one list per kind."""
     return {"pos": [], "orn": [], "tau": [], "q": [], "contact": [], "body": [], "foot_xy": []}
+
+
+class Readings(NamedTuple):
+    """What the engine sensed over the last control iteration played, as it recorded it
+    (plain sequences of floats; ``joint_angles`` and ``contacts`` are None in lean sensing).
+    Right after ``reset`` it is the settle's last iteration: the state the episode starts in.
+    """
+
+    position_before: Sequence[float]
+    position: Sequence[float]
+    orientation_before: Sequence[float]  # (x, y, z, w)
+    orientation: Sequence[float]
+    cf_torque: Sequence[float]  # mean over the iteration's physics steps, N m
+    joint_angles: Sequence[float] | None
+    joint_angles_before: Sequence[float] | None
+    contacts: Sequence[bool] | None
 
 
 class Engine(ABC):
@@ -77,6 +93,7 @@ class Engine(ABC):
         self.servos: ServoArrays = uniform_servos(self.morphology.servo)
         self._full = False
         self._buf = empty_buffers()
+        self._settled = empty_buffers()
         self._targets: list[np.ndarray] = []
         self.status = "ok"
         self.failed_at: int | None = None
@@ -121,12 +138,23 @@ class Engine(ABC):
         self._settle(start, full)
 
     def _settle(self, start: np.ndarray, full: bool) -> None:
-        """Stand in the ``start`` pose (readings thrown away), then start a new recording."""
+        """Stand in the ``start`` pose, then start a new recording. The settle's readings
+        are kept for ``last_readings`` (its last two iterations sensed fully when ``full``;
+        sensing moves nothing, so the physics is the same), the rest thrown away."""
+        n = self.config.settle_iterations
+        settle = empty_buffers()
+        pos, orn = self._pose()
+        settle["pos"].append(pos)
+        settle["orn"].append(orn)
+        settle["q"].append(start.tolist())  # the world was built with the joints there
+        sensed = min(n, 2) if full else 0
         self._full = False
-        self._drive(
-            np.broadcast_to(start, (self.config.settle_iterations, N_JOINTS)), empty_buffers()
-        )
+        if n > sensed:
+            self._drive(np.broadcast_to(start, (n - sensed, N_JOINTS)), settle)
         self._full = full
+        if sensed:
+            self._drive(np.broadcast_to(start, (sensed, N_JOINTS)), settle)
+        self._settled = settle
         pos, orn = self._pose()
         self._buf = empty_buffers()
         self._buf["pos"].append(pos)
@@ -180,6 +208,23 @@ class Engine(ABC):
         if tail:
             out[m - len(tail) :] = tail
         return out
+
+    def last_readings(self) -> Readings:
+        """The readings of the last control iteration played (after ``reset``: the settle's
+        last), read in place: cheap enough for once per iteration, where ``recording``
+        would copy the whole episode."""
+        b, settled = self._buf, self._settled
+        if not b["tau"]:  # nothing played since reset: the settle's last iteration
+            b = settled
+            if not b["tau"]:
+                raise RuntimeError("no readings yet: reset() the engine first")
+        angles = before = contacts = None
+        if self._full:
+            q = b["q"]
+            angles, contacts = q[-1], b["contact"][-1]
+            before = q[-2] if len(q) > 1 else settled["q"][-1]
+        pos, orn = b["pos"], b["orn"]
+        return Readings(pos[-2], pos[-1], orn[-2], orn[-1], b["tau"][-1], angles, before, contacts)
 
     def recording(self) -> Recording:
         """Everything recorded since the last ``reset``, as arrays."""
