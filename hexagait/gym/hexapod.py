@@ -235,21 +235,20 @@ class HexapodEnv(HexapodBase):
         angles, before, contacts = r.joint_angles, r.joint_angles_before, r.contacts
         assert angles is not None and before is not None and contacts is not None  # full
         dt = self._dt
-        sin, cos = _PHASE[k % ITERATIONS_PER_MC]
+        q1 = r.orientation
         obs = self._obs
         # the previous angles go in the speeds' slots; one array operation turns them
         obs[:] = [
             *angles,
             *before,
-            *r.orientation,
+            *q1,
             r.position[2],
             v[0] / dt,
             v[1] / dt,
             v[2] / dt,
-            *angular_velocity(r.orientation_before, r.orientation, dt),
+            *angular_velocity(r.orientation_before, q1, dt),
             *contacts,
-            sin,
-            cos,
+            *_PHASE[k % ITERATIONS_PER_MC],
         ]
         speeds = self._speeds
         np.subtract(self._angles, speeds, out=speeds)
