@@ -191,6 +191,17 @@ def term_contributions(
     return {name: r_gp(weighted[:, j], mc, cycles) for j, name in enumerate(TERM_NAMES)}
 
 
+def _unit_heading(q: Any) -> tuple[float, float]:
+    """``heading`` of one (x, y, z, w) quaternion."""
+    x, y, z, w = q
+    fx = 1.0 - 2.0 * (y * y + z * z)
+    fy = 2.0 * (x * y + w * z)
+    norm = math.hypot(fx, fy)
+    if not norm > 1e-12:
+        norm = 1.0
+    return fx / norm, fy / norm
+
+
 def step_terms(
     p0: Any,
     p1: Any,
@@ -208,25 +219,14 @@ def step_terms(
     Gymnasium step scores one iteration, where NumPy's per-call cost would dominate (the
     array terms of one iteration cost several times the whole step's Python)."""
     v0, v1, v2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
-    # recording.heading of q0 and q1, inlined: a call costs as much as the arithmetic
-    x, y, z, w = q0
-    fx, fy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
-    norm = math.hypot(fx, fy)
-    if not norm > 1e-12:
-        norm = 1.0
-    ox, oy = fx / norm, fy / norm
-    x, y, z, w = q1
-    fx, fy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
-    norm = math.hypot(fx, fy)
-    if not norm > 1e-12:
-        norm = 1.0
-    nx, ny = fx / norm, fy / norm
+    ox, oy = _unit_heading(q0)
+    nx, ny = _unit_heading(q1)
     if v_before is None:
         acceleration = 0.0
     else:
         d0, d1, d2 = v0 - v_before[0], v1 - v_before[1], v2 - v_before[2]
         acceleration = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    # Python's sum (compensated from 3.12 on): equal to NumPy's to rounding, as all of these
+    # Python's sum (compensated from 3.12 on): NumPy's row sum to rounding, as every term is
     effort = sum(map(abs, compress(cf_torque, functional)), 0.0)
     return (
         ox * v0 + oy * v1,
