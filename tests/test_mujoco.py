@@ -146,6 +146,27 @@ def test_mujoco_mirror_pairs_agree(leg):
 
 
 @needs_mujoco
+@pytest.mark.parametrize("dt", [0.005, 0.00125])
+def test_mujoco_mirror_pairs_of_random_rhythms_agree_to_rounding(dt):
+    """The fidelity panel's random rhythms whose mirrors differed by 0.2-0.8 % while the noslip
+    pass stopped at its tolerance (mjcf.NOSLIP_TOLERANCE): a walk and its mirror image are the
+    same walk, reflected, up to floating-point rounding."""
+    from hexagait.methods.scoring import score_rhythms
+    from hexagait.study.fidelity import panel
+
+    names = ("random-intact0", "random-lost3") if dt == 0.005 else ("random-intact2",)
+    walks = [w for w in panel() if w.mirror_of and w.mirror_of.startswith(names)]
+    twins = {w.name: w for w in panel()}
+    pairs = [(twins[w.mirror_of], w) for w in walks]
+    setup = Setup(sim=SimConfig(engine="mujoco", physics_dt=dt))
+    flat = [(w.rhythm, w.amputated, None) for pair in pairs for w in pair]
+    r = [res.r_gp for res in score_rhythms(flat, 5, setup)]
+    assert len(pairs) >= 1 and all(v is not None for v in r)
+    for left, right in zip(r[0::2], r[1::2], strict=True):
+        assert abs(right - left) <= 1e-6 * abs(left)
+
+
+@needs_mujoco
 def test_mujoco_tip_over_and_blow_up_are_detected():
     tipped = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(engine="mujoco", tip_over_cos=1.1)))
     assert tipped.status == "tipped_over" and tipped.r_gp is None

@@ -54,6 +54,13 @@ SOLVER = "Newton"
 #: legs splay until the servos carry the weight alone (body 2.4 mm lower, CF torques 2.7x
 #: PyBullet's). The noslip pass enforces dry friction as Bullet's solver does (docs/sim2sim.md).
 NOSLIP_ITERATIONS = 10
+#: The noslip pass is Gauss-Seidel over the contacts in their order (a left leg's before its
+#: mirror's), stopped early once an iteration improves less than its tolerance (MuJoCo's
+#: default 1e-6): a walk can stop one iteration earlier than its mirror image, which broke
+#: mirror symmetry by up to 0.8 % of r_GP on random rhythms. With no early stop both make all
+#: NOSLIP_ITERATIONS, and mirror pairs agree to rounding, at every step and no measurable cost
+#: (docs/sim2sim.md, "Mirror symmetry").
+NOSLIP_TOLERANCE = 0.0
 #: Robot geoms collide with the ground only (contype & conaffinity), as in PyBullet, where
 #: self-collision is off.
 _ROBOT_BITS = 'contype="2" conaffinity="1"'
@@ -206,7 +213,7 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
         f'  <option timestep="{_f(cfg.step_dt / cfg.engine_substeps)}" '
         f'gravity="0 0 {_f(-cfg.gravity)}" integrator="{cfg.mujoco_integrator}" cone="{CONE}" '
         f'solver="{SOLVER}" iterations="{cfg.solver_iterations}" '
-        f'noslip_iterations="{NOSLIP_ITERATIONS}"/>\n',
+        f'noslip_iterations="{NOSLIP_ITERATIONS}" noslip_tolerance="{_f(NOSLIP_TOLERANCE)}"/>\n',
         "  <default>\n",
         # condim 3: sliding friction only, as Bullet without spinning or rolling friction
         f'    <geom condim="3" {_ROBOT_BITS} priority="1" friction="{_f(mu_link)} 0 0"/>\n',
