@@ -171,6 +171,19 @@ def output_option(help: str, directory: bool = True) -> Callable[[Callable[..., 
 out_option = output_option("Output directory (default: under runs/).")
 
 
+def map_option(help: str, required: bool = False) -> Callable[[Callable[..., Any]], Any]:
+    """--map: a behaviour map (map.csv from `hexagait map`, or its directory), given to the
+    command as ``map_path``."""
+    return click.option(
+        "--map",
+        "map_path",
+        type=click.Path(path_type=Path),
+        default=None,
+        required=required,
+        help=help,
+    )
+
+
 gui_option = click.option(
     "--gui",
     is_flag=True,

@@ -7,7 +7,15 @@ from pathlib import Path
 
 import click
 
-from hexagait.cli.base import emit, json_option, main, setup_from, sim_option, user_errors
+from hexagait.cli.base import (
+    emit,
+    json_option,
+    main,
+    map_option,
+    setup_from,
+    sim_option,
+    user_errors,
+)
 
 
 @main.command()
@@ -19,13 +27,7 @@ from hexagait.cli.base import emit, json_option, main, setup_from, sim_option, u
     help="Reference rows, comma-separated, from adapt, miguel, evolve, ite, cmaes, tripod (no "
     "adaptation), random ('' for none).",
 )
-@click.option(
-    "--map",
-    "map_path",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="The behaviour map (map.csv or its directory) of the ite row.",
-)
+@map_option("The behaviour map (map.csv or its directory) of the ite row.")
 @click.option(
     "--split",
     type=click.Choice(["test", "train"]),

@@ -47,12 +47,8 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     help="Any of adapt, miguel, evolve, ite [default: adapt,miguel,evolve, and ite too "
     "when --map is given].",
 )
-@click.option(
-    "--map",
-    "map_path",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
+@base.map_option(
+    "ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
     "ite run adapts from.",
 )
 @config_options(StudyConfig, ["seed", "replicates"])

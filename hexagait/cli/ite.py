@@ -149,13 +149,7 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 
 @base.main.command("ite")
 @base.leg_option
-@click.option(
-    "--map",
-    "map_path",
-    type=click.Path(path_type=Path),
-    required=True,
-    help="map.csv from `hexagait map` (or its directory).",
-)
+@base.map_option("map.csv from `hexagait map` (or its directory).", required=True)
 @click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options

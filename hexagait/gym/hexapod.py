@@ -85,8 +85,6 @@ class HexapodEnv(HexapodBase):
     from ``self.np_random`` (so ``reset(seed=s)`` repeats it); 0 starts as ``score`` does.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
-
     def __init__(
         self,
         engine: str | None = None,

@@ -70,8 +70,6 @@ def gait_of(action: Any, amplitudes: bool) -> Gait:
 class HexapodRhythmEnv(HexapodBase):
     """One 5-MC trial of a gait rhythm per step (see the module's docstring)."""
 
-    metadata: dict[str, Any] = {"render_modes": []}
-
     def __init__(
         self,
         engine: str | None = None,

@@ -22,12 +22,13 @@ from __future__ import annotations
 
 import contextlib
 import json
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from hexagait.infra import logs
 from hexagait.infra.lock import OutputLock
+from hexagait.infra.parallel import map_batches
 
 #: ``status`` column codes of the files (individuals.csv, trials.csv): an episode's
 #: ``Recording.status``, or ``incomplete`` when it scored nothing.
@@ -180,10 +181,16 @@ class RunDirectory:
 
 class ResumableRun:
     """What every resumable run shares: its ``RunDirectory`` (``directory``, set by the
-    subclass), ``open``, ``close`` and ``holding`` the lock while it runs. A subclass loads a
-    checkpoint's data, or starts afresh on None, in ``_load``."""
+    subclass), ``open``, ``close``, ``holding`` the lock while it runs, and ``run``, the loop of
+    steps with a checkpoint after each.
+
+    A subclass loads a checkpoint's data, or starts afresh on None, in ``_load``; says what a
+    worker runs on a batch of items (``_worker``), whether it is ``done``, what one step
+    evaluates and how it takes the results in (``_step``), how it writes its files and
+    checkpoint (``_save``) and its ``summary``; each step appends one entry to ``progress``."""
 
     directory: RunDirectory
+    progress: list[dict[str, Any]]
 
     @property
     def checkpoint_path(self) -> Path:
@@ -211,6 +218,51 @@ class ResumableRun:
         """Release the directory's lock (the run's end does it too)."""
         self.directory.close()
 
+    @property
+    def done(self) -> bool:
+        raise NotImplementedError
+
+    def _worker(self) -> Callable[[list[Any]], Sequence[Any]]:
+        """The top-level function a worker applies to a batch of items (pickled to it)."""
+        raise NotImplementedError
+
+    def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
+        """One step: ask for items, ``evaluate`` them (in the executor's workers), take the
+        results in and append the step's entry to ``progress``."""
+        raise NotImplementedError
+
+    def _save(self) -> None:
+        raise NotImplementedError
+
+    def summary(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def run(
+        self,
+        executor: Any,
+        batch_size: int | None = None,
+        on_batch: Callable[[int], None] | None = None,
+        on_step: Callable[[dict[str, Any]], None] | None = None,
+    ) -> dict[str, Any]:
+        """Step until ``done``, checkpointing after each step; returns the summary. The items
+        of a step are evaluated ``batch_size`` to a task (``infra.parallel.map_batches``;
+        ``on_batch(k)`` as each batch completes); ``on_step(entry)`` hears each step's
+        progress entry. The directory stays locked until it returns (``open`` takes the lock
+        first)."""
+        worker = self._worker()
+
+        def evaluate(items: list[Any]) -> list[Any]:
+            return map_batches(executor, worker, items, batch_size, on_batch)
+
+        with self.holding():
+            self._save()  # a resumed run's files come from its checkpoint, whatever was there
+            while not self.done:
+                self._step(evaluate)
+                self._save()
+                if on_step is not None:
+                    on_step(self.progress[-1])
+            return self.summary()
+
     @contextlib.contextmanager
     def holding(self) -> Iterator[None]:
         """Hold the directory's lock for the ``with`` block (``open`` takes it first), then
@@ -220,6 +272,25 @@ class ResumableRun:
             yield
         finally:
             self.directory.close()
+
+
+def run_resumable(
+    run: ResumableRun,
+    executor: Any,
+    *,
+    resume: bool = False,
+    batch_size: int | None = None,
+    on_batch: Callable[[int], None] | None = None,
+    on_step: Callable[[dict[str, Any]], None] | None = None,
+    note: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Open ``run`` (with ``resume``: continue its checkpoint) and run it to the end on
+    ``executor``; returns its summary. ``note(message)`` hears that ``resume`` found no
+    checkpoint and starts afresh; the rest is ``ResumableRun.run``'s."""
+    run.open(resume)
+    if run.started_fresh and note is not None:
+        note(fresh_note([run.directory.out], run.directory.kind))
+    return run.run(executor, batch_size, on_batch, on_step)
 
 
 def fresh_note(dirs: list[Path], what: str) -> str:

@@ -27,13 +27,13 @@ from typing import Any
 import numpy as np
 
 from hexagait.infra import logs
-from hexagait.infra.parallel import map_batches
 from hexagait.infra.resume import (
     STATUS_CODES,
     ResumableRun,
     RunDirectory,
     first_line,
     run_identity,
+    run_resumable,
 )
 from hexagait.infra.resume import fresh_note as _fresh_note
 from hexagait.infra.resume import read_checkpoint as _read_checkpoint
@@ -227,33 +227,22 @@ class EvolutionRun(ResumableRun):
             }
         )
 
-    # -- evolving -------------------------------------------------------------------------
-    def run(
-        self,
-        executor,
-        batch_size: int | None = None,
-        on_batch: Callable[[int], None] | None = None,
-        on_generation: Callable[[dict[str, Any]], None] | None = None,
-    ) -> dict[str, Any]:
-        """Evolve until the last generation, checkpointing after each; returns the summary.
-        The directory stays locked until it returns (``open`` takes the lock first)."""
-        fn = partial(
+    # -- evolving (``run``, one generation a step) ------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.state.done
+
+    def _worker(self) -> Callable[[list[tuple[float, ...]]], list[Evaluation]]:
+        return partial(
             score_batch, self._base_setup, self.amputated, self.config.swing, damage=self.damage
         )
-        with self.holding():
-            self._save()  # a resumed run's files come from its checkpoint, whatever was there
-            while not self.state.done:
-                cands = ask(self.state)
-                phases = [
-                    tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)
-                ]
-                evals = map_batches(executor, fn, phases, batch_size, on_batch)
-                self.state, _ = tell(self.state, cands, [e.r_gp for e in evals])
-                self._record(cands, evals)
-                self._save()
-                if on_generation is not None:
-                    on_generation(self.progress[-1])
-            return self.summary()
+
+    def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
+        cands = ask(self.state)
+        phases = [tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)]
+        evals = evaluate(phases)
+        self.state, _ = tell(self.state, cands, [e.r_gp for e in evals])
+        self._record(cands, evals)
 
     def _record(self, cands, evals: list[Evaluation]) -> None:
         st, g = self.state, cands.generation
@@ -369,22 +358,17 @@ def run_evolution(
     out: Path,
     executor,
     *,
-    resume: bool = False,
-    batch_size: int | None = None,
-    on_batch: Callable[[int], None] | None = None,
     on_generation: Callable[[dict[str, Any]], None] | None = None,
-    note: Callable[[str], None] | None = None,
     damage: Damage | None = None,
+    **options: Any,
 ) -> dict[str, Any]:
     """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary.
 
-    ``note(message)`` hears that ``resume`` found no checkpoint and starts afresh; ``damage``
-    is what else is wrong with the robot in every evaluation."""
+    ``on_generation(entry)`` hears each generation's progress entry; ``damage`` is what else
+    is wrong with the robot in every evaluation; ``options`` are ``infra.resume.run_resumable``'s
+    (``resume``, ``batch_size``, ``on_batch``, ``note``)."""
     run = EvolutionRun(config, amputated, seed, setup, out, damage)
-    run.open(resume)
-    if run.started_fresh and note is not None:
-        note(fresh_note([run.out]))
-    return run.run(executor, batch_size, on_batch, on_generation)
+    return run_resumable(run, executor, on_step=on_generation, **options)
 
 
 def fresh_note(dirs: Sequence[Path]) -> str:

@@ -22,9 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.parallel import map_batches
 from hexagait.infra.params import check_ranges, param
-from hexagait.infra.resume import ResumableRun, RunDirectory, first_line, run_identity
+from hexagait.infra.resume import (
+    ResumableRun,
+    RunDirectory,
+    first_line,
+    run_identity,
+    run_resumable,
+)
 from hexagait.methods.ite.genome import (
     BINS,
     DUTY_RANGE,
@@ -219,45 +224,30 @@ class MapRun(ResumableRun):
             }
         )
 
-    def run(
-        self,
-        executor,
-        batch_size: int | None = None,
-        on_batch: Callable[[int], None] | None = None,
-        on_step: Callable[[dict[str, Any]], None] | None = None,
-    ) -> dict[str, Any]:
-        """Ask, evaluate, tell until the budget is spent, checkpointing after each batch.
-        The directory stays locked until it returns (``open`` takes the lock first)."""
-        with self.holding():
-            fn = partial(evaluate_batch, self.setup, self.config.genome)
-            self._save()
-            while not self.done:
-                sols = self.scheduler.ask()
-                evals = map_batches(
-                    executor, fn, [tuple(map(float, x)) for x in sols], batch_size, on_batch
-                )
-                obj = np.array([FAILED_OBJECTIVE if e.r_gp is None else e.r_gp for e in evals])
-                duty = np.array([e.duty for e in evals])
-                speed = np.array([math.nan if e.speed is None else e.speed for e in evals])
-                self.scheduler.tell(obj, duty, speed=speed)
-                self.evaluated += len(evals)
-                self.failed += sum(e.r_gp is None for e in evals)
-                self.steps += sum(e.steps for e in evals)
-                stats = self.scheduler.archive.stats
-                self.progress.append(
-                    {
-                        "evaluated": self.evaluated,
-                        "failed": self.failed,
-                        "elites": int(stats.num_elites),
-                        "coverage": float(stats.coverage),
-                        "best": None if stats.obj_max is None else float(stats.obj_max),
-                        "batch_best": None if not len(evals) else _max_or_none(obj),
-                    }
-                )
-                self._save()
-                if on_step is not None:
-                    on_step(self.progress[-1])
-            return self.summary()
+    # -- building (``run``: ask, evaluate, tell until the budget is spent, a batch a step) --
+    def _worker(self) -> Callable[[list[tuple[float, ...]]], list[Any]]:
+        return partial(evaluate_batch, self.setup, self.config.genome)
+
+    def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
+        evals = evaluate([tuple(map(float, x)) for x in self.scheduler.ask()])
+        obj = np.array([FAILED_OBJECTIVE if e.r_gp is None else e.r_gp for e in evals])
+        duty = np.array([e.duty for e in evals])
+        speed = np.array([math.nan if e.speed is None else e.speed for e in evals])
+        self.scheduler.tell(obj, duty, speed=speed)
+        self.evaluated += len(evals)
+        self.failed += sum(e.r_gp is None for e in evals)
+        self.steps += sum(e.steps for e in evals)
+        stats = self.scheduler.archive.stats
+        self.progress.append(
+            {
+                "evaluated": self.evaluated,
+                "failed": self.failed,
+                "elites": int(stats.num_elites),
+                "coverage": float(stats.coverage),
+                "best": None if stats.obj_max is None else float(stats.obj_max),
+                "batch_best": None if not len(evals) else _max_or_none(obj),
+            }
+        )
 
     def elites(self) -> dict[str, np.ndarray]:
         """The archive as ``map.csv`` columns, ordered by cell."""
@@ -335,18 +325,9 @@ def _library_versions() -> dict[str, str]:
 
 
 def run_map(
-    config: MapConfig,
-    seed: int,
-    setup: Setup,
-    out: Path,
-    executor,
-    *,
-    resume: bool = False,
-    batch_size: int | None = None,
-    on_batch: Callable[[int], None] | None = None,
-    on_step: Callable[[dict[str, Any]], None] | None = None,
+    config: MapConfig, seed: int, setup: Setup, out: Path, executor, **options: Any
 ) -> dict[str, Any]:
-    """Build (or with ``resume`` continue) one map into ``out``; returns the summary."""
-    run = MapRun(config, seed, setup, out)
-    run.open(resume)
-    return run.run(executor, batch_size, on_batch, on_step)
+    """Build (or with ``resume`` continue) one map into ``out``; returns the summary.
+    ``options`` are ``infra.resume.run_resumable``'s (``resume``, ``batch_size``,
+    ``on_batch``, ``on_step``, ``note``)."""
+    return run_resumable(MapRun(config, seed, setup, out), executor, **options)
