@@ -11,6 +11,7 @@ exception has run: local workers killed, output files as of the last atomic writ
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import signal
 import sys
@@ -191,8 +192,38 @@ gui_option = click.option(
 )
 
 
+@dataclasses.dataclass(frozen=True)
+class Workers:
+    """Where the simulations of a command run (--executor, --workers, --scheduler)."""
+
+    kind: str = "local"
+    workers: int | None = None
+    scheduler: str | None = None
+
+    @property
+    def chosen(self) -> bool:
+        """Whether any of the three flags was given (not all at their defaults)."""
+        return self != Workers()
+
+    def start(self, setup: Setup) -> Any:
+        """The executor (``infra.parallel.make_executor``), every worker process with its
+        simulation of ``setup`` (``sim.episode.simulation``)."""
+        from hexagait.infra.parallel import make_executor
+        from hexagait.sim.episode import simulation
+
+        return make_executor(self.kind, self.workers, self.scheduler, simulation, (setup,))
+
+
 def executor_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """--workers, --executor, --scheduler: where the simulations of a command run."""
+    """--workers, --executor, --scheduler: where the simulations of a command run, given to
+    the command as one ``pool``, a ``Workers``."""
+
+    @functools.wraps(fn)
+    def command(
+        *args: Any, workers: int | None, executor: str, scheduler: str | None, **kwargs: Any
+    ) -> Any:
+        return fn(*args, pool=Workers(executor, workers, scheduler), **kwargs)
+
     options = (
         click.option(
             "--workers",
@@ -216,8 +247,8 @@ def executor_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         ),
     )
     for option in reversed(options):
-        fn = option(fn)
-    return fn
+        command = option(command)
+    return command
 
 
 weights_option = click.option(

@@ -33,9 +33,7 @@ def evolve(
     damage,
     policy,
     seed,
-    workers,
-    executor,
-    scheduler,
+    pool,
     batch_size,
     resume,
     out,
@@ -50,9 +48,7 @@ def evolve(
     in turn, each in its own subdirectory of --out. Checkpoints after every generation;
     --resume continues an interrupted run with the same result as an uninterrupted one.
     """
-    from hexagait.infra.parallel import make_executor
     from hexagait.methods.evolution.run import EvolutionRun, fresh_note
-    from hexagait.sim.episode import simulation
 
     config = config_from(EvolutionConfig, evolution)
     setup = base.setup_from(weights, sim)
@@ -80,13 +76,13 @@ def evolve(
     if fresh:
         click.echo(f"hexagait: {in_flags(fresh_note(fresh))}", err=True)
 
-    pool = make_executor(executor, workers, scheduler, simulation, (setup,))
+    ex = pool.start(setup)
     show = not as_json and sys.stderr.isatty()
     summaries: list[dict[str, Any]] = []
-    with pool:  # an interrupt or error kills the local workers on the way out
+    with ex:  # an interrupt or error kills the local workers on the way out
         for run in runs:
             t0 = time.perf_counter()
-            summaries.append(_run_one(run, pool, batch_size, show))
+            summaries.append(_run_one(run, ex, batch_size, show))
             if not as_json:
                 _report(summaries[-1], run, time.perf_counter() - t0)
 

@@ -75,9 +75,7 @@ def experiment(
     methods,
     map_path,
     damage,
-    workers,
-    executor,
-    scheduler,
+    pool,
     resume,
     out,
     as_json,
@@ -97,8 +95,6 @@ def experiment(
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
     """
-    from hexagait.infra.parallel import make_executor
-    from hexagait.sim.episode import simulation
     from hexagait.study import run_study
 
     if legs is None:
@@ -123,7 +119,7 @@ def experiment(
     )
     setup = base.setup_from(weights, sim)
     out = out or Path("runs") / "study"
-    ex = make_executor(executor, workers, scheduler, initializer=simulation, initargs=(setup,))
+    ex = pool.start(setup)
     bars: dict[str, object] = {}
     show = not as_json and sys.stderr.isatty()
 

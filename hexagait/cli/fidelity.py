@@ -52,7 +52,7 @@ def _ladder(text: str | None) -> tuple[tuple[Any, ...], ...] | None:
 @base.weights_option
 @base.sim_option
 @base.user_errors
-def fidelity(ladder, workers, executor, scheduler, out, as_json, weights, sim) -> None:
+def fidelity(ladder, pool, out, as_json, weights, sim) -> None:
     """Walk a fixed panel along a ladder of physics steps and solver iterations.
 
     The panel: tripod, ripple and wave on the intact robot, six fixed rhythms with one leg
@@ -65,8 +65,6 @@ def fidelity(ladder, workers, executor, scheduler, out, as_json, weights, sim) -
     from tqdm import tqdm
 
     from hexagait.figures.fidelity import save_fidelity
-    from hexagait.infra.parallel import make_executor
-    from hexagait.sim.episode import simulation
     from hexagait.study.fidelity import DEFAULT_LADDER, panel, run_fidelity
 
     steps = _ladder(ladder) or DEFAULT_LADDER
@@ -85,10 +83,10 @@ def fidelity(ladder, workers, executor, scheduler, out, as_json, weights, sim) -
         disable=as_json or not sys.stderr.isatty(),
         file=sys.stderr,
     )
-    pool = make_executor(executor, workers, scheduler, simulation, (setup,))
+    ex = pool.start(setup)
     try:
-        with pool:
-            data = run_fidelity(setup, pool, steps, walks, bar.update)
+        with ex:
+            data = run_fidelity(setup, ex, steps, walks, bar.update)
     finally:
         bar.close()
     logs.write_json(out / "fidelity.json", data)

@@ -45,9 +45,7 @@ def need_extra() -> None:
 @base.user_errors
 def map_command(
     seed,
-    workers,
-    executor,
-    scheduler,
+    pool,
     batch_size,
     resume,
     no_plot,
@@ -64,9 +62,7 @@ def map_command(
     an interrupted run with the same result as an uninterrupted one.
     """
     need_extra()
-    from hexagait.infra.parallel import make_executor
     from hexagait.methods.ite.map_run import MapRun
-    from hexagait.sim.episode import simulation
 
     config = config_from(MapConfig, settings, _MAP_OPTIONS)
     genome = config.genome
@@ -74,16 +70,16 @@ def map_command(
     out = out or Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}"
     run = MapRun(config, seed, setup, out)
     run.open(resume)
-    pool = make_executor(executor, workers, scheduler, simulation, (setup,))
+    ex = pool.start(setup)
     show = not as_json and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
-        summary = _run_map(run, pool, batch_size, show)
+        summary = _run_map(run, ex, batch_size, show)
     except KeyboardInterrupt:
-        pool.shutdown(wait=False, cancel_futures=True)
+        ex.shutdown(wait=False, cancel_futures=True)
         click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
         sys.exit(130)
-    pool.shutdown()
+    ex.shutdown()
     seconds = time.perf_counter() - t0
     if not no_plot and summary["elites"]:
         _plot_map(out)

@@ -68,9 +68,7 @@ def miguel(
     seeds,
     learners,
     drive,
-    workers,
-    executor,
-    scheduler,
+    pool,
     out,
     as_json,
     weights,
@@ -110,12 +108,12 @@ def miguel(
             drive,
             cycles,
             setup,
-            (workers, executor, scheduler),
+            pool,
             out,
             as_json,
         )
         return
-    if workers is not None or executor != "local" or scheduler is not None:
+    if pool.chosen:
         raise ValueError("--workers, --executor and --scheduler are for a sweep (--seeds)")
     if len(learners) > 1:
         raise ValueError("--learner: one run takes one learner; a sweep (--seeds) may take both")
@@ -158,15 +156,12 @@ def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -
 
 
 def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:
-    from hexagait.infra.parallel import make_executor
-    from hexagait.sim.episode import simulation
     from hexagait.study.alpha_sweep import alpha_sweep
 
-    workers, executor, scheduler = where
     params = MiguelParams(drive=drive)
     out = out or Path("runs") / "miguel-sweep" / f"{Scenario(amputated).file_tag}-{drive}"
     logs.ensure_dir(out)
-    ex = make_executor(executor, workers, scheduler, initializer=simulation, initargs=(setup,))
+    ex = where.start(setup)
     try:
         data = alpha_sweep(amputated, alphas, seeds, cycles, setup, params, learners, ex, out)
     finally:

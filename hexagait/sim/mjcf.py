@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from hexagait.model.actuator import ServoArrays
+from hexagait.model.damage import Damage
 from hexagait.model.legs import LEG_NAMES, N_LEGS
 from hexagait.model.robot import Morphology, _box_inertia, _rod_inertia_x
 from hexagait.sim.config import SimConfig
@@ -66,6 +67,9 @@ LOCK_STIFFNESS = 200.0  # N m/rad
 LOCK_DAMPING = 2.0  # N m s/rad
 #: Actuators: the 18 position loops (joint order), then the 18 dead bands (joint order).
 N_SERVO_JOINTS = 3 * N_LEGS
+#: qpos layout: the free joint (position 3 + quaternion 4), then the 18 hinges in URDF joint
+#: order (3*leg + k).
+QPOS_JOINTS = 7
 #: Sensor layout of the model: the six CF position loops' forces, the six CF dead bands'
 #: forces, the six CF joints' speeds, per leg its tibia's contacts with the ground (count, then
 #: the first one's position), and the count of all the robot's contacts with the ground.
@@ -138,6 +142,22 @@ def apply_native_servo(model: Any, servo: NativeServo) -> None:
     model.actuator_forcerange[:, 0] = -servo.force
     model.actuator_forcerange[:, 1] = servo.force
     model.dof_damping[6:] = servo.damping
+
+
+def servo_model(model: Any, servos: ServoArrays, damage: Damage) -> NativeServo:
+    """The native servo of ``servos`` with ``damage``'s locked joints held, written into
+    ``model``; returned for the controls and the torque readings."""
+    native = native_servo(servos, damage.locked())
+    apply_native_servo(model, native)
+    return native
+
+
+def start_world(mj: Any, model: Any, data: Any, start: np.ndarray) -> None:
+    """``data`` as an episode starts (both MuJoCo paths): reset to qpos0, the body at
+    (0, 0, start_height), upright and at rest, the joints in the ``start`` pose."""
+    mj.mj_resetData(model, data)
+    data.qpos[QPOS_JOINTS:] = start
+    mj.mj_forward(model, data)
 
 
 def control_rows(targets: np.ndarray, servo: NativeServo) -> np.ndarray:

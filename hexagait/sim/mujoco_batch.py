@@ -34,14 +34,7 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engine import N_JOINTS
-from hexagait.sim.mjcf import (
-    apply_native_servo,
-    cf_torque,
-    contacts,
-    control_rows,
-    native_servo,
-    to_mjcf,
-)
+from hexagait.sim.mjcf import cf_torque, contacts, control_rows, servo_model, start_world, to_mjcf
 from hexagait.sim.recording import Recording, check_failure
 
 #: Episodes per rollout call at most (the state and sensor arrays of 64 five-MC episodes at
@@ -103,17 +96,14 @@ class Batcher:
                     self._mj.MjData(self._base[morphology]) for _ in range(self.threads)
                 ]
             model = copy.copy(self._base[morphology])
-            native = native_servo(uniform_servos(morphology.servo, damage), damage.locked())
-            apply_native_servo(model, native)
+            native = servo_model(model, uniform_servos(morphology.servo, damage), damage)
             self._models[key] = (model, native)
         return self._models[key]
 
     def _start_state(self, model: Any, data: Any, start: np.ndarray) -> np.ndarray:
         """The state the per-step path starts from: reset, joints at the start targets."""
         mj = self._mj
-        mj.mj_resetData(model, data)
-        data.qpos[7:] = start
-        mj.mj_forward(model, data)
+        start_world(mj, model, data, start)
         spec = mj.mjtState.mjSTATE_FULLPHYSICS
         state = np.empty(mj.mj_stateSize(model, spec))
         mj.mj_getState(model, data, state, spec)

@@ -24,28 +24,26 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any
 
 import numpy as np
 
-from hexagait.model.actuator import ServoArrays
 from hexagait.model.damage import Damage
 from hexagait.sim.engine import Engine
 from hexagait.sim.engines import ENGINES
 from hexagait.sim.mjcf import (
-    NativeServo,
+    QPOS_JOINTS,
     apply_native_servo,
     cf_torque,
     contacts,
     control_rows,
     native_servo,
+    servo_model,
+    start_world,
     to_mjcf,
 )
 from hexagait.sim.recording import Recording
 
-#: qpos / qvel layout: the free joint (position 3 + quaternion 4 / 6 velocities), then the
-#: 18 hinges in URDF joint order (3*leg + k).
-_QPOS_JOINTS = 7
+#: qvel layout: the free joint's 6 velocities, then the 18 hinges (qpos: ``mjcf.QPOS_JOINTS``).
 _QVEL_JOINTS = 6
 
 
@@ -74,10 +72,7 @@ class MujocoSimulation(Engine):
     # The model and data are freed with the object: nothing to close.
 
     def _new_world(self, start: np.ndarray) -> None:
-        mj, m, d = self._mj, self.model, self.data
-        mj.mj_resetData(m, d)  # qpos0: body at (0, 0, start_height), upright, at rest
-        d.qpos[_QPOS_JOINTS:] = start
-        mj.mj_forward(m, d)
+        start_world(self._mj, self.model, self.data, start)
 
     def _pose(self) -> tuple[list[float], list[float]]:
         return self.data.qpos[0:3].tolist(), self._orientation()
@@ -98,7 +93,7 @@ class MujocoSimulation(Engine):
         from hexagait.model.actuator import servo_arrays
 
         m, d, substeps, step = self.model, self.data, self.config.engine_substeps, self._mj.mj_step
-        joints = np.ones(len(d.qpos) - _QPOS_JOINTS)
+        joints = np.ones(len(d.qpos) - QPOS_JOINTS)
         unpowered = servo_arrays(joints, joints, joints, 0 * joints, enabled=joints == 0)
         apply_native_servo(m, native_servo(unpowered))
         for _ in range(n):
@@ -131,7 +126,7 @@ class MujocoSimulation(Engine):
         ctrl_rows = control_rows(rows, native)
         inv_steps = 1.0 / steps
         qpos, ctrl, sensed = d.qpos, d.ctrl, d.sensordata
-        angle = qpos[_QPOS_JOINTS:]  # views: always the current state
+        angle = qpos[QPOS_JOINTS:]  # views: always the current state
         pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
         con_l, body_l, foot_l = buf["contact"], buf["body"], buf["foot_xy"]
         full = self._full
@@ -155,11 +150,3 @@ class MujocoSimulation(Engine):
             pos_l.append(qpos[0:3].tolist())
             w, x, y, z = qpos[3:7].tolist()
             orn_l.append((x, y, z, w))
-
-
-def servo_model(model: Any, servos: ServoArrays, damage: Damage) -> NativeServo:
-    """The native servo of ``servos`` with ``damage``'s locked joints held, written into
-    ``model``; returned for the controls and the torque readings."""
-    native = native_servo(servos, damage.locked())
-    apply_native_servo(model, native)
-    return native
