@@ -12,7 +12,7 @@ from hexagait.model.legs import damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
 from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.config import SimConfig
-from hexagait.sim.episode import Setup, damaged_setup, play, play_batch, play_steps, score
+from hexagait.sim.episode import Setup, damaged_setup, play, play_batch, score
 
 needs_mujoco = pytest.mark.skipif(
     __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
@@ -37,11 +37,11 @@ def _walks() -> list[tuple[GaitRhythm, tuple[int, ...], Damage | None]]:
 
 
 def _per_step(rhythm, amputated, setup, damage):
-    """score_rhythm's lean walk on the per-step path (play_steps)."""
+    """score_rhythm's lean walk on the per-step path (play with per_step)."""
     setup = damaged_setup(setup, damage)
     lost = (*amputated, *(damage.lost if damage else ()))
     tr = fixed_rhythm(rhythm, 5 * ITERATIONS_PER_MC, damage_vector(lost), setup.mapping)
-    return score(tr, play_steps(tr, setup, False, damage), setup)
+    return score(tr, play(tr, setup, False, damage, per_step=True), setup)
 
 
 def assert_same(a, b):
@@ -75,7 +75,7 @@ def test_full_sensing_in_batches_is_the_per_step_sensing():
         damages.append(damage)
     batched = play_batch(trajectories, setup, damages, threads=1, full=True)
     for tr, d, b in zip(trajectories, damages, batched, strict=True):
-        a = play_steps(tr, damaged_setup(setup, d), True, d)
+        a = play(tr, damaged_setup(setup, d), True, d, per_step=True)
         assert_same(play(tr, damaged_setup(setup, d), True, d), a)  # one episode: one rollout
         np.testing.assert_array_equal(b.contacts, a.contacts)
         np.testing.assert_array_equal(b.body_contact, a.body_contact)
@@ -107,7 +107,7 @@ def test_mujoco_is_the_batched_engine_and_its_hook_is_the_rollout():
         REFERENCE_GAITS["wave"], 2 * ITERATIONS_PER_MC, damage_vector(()), setup.mapping
     )
     (hooked,) = simulation(setup).play_batch([tr.targets], full=True, threads=2)
-    assert_same(hooked, play_steps(tr, setup, True))
+    assert_same(hooked, play(tr, setup, True, per_step=True))
 
 
 def test_play_batch_on_pybullet_is_play_one_by_one():

@@ -17,7 +17,9 @@ from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.ite.map_run import MapConfig
 from hexagait.methods.ite.mboa import IteParams
+from hexagait.study.bench import BenchConfig
 from hexagait.study.config import DAMAGE_EVOLUTION, StudyConfig
+from hexagait.study.protocol import BenchmarkConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,6 +105,8 @@ def test_library_errors_are_translated_into_flags():
         ("ite", IteParams),
         ("adapt", AdaptParams),
         ("experiment", StudyConfig),
+        ("bench", BenchConfig),
+        ("benchmark", BenchmarkConfig),
     ],
 )
 def test_every_generated_option_shows_its_dataclass_default(command, source):
@@ -159,3 +163,32 @@ def test_the_cli_names_the_flag_where_the_library_names_the_parameter(tmp_path):
 
 def _flag(name: str) -> str:
     return f"--{name}".replace("_", "-")
+
+
+def test_the_benchmark_runs_with_its_configs_defaults():
+    """``run_benchmark``'s defaults are ``BenchmarkConfig``'s, the command's options too."""
+    import inspect
+
+    pytest.importorskip("gymnasium")
+    from hexagait.gym.benchmark import run_benchmark
+
+    defaults = inspect.signature(run_benchmark).parameters
+    config = BenchmarkConfig()
+    for name in ("runs", "budget", "seed", "track"):
+        assert defaults[name].default == getattr(config, name), name
+
+
+def test_the_executor_flags_reach_a_command_as_one_value():
+    from hexagait.cli.base import Workers, executor_options
+
+    seen = []
+
+    @click.command()
+    @executor_options
+    def command(pool):
+        seen.append(pool)
+
+    CliRunner().invoke(command, [], catch_exceptions=False)
+    CliRunner().invoke(command, ["--executor", "inline", "--workers", "2"], catch_exceptions=False)
+    assert seen == [Workers(), Workers("inline", 2, None)]
+    assert not seen[0].chosen and seen[1].chosen

@@ -8,11 +8,14 @@ import json
 import pytest
 
 from hexagait.infra.lock import LockedError
+from hexagait.infra.parallel import make_executor
 from hexagait.infra.resume import (
+    ResumableRun,
     RunDirectory,
     differences,
     refuse_other_settings,
     run_identity,
+    run_resumable,
 )
 
 
@@ -71,3 +74,52 @@ def test_a_legacy_checkpoint_is_refused_unread(tmp_path):
     with pytest.raises(ValueError, match="old pickle"):
         d.open(resume=False)
     assert not d.lock.held
+
+
+def _square_all(batch):
+    return [x * x for x in batch]
+
+
+class _Counting(ResumableRun):
+    """A run of three steps that squares two numbers a step."""
+
+    def __init__(self, out):
+        self.directory = _dir(out, {"seed": 0})
+        self.total, self.progress, self.saved = 0, [], []
+
+    def _load(self, saved):
+        if saved is not None:
+            self.total, self.progress = saved["total"], saved["progress"]
+
+    @property
+    def done(self):
+        return len(self.progress) == 3
+
+    def _worker(self):
+        return _square_all
+
+    def _step(self, evaluate):
+        k = len(self.progress)
+        self.total += sum(evaluate([k, k + 1]))
+        self.progress.append({"step": k + 1, "total": self.total})
+
+    def _save(self):
+        self.saved.append(len(self.progress))
+        self.directory.save({"total": self.total, "progress": self.progress})
+
+    def summary(self):
+        return {"total": self.total, "steps": len(self.progress)}
+
+
+def test_the_run_loop_steps_until_done_checkpointing_after_each_step(tmp_path):
+    heard, batches = [], []
+    with make_executor("inline") as ex:
+        run = _Counting(tmp_path)
+        summary = run_resumable(run, ex, on_batch=batches.append, on_step=heard.append)
+    assert summary == {"total": 0 + 1 + 1 + 4 + 4 + 9, "steps": 3}
+    assert run.saved == [0, 1, 2, 3]  # once on entry (a resume's files), then after each step
+    assert [p["step"] for p in heard] == [1, 2, 3] and sum(batches) == 6
+    again = _Counting(tmp_path)  # resumed from the last checkpoint: nothing left to do
+    with make_executor("inline") as ex:
+        assert run_resumable(again, ex, resume=True) == summary
+    assert again.saved == [3]

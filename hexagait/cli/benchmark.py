@@ -16,6 +16,8 @@ from hexagait.cli.base import (
     sim_option,
     user_errors,
 )
+from hexagait.cli.options import config_from, config_options
+from hexagait.study.protocol import BenchmarkConfig
 
 
 @main.command()
@@ -28,13 +30,7 @@ from hexagait.cli.base import (
     "adaptation), random ('' for none).",
 )
 @map_option("The behaviour map (map.csv or its directory) of the ite row.")
-@click.option(
-    "--split",
-    type=click.Choice(["test", "train"]),
-    default="test",
-    show_default=True,
-    help="The damages to evaluate on (docs/benchmark.md).",
-)
+@config_options(BenchmarkConfig, ["split"])
 @click.option(
     "--damage",
     "damages",
@@ -42,24 +38,7 @@ from hexagait.cli.base import (
     metavar="KIND:LEG[=F]",
     help="Evaluate on these damages instead of the split (repeatable; e.g. lost:1).",
 )
-@click.option(
-    "--runs", type=click.IntRange(1), default=3, show_default=True, help="Runs per damage."
-)
-@click.option(
-    "--budget",
-    type=click.IntRange(1),
-    default=24,
-    show_default=True,
-    help="Trials per run on the rhythm track.",
-)
-@click.option(
-    "--track",
-    type=click.Choice(["rhythm", "joint"]),
-    default="rhythm",
-    show_default=True,
-    help="The environment the given agents run on: HexapodRhythm-v0 or Hexapod-v0.",
-)
-@click.option("--seed", type=int, default=0, show_default=True, help="Root seed of every run.")
+@config_options(BenchmarkConfig, ["runs", "budget", "track", "seed"])
 @click.option(
     "--out",
     type=click.Path(file_okay=False, path_type=Path),
@@ -79,16 +58,12 @@ def benchmark(
     agents,
     reference,
     map_path,
-    split,
     damages,
-    runs,
-    budget,
-    track,
-    seed,
     out,
     resume,
     as_json,
     sim,
+    **settings,
 ) -> None:
     """Evaluate agents (callables agent(env, seed), given as MODULE:FUNCTION) and the
     reference rows on the held-out damages: median r_GP with its 95 % bootstrap interval."""
@@ -119,7 +94,9 @@ def benchmark(
     methods += [(spec, load_agent(spec)) for spec in agents]
     if not methods:
         raise ValueError("nothing to evaluate: give an agent or --reference")
-    chosen = damages_of(damages or SPLITS[split])
+    config = config_from(BenchmarkConfig, settings)
+    runs, budget = config.runs, config.budget
+    chosen = damages_of(damages or SPLITS[config.split])
     setup = setup_from("calibrated", sim)
     bar = tqdm(
         total=len(methods) * len(chosen) * runs,
@@ -130,7 +107,16 @@ def benchmark(
     )
     with bar:
         scores = run_benchmark(
-            methods, out, chosen, runs, budget, seed, track, setup, resume, lambda: bar.update()
+            methods,
+            out,
+            chosen,
+            runs,
+            budget,
+            config.seed,
+            config.track,
+            setup,
+            resume,
+            lambda: bar.update(),
         )
     rows = summary_table(scores)
     data = {

@@ -8,9 +8,11 @@ from typing import Any
 import click
 
 from hexagait.cli import base
+from hexagait.cli.options import config_from, config_options
 from hexagait.infra import logs
 from hexagait.model.damage import told_amputated
 from hexagait.model.scenario import Scenario
+from hexagait.study.bench import BenchConfig
 
 
 # -- rules -----------------------------------------------------------------------------------
@@ -148,20 +150,7 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
 
 # -- bench -----------------------------------------------------------------------------------
 @base.main.command()
-@click.option(
-    "--repeats",
-    type=click.IntRange(1, 100),
-    default=5,
-    show_default=True,
-    help="Timings of each path (interleaved; the medians are reported).",
-)
-@click.option(
-    "--episodes",
-    type=click.IntRange(1, 10000),
-    default=16,
-    show_default=True,
-    help="Episodes per timing of the episode paths.",
-)
+@config_options(BenchConfig)
 @click.option(
     "--threads",
     type=click.IntRange(1, 256),
@@ -179,12 +168,7 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
 @base.sim_option
 @base.user_errors
 def bench(
-    repeats: int,
-    episodes: int,
-    threads: int | None,
-    with_gym: bool,
-    as_json: bool,
-    sim: tuple[str, ...],
+    threads: int | None, with_gym: bool, as_json: bool, sim: tuple[str, ...], **settings: Any
 ) -> None:
     """Episodes per second on every path (PyBullet; MuJoCo per step; MuJoCo batched on one
     thread and on every core) and their ratios to PyBullet, then bare physics vs. the scoring
@@ -199,10 +183,11 @@ def bench(
         from hexagait.gym.timing import tripod_steps
 
         loops["gym"] = tripod_steps
+    config = config_from(BenchConfig, settings)
     setup = base.setup_from("calibrated", sim)
-    data = run_bench(setup, repeats=repeats, loops=loops)
+    data = run_bench(setup, repeats=config.repeats, loops=loops)
     try:
-        data["episode_paths"] = run_episode_bench(setup, episodes, repeats, threads)
+        data["episode_paths"] = run_episode_bench(setup, config.episodes, config.repeats, threads)
     except ValueError as e:  # no MuJoCo extra: the loop overhead alone
         data["episode_paths"] = None
         data["episode_paths_skipped"] = str(e)

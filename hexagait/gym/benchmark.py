@@ -37,25 +37,18 @@ from hexagait.infra import logs
 from hexagait.model.damage import Damage
 from hexagait.sim.episode import Setup, environment
 from hexagait.study.config import StudyConfig, run_seed
+from hexagait.study.protocol import (
+    BUDGET,
+    SPLITS,
+    TEST_DAMAGES,
+    TRACK_NAMES,
+    BenchmarkConfig,
+)
+from hexagait.study.protocol import TRAIN_DAMAGES as TRAIN_DAMAGES  # the protocol's, named here too
 from hexagait.study.tasks import Task, run_task
 
-#: Damages an agent may be tuned on: legs 0, 4 and 2 (the thesis's scenarios) lost or weak.
-TRAIN_DAMAGES = ("lost:0", "lost:4", "lost:2", "weak:0=0.3", "weak:4=0.3", "weak:2=0.3")
-#: The held-out damages: the mirror legs 1, 5, 3 lost, a short and a locked leg, and two
-#: two-leg losses (a front and a hind leg on opposite sides, a front and a middle one).
-TEST_DAMAGES = (
-    "lost:1",
-    "lost:5",
-    "lost:3",
-    "short:1=0.5",
-    "locked:5.cf=0.3",
-    "lost:0+lost:3",
-    "lost:0+lost:5",
-)
-SPLITS = {"train": TRAIN_DAMAGES, "test": TEST_DAMAGES}
-TRACKS = {"rhythm": RHYTHM_ID, "joint": HEXAPOD_ID}
-#: Trials per run on the rhythm track: a few dozen, the scale of IT&E's adaptations.
-BUDGET = 24
+#: The environment of each track.
+TRACKS = dict(zip(TRACK_NAMES, (RHYTHM_ID, HEXAPOD_ID), strict=True))
 #: MCs per episode on the joint track.
 JOINT_CYCLES = 10
 #: Reference rows run by the study's runners rather than as agents.
@@ -333,10 +326,10 @@ def run_benchmark(
     methods: Sequence[tuple[str, Agent | None]],
     out: Path,
     damages: Sequence[str] = TEST_DAMAGES,
-    runs: int = 3,
+    runs: int = BenchmarkConfig.runs,
     budget: int = BUDGET,
-    seed: int = 0,
-    track: str = "rhythm",
+    seed: int = BenchmarkConfig.seed,
+    track: str = BenchmarkConfig.track,
     setup: Setup | None = None,
     resume: bool = False,
     progress: Callable[[], None] | None = None,

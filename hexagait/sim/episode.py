@@ -139,6 +139,7 @@ def play(
     full: bool = True,
     damage: Damage | None = None,
     damage_at: int = 0,
+    per_step: bool = False,
 ) -> Recording:
     """Run a precomputed trajectory in a fresh world of this process's simulation.
 
@@ -146,21 +147,10 @@ def play(
     joint damage: weak, slow, free, locked) strikes before iteration ``damage_at``; lost legs
     are already in the trajectory, and a shortened leg in ``setup.morphology``. On an engine
     that batches, an episode damaged from the start is one rollout (``play_batch``), the
-    same recording as ``play_steps``."""
-    if batched(setup) and damage_at <= 0:  # one call: no Python per iteration
+    same recording as the per-step path, iteration by iteration (``advance``), which
+    ``per_step`` takes whatever the engine."""
+    if not per_step and batched(setup) and damage_at <= 0:  # one call: no Python per iteration
         return simulation(setup).play_batch([trajectory.targets], full, damage)[0]
-    return play_steps(trajectory, setup, full, damage, damage_at)
-
-
-def play_steps(
-    trajectory: Trajectory,
-    setup: Setup,
-    full: bool = True,
-    damage: Damage | None = None,
-    damage_at: int = 0,
-) -> Recording:
-    """``play`` iteration by iteration in this process's simulation (``advance``), whatever
-    the engine: the per-step path that the batched one reproduces."""
     sim = simulation(setup)
     if damage is None or damage_at <= 0:
         sim.reset(trajectory.targets[0], full, damage)
@@ -192,7 +182,7 @@ def play_batch(
         raise ValueError(f"play_batch: {len(trajectories)} trajectories but {len(damages)} damages")
     if not batched(setup):
         return [
-            play_steps(tr, damaged_setup(setup, d), full, d)
+            play(tr, damaged_setup(setup, d), full, d, per_step=True)
             for tr, d in zip(trajectories, damages, strict=True)
         ]
     groups: dict[Damage | None, list[int]] = {}

@@ -19,15 +19,29 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from hexagait.infra.params import check_ranges, param
 from hexagait.methods.scoring import score_rhythm, score_rhythms
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
 from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import Setup, simulation
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """How ``hexagait bench`` times: its defaults, ranges and help."""
+
+    repeats: int = param(
+        5, "Timings of each path (interleaved; the medians are reported).", low=1, high=100
+    )
+    episodes: int = param(16, "Episodes per timing of the episode paths.", low=1, high=10000)
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
 
 
 def _bare(setup: Setup, steps: int) -> float:
