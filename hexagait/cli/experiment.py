@@ -11,7 +11,7 @@ import click
 from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution.optimiser import EvolutionConfig
-from hexagait.model.scenario import THESIS_SCENARIOS, Scenario
+from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
 from hexagait.study.config import DAMAGE_EVOLUTION, StudyConfig
 
 _EVOLUTION = ("generations", "population", "min_population")
@@ -22,7 +22,7 @@ def _note(message: str) -> None:
 
 
 def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
-    """'0,4,2' -> ((0,), (4,), (2,)); '0+3' is one scenario losing legs 0 and 3."""
+    """'0,4,2' -> ((0,), (4,), (2,)); '0+3' (or 'S2') is one scenario losing legs 0 and 3."""
     out = []
     for part in text.split(","):
         if not part.strip():
@@ -36,8 +36,10 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     "--legs",
     default=None,
     metavar="L,L,...",
-    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once "
-    f"[default: {','.join(Scenario(s).tag for s in THESIS_SCENARIOS)}; none with --damage].",
+    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once, and "
+    "Mailer et al.'s failure classes are named "
+    + ", ".join(f"{k} ({Scenario(v).tag})" for k, v in FAILURE_CLASSES.items())
+    + f" [default: {','.join(Scenario(s).tag for s in THESIS_SCENARIOS)}; none with --damage].",
 )
 @config_options(StudyConfig, ["runs"])
 @click.option(

@@ -149,6 +149,8 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 
 @base.main.command("ite")
 @base.leg_option
+@base.damage_option
+@base.policy_option
 @click.option(
     "--map",
     "map_path",
@@ -160,27 +162,34 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
 @base.user_errors
-def ite_command(legs, map_path, seed, out, as_json, weights, sim, **settings) -> None:
-    """Adapt to a lost leg with M-BOA over a behaviour map (Cully et al. 2015).
+def ite_command(
+    legs, damage, policy, map_path, seed, out, as_json, weights, sim, **settings
+) -> None:
+    """Adapt to a lost leg, or to any --damage, with M-BOA over a behaviour map (Cully et
+    al. 2015).
 
     Each trial walks one of the map's gaits for 5 MCs on the damaged robot; a Gaussian
     process whose prior mean is the map picks the next by its upper confidence bound.
-    Writes trials.csv and ite.json into --out.
+    --damage acts from the start of every trial; with --policy drop the damaged leg is
+    lifted and given up as a lost one. Writes trials.csv and ite.json into --out.
     """
     need_extra()
     from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.mboa import run_ite, write_ite
+    from hexagait.methods.ite.mboa import run_ite, told_legs, write_ite
 
-    if not legs:
-        raise ValueError("--leg J is required (the leg that is lost)")
-    amputated = base.walkable_legs(legs)
+    injury = base.damage_from(damage)
+    if not legs and injury is None:
+        raise ValueError("--leg J or --damage is required (the leg that is lost or damaged)")
+    amputated = told_legs(base.walkable_legs(legs), injury, policy)
     params = config_from(IteParams, settings, _ITE_OPTIONS)
     bmap = read_map(map_path)
     setup = base.setup_from(weights, sim)
-    out = out or Path("runs") / "ite" / f"{Scenario(amputated).file_tag}-seed{seed}"
-    summary, history = run_ite(bmap, amputated, seed, setup, params)
+    scenario = Scenario(amputated) if injury is None else Scenario.damaged(injury, policy)
+    out = out or Path("runs") / "ite" / f"{scenario.file_tag}-seed{seed}"
+    summary, history = run_ite(bmap, amputated, seed, setup, params, None, injury, policy)
     config = {
         "amputated": list(amputated),
+        **({} if injury is None else {"damage": injury.spec, "policy": policy}),
         "seed": seed,
         "ite": params.as_dict(),
         "map": str(map_path),
@@ -195,7 +204,9 @@ def ite_command(legs, map_path, seed, out, as_json, weights, sim, **settings) ->
 
 
 def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
-    click.echo(f"amputated     {', '.join(map(str, s['amputated']))}")
+    click.echo(f"amputated     {', '.join(map(str, s['amputated'])) or 'none'}")
+    if "damage" in s:
+        click.echo(f"damage        {s['damage']} (policy {s['policy']})")
     for h in history:
         r = "failed" if h["r_gp"] is None else f"{h['r_gp']:8.2f}"
         click.echo(

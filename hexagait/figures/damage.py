@@ -325,8 +325,8 @@ def limp_section(study: LoadedStudy) -> list[str]:
 
 def write_damage_table(study: LoadedStudy, out: Path) -> Path:
     """damage.md: per ladder and point, each method's median r_GP under keep and drop (and
-    speed, % of the intact tripod's), the rule method's under limp, then where drop overtakes
-    keep and where limp beats both."""
+    speed, % of the intact tripod's, and the median trials on the damaged robot), the rule
+    method's under limp, then where drop overtakes keep and where limp beats both."""
     reference = intact_speed(study)
     lines = [
         "# Severity study: keep, drop and limp",
@@ -334,7 +334,8 @@ def write_damage_table(study: LoadedStudy, out: Path) -> Path:
         "Median r_GP over the scored runs (n per policy); speed: median forward speed as % of "
         "the intact tripod's"
         + (f" ({reference:.4f} m per MC)." if math.isfinite(reference) else " (not in study).")
-        + " limp is the rule method's alone; its lead is over the better of keep and drop.",
+        + " limp is the rule method's alone; its lead is over the better of keep and drop."
+        " trials: median trials on the damaged robot (results.csv's `trials`).",
         "",
     ]
     for ladder in ladders(study):
@@ -342,8 +343,9 @@ def write_damage_table(study: LoadedStudy, out: Path) -> Path:
             f"## {ladder.site}",
             "",
             "| damage | method | n keep / drop / limp | r_GP keep | r_GP drop | drop − keep "
-            "| r_GP limp | limp − better | speed keep, % | speed drop, % | speed limp, % |",
-            "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+            "| r_GP limp | limp − better | speed keep, % | speed drop, % | speed limp, % "
+            "| trials keep / drop |",
+            "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
         ]
         for i, spec in enumerate(ladder.specs):
             for m in ladder.methods:
@@ -351,13 +353,16 @@ def write_damage_table(study: LoadedStudy, out: Path) -> Path:
                 d = spread(values_of(study, ladder, m, "drop"))
                 ks = spread(values_of(study, ladder, m, "keep", "speed")).median
                 ds = spread(values_of(study, ladder, m, "drop", "speed")).median
+                kt = spread(values_of(study, ladder, m, "keep", "trials")).median[i]
+                dt = spread(values_of(study, ladder, m, "drop", "trials")).median[i]
                 ln, lr, lead, lsp = _limp_cells(study, ladder, m, i, reference)
                 lines.append(
                     f"| {spec} | {method_label(m)} | {k.n[i]} / {d.n[i]} / {ln} | "
                     f"{_cell(k.median[i])} | {_cell(d.median[i])} | "
                     f"{_cell(d.median[i] - k.median[i])} | {lr} | {lead} | "
                     f"{_cell(percent_of(ks, reference)[i])} | "
-                    f"{_cell(percent_of(ds, reference)[i])} | {lsp} |"
+                    f"{_cell(percent_of(ds, reference)[i])} | {lsp} | "
+                    f"{_cell(kt)} / {_cell(dt)} |"
                 )
         lines += ["", "Where drop overtakes keep (median r_GP, interpolated):", ""]
         for m, c in crossings(study, ladder).items():

@@ -29,6 +29,16 @@ INTACT = "intact"
 #: the middle-left (4) or the hind-left leg (2); the right side mirrors them. The study's
 #: default and the order of its tables.
 THESIS_SCENARIOS: tuple[tuple[int, ...], ...] = ((0,), (4,), (2,))
+#: Mailer, Pitonakova & Hauert (GECCO 2021)'s failure classes on this robot, by name: one
+#: leg lost (S1) and two, counted around the body (0, 4, 2, 3, 5, 1), separated by two legs
+#: (S2), by one (S3) or adjacent (S4). The same front-left leg is lost in every class, so
+#: they differ only in the second leg. ``--legs S2`` names them; their order is the tables'.
+FAILURE_CLASSES: dict[str, tuple[int, ...]] = {
+    "S1": (0,),
+    "S2": (0, 3),
+    "S3": (0, 5),
+    "S4": (0, 1),
+}
 
 
 @dataclass(frozen=True)
@@ -56,10 +66,13 @@ class Scenario:
 
     @classmethod
     def from_tag(cls, text: str) -> Scenario:
-        """'0+3' -> legs 0 and 3; '' -> intact. Raises ValueError naming the text."""
+        """'0+3' -> legs 0 and 3; a failure class's name 'S2' -> its legs
+        (``FAILURE_CLASSES``); '' -> intact. Raises ValueError naming the text."""
         text = text.strip()
         if not text:
             return cls()
+        if text.upper() in FAILURE_CLASSES:
+            return cls(FAILURE_CLASSES[text.upper()])
         try:
             return cls.of(text.split("+"))
         except ValueError as e:
@@ -108,6 +121,13 @@ class Scenario:
         names = ", ".join(LEG_NAMES[leg] for leg in self.lost)
         word = "leg" if len(self.lost) == 1 else "legs"
         return f"{word} {self.tag} ({names}) lost"
+
+    @property
+    def failure_class(self) -> str:
+        """The name of the failure class it is ('S2'; ``FAILURE_CLASSES``), else ''."""
+        if self.damage:
+            return ""
+        return next((k for k, legs in FAILURE_CLASSES.items() if legs == self.lost), "")
 
     @property
     def table_label(self) -> str:

@@ -33,7 +33,7 @@ from hexagait.methods.evolution.run import COLUMNS as INDIVIDUAL_FILE_COLUMNS
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
-from hexagait.model.scenario import THESIS_SCENARIOS, Scenario
+from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
 from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
 
 FORMAT = "hexagait-study/1"
@@ -381,9 +381,11 @@ class LoadedStudy:
 
     def scenarios(self) -> list[tuple[int, ...]]:
         """Amputated-leg sets present, the thesis's first (``THESIS_SCENARIOS``), then the
-        others (the severity study's damage points are not among them: ``damage_points``)."""
+        failure classes' (``FAILURE_CLASSES``), then the others (the severity study's damage
+        points are not among them: ``damage_points``)."""
         present = {r.legs for r in self.runs if not r.damage} | set(self.individuals)
-        first = [s for s in THESIS_SCENARIOS if s in present]
+        named = (*THESIS_SCENARIOS, *FAILURE_CLASSES.values())
+        first = [s for s in dict.fromkeys(named) if s in present]
         return first + sorted(present - set(first), key=lambda s: (len(s), s))
 
     def select(self, legs: tuple[int, ...], method: str, ok_only: bool = False) -> list[Run]:

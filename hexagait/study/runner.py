@@ -105,7 +105,7 @@ class StudyRun:
                     ]
         for damage in self.damage_points():
             for policy in RULE_POLICIES:
-                for method in ("adapt", "miguel"):
+                for method in ("adapt", "miguel", "ite"):
                     if method in c.methods and policy in policies(method):
                         out += [
                             Task(

@@ -131,19 +131,24 @@ def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRe
 
 
 def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    """M-BOA over the study's map (``params["map"]``, a ``BehaviourMap``) on the damaged robot.
+    """M-BOA over the study's map (``params["map"]``, a ``BehaviourMap``) on the damaged robot;
+    at a damage point with the damage acting, and under drop the damaged leg lifted as a
+    lost one (its joint damage still acting, as for the other methods).
 
     The run's result is its best trial's own episode (the simulation is deterministic, so
     walking that gait again would give the same episode): its r_GP, speed, reward terms and
     scored path. When every trial failed, the last trial's episode stands for the run."""
     bmap = params["map"]
     episodes: dict[int, RunResult] = {}
+    lost, injury = task.scenario.lost, task.injury
 
     def evaluate(j: int) -> MapEvaluation:
-        episodes[j] = score_gait(bmap.gaits[j], task.legs, setup)
+        episodes[j] = score_gait(bmap.gaits[j], lost, setup, injury)
         return measured(episodes[j], setup)
 
-    ite, history = run_ite(bmap, task.legs, task.seed, setup, params["ite"], evaluate)
+    ite, history = run_ite(
+        bmap, lost, task.seed, setup, params["ite"], evaluate, injury, task.policy or "keep"
+    )
     j = ite["best"]["map_row"] if ite["best"] is not None else history[-1]["map_row"]
     result, rhythm = episodes[j], bmap.gaits[j].rhythm
     amp = task.scenario.damage_vector

@@ -33,8 +33,9 @@ import numpy as np
 from hexagait.infra import logs
 from hexagait.infra.params import check_ranges, param
 from hexagait.infra.resume import STATUS_CODES
-from hexagait.methods.ite.genome import MapEvaluation, evaluate_gait
+from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
 from hexagait.methods.ite.map_file import BehaviourMap
+from hexagait.model.damage import Damage, told_amputated
 from hexagait.model.legs import N_LEGS
 from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import SCORE_CYCLES, Setup, environment
@@ -208,15 +209,27 @@ class Outcome:
 
 
 def damaged_evaluator(
-    bmap: BehaviourMap, amputated: Sequence[int], setup: Setup
+    bmap: BehaviourMap,
+    amputated: Sequence[int],
+    setup: Setup,
+    damage: Damage | None = None,
+    policy: str = "keep",
 ) -> Callable[[int], MapEvaluation]:
-    """Trial = elite ``j``'s gait walked for one 5-MC episode with ``amputated`` lost."""
-    amputated = check_walkable(amputated)
+    """Trial = elite ``j``'s gait walked for one 5-MC episode with ``amputated`` lost and
+    ``damage`` acting from the start; under ``policy`` drop the damaged legs are lifted as
+    lost ones (their joint damage still acting), as for every method (docs/damage.md)."""
+    lost = told_legs(amputated, damage, policy)
 
     def evaluate(j: int) -> MapEvaluation:
-        return evaluate_gait(bmap.gaits[j], amputated, setup)
+        return measured(score_gait(bmap.gaits[j], lost, setup, damage), setup)
 
     return evaluate
+
+
+def told_legs(amputated: Sequence[int], damage: Damage | None, policy: str) -> tuple[int, ...]:
+    """The legs the trials walk without: the amputated ones and the damage's lost legs, and
+    under drop its damaged legs too (``damage.told_amputated``); checked walkable."""
+    return check_walkable(told_amputated(amputated, damage, policy))
 
 
 def run_ite(
@@ -226,16 +239,19 @@ def run_ite(
     setup: Setup | None = None,
     params: IteParams | None = None,
     evaluate: Callable[[int], Any] | None = None,
+    damage: Damage | None = None,
+    policy: str = "keep",
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Adapt to the loss of ``amputated`` with M-BOA over ``bmap``.
+    """Adapt to the loss of ``amputated`` (and to ``damage``, under ``policy`` keep or drop)
+    with M-BOA over ``bmap``.
 
     Returns (summary, history): the summary as ``hexagait ite`` prints it in JSON, the history
     one dict per trial (the rows of trials.csv). ``evaluate(j)`` walks map elite j on the
     damaged robot and returns an object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
-    amputated = check_walkable(amputated)
+    amputated = told_legs(amputated, damage, policy)
     setup = setup or Setup()
     params = params or IteParams()
-    evaluate = evaluate or damaged_evaluator(bmap, amputated, setup)
+    evaluate = evaluate or damaged_evaluator(bmap, amputated, setup, damage, policy)
     scale = float(np.max(bmap.r_gp))
     if not scale > 0:
         raise ValueError("the map's best r_GP must be positive to normalise performance")
@@ -275,6 +291,8 @@ def run_ite(
     episode_s = SCORE_CYCLES * setup.sim.mc_seconds
     summary = {
         "amputated": list(amputated),
+        # a damage's keys only with one: an amputation's summary is as it was before them
+        **({} if damage is None else {"damage": damage.spec, "policy": policy}),
         "seed": seed,
         "trials": state.trials,
         "stop": reason,
