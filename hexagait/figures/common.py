@@ -33,6 +33,7 @@ METHOD_LABELS = {
     "evolve": "evolution",
     REPLICATE_BESTS: "evolutions' bests",
     "ite": "IT&E",
+    "ite+rules": "rules + IT&E",
 }
 METHOD_COLOURS = {
     "miguel": "#ff7f0e",
@@ -40,6 +41,7 @@ METHOD_COLOURS = {
     "evolve": "#1f77b4",
     REPLICATE_BESTS: "#6baed6",
     "ite": "#9467bd",
+    "ite+rules": "#e377c2",
 }
 OTHER_COLOUR = "0.4"
 

@@ -30,7 +30,10 @@ from hexagait.model.scenario import THESIS_SCENARIOS
 from hexagait.sim.episode import check_cycles
 
 #: The study's methods. The order fixes every run's seed (``run_seed``): append, never insert.
-METHODS = ("adapt", "miguel", "evolve", "ite")
+METHODS = ("adapt", "miguel", "evolve", "ite", "ite+rules")
+#: The methods that adapt from the study's behaviour map (``map``): IT&E and the hybrid of
+#: the rules and IT&E (``methods.ite.hybrid``).
+MAP_METHODS = ("ite", "ite+rules")
 #: The methods a study runs when none are named: the thesis's three (ite needs a map).
 THESIS_METHODS = ("adapt", "miguel", "evolve")
 #: The evolution at every damage point and policy of a severity study: a smaller one than
@@ -91,13 +94,19 @@ class StudyConfig:
             raise ValueError(
                 f"methods: must be among {', '.join(METHODS)}, got {unknown or 'none'}"
             )
-        if "ite" in self.methods and self.map is None:
-            raise ValueError("methods: ite needs a `map` (a map.csv from `hexagait map`)")
+        for method in self.map_methods:
+            if self.map is None:
+                raise ValueError(f"methods: {method} needs a `map` (a map.csv from `hexagait map`)")
         check_ranges(self)
         if not 1 <= self.top:
             raise ValueError(f"top: the evolution's top must be at least 1, got {self.top}")
         check_cycles(self.miguel_cycles, "miguel_cycles")
         self.damage_points()  # a bad spec is one error before anything runs
+
+    @property
+    def map_methods(self) -> tuple[str, ...]:
+        """The study's methods that adapt from its map (``MAP_METHODS``)."""
+        return tuple(m for m in self.methods if m in MAP_METHODS)
 
     def runs_at_damage(self, method: str) -> int:
         """Runs of ``method`` per damage point and policy."""
@@ -119,7 +128,7 @@ class StudyConfig:
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["scenarios"] = [list(s) for s in self.scenarios]
-        if "ite" in self.methods:
+        if self.map_methods:
             d["map"] = str(self.map)
         else:  # a study without ite keeps its manifest as before
             for key in ("map", "ite"):
@@ -132,6 +141,17 @@ class StudyConfig:
             for key in ("damage", "damage_runs", "damage_evolutions", "damage_evolution"):
                 d.pop(key)
         return d
+
+
+#: The methods whose runs are the study's tasks directly (the evolution's are its re-walks).
+ONLINE_METHODS = ("adapt", "miguel", "ite", "ite+rules")
+
+
+def seed_method(method: str) -> str:
+    """The method whose seed stream a method's runs take: the hybrid's run r starts from the
+    rule method's run r (the same seed, so the same amputation instant and rule gait: paired
+    with adapt's row), every other method its own."""
+    return "adapt" if method == "ite+rules" else method
 
 
 def policies(method: str) -> tuple[str, ...]:

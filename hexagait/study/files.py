@@ -344,7 +344,7 @@ def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, 
 
 #: The order in which tables and figures present the methods (Table 1: Miguel, proposed,
 #: evolution); methods not named here follow, sorted.
-METHOD_ORDER = ("miguel", "adapt", "evolve", REPLICATE_BESTS, "ite")
+METHOD_ORDER = ("miguel", "adapt", "evolve", REPLICATE_BESTS, "ite", "ite+rules")
 
 
 def method_rows(runs: Iterable[Run], legs: tuple[int, ...]) -> dict[str, list[Run]]:

@@ -32,6 +32,7 @@ from hexagait.infra import logs
 from hexagait.infra.lock import locked
 from hexagait.infra.resume import refuse_other_settings, refuse_overwrite, run_identity
 from hexagait.methods.evolution.run import run_evolution
+from hexagait.methods.ite.hybrid import DEFAULT_ENTRY
 from hexagait.methods.ite.map_file import MAP_CSV, BehaviourMap, read_map
 from hexagait.model.damage import POLICIES, Damage
 from hexagait.model.limp import RULE_POLICIES
@@ -39,7 +40,15 @@ from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
 from hexagait.study import files
-from hexagait.study.config import METHODS, StudyConfig, policies, run_seed
+from hexagait.study.config import (
+    MAP_METHODS,
+    METHODS,
+    ONLINE_METHODS,
+    StudyConfig,
+    policies,
+    run_seed,
+    seed_method,
+)
 from hexagait.study.tasks import Task, TaskOutput, run_tasks
 
 Progress = Callable[[str, int, int], None]
@@ -69,7 +78,7 @@ class StudyRun:
             "miguel_cycles": self.config.miguel_cycles,
             "miguel": self.config.miguel,
             "ite": self.config.ite,
-            "map": self.behaviour_map if "ite" in self.config.methods else None,
+            "map": self.behaviour_map if self.config.map_methods else None,
         }
 
     @cached_property
@@ -97,22 +106,22 @@ class StudyRun:
         c = self.config
         out = [Task("reference", (), 0, 0, gait=g) for g in REFERENCE_GAITS]
         for legs in c.scenarios:
-            for method in ("adapt", "miguel", "ite"):
+            for method in ONLINE_METHODS:
                 if method in c.methods:
                     out += [
-                        Task(method, legs, r, run_seed(c.seed, method, legs, r))
+                        Task(method, legs, r, run_seed(c.seed, seed_method(method), legs, r))
                         for r in range(c.runs)
                     ]
         for damage in self.damage_points():
             for policy in RULE_POLICIES:
-                for method in ("adapt", "miguel", "ite"):
+                for method in ONLINE_METHODS:
                     if method in c.methods and policy in policies(method):
                         out += [
                             Task(
                                 method,
                                 (),
                                 r,
-                                run_seed(c.seed, method, (), r, damage.site),
+                                run_seed(c.seed, seed_method(method), (), r, damage.site),
                                 damage=damage.spec,
                                 policy=policy,
                             )
@@ -145,7 +154,7 @@ class StudyRun:
                     note(f"{e}; running it again")
                 continue
             method = record["row"]["method"]
-            if method == "ite" and "ite" not in self.config.methods:
+            if method in MAP_METHODS and method not in self.config.methods:
                 continue  # not this study's: its map need not be given to resume the others
             refuse_other_settings(path, record["identity"], self.identity(method))
             self._records[path.stem] = record
@@ -156,15 +165,15 @@ class StudyRun:
 
         adapt, miguel and evolve share one identity (as before ite joined, so older study
         directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
-        the digest of its map."""
-        kind = "ite" if method == "ite" else "online"
+        the digest of its map; the hybrid's adds the rule method's parameters and its entry."""
+        kind = method if method in MAP_METHODS else "online"
         if kind not in self._identities:
             self._identities[kind] = self._identity(kind)
         return self._identities[kind]
 
     def _identity(self, kind: str) -> dict[str, Any]:
         c = self.config
-        if kind == "ite":
+        if kind in MAP_METHODS:
             data = {
                 "format": files.FORMAT,
                 "seed": c.seed,
@@ -172,6 +181,8 @@ class StudyRun:
                 "map": {"sha256": self.map_digest},
                 "setup": self.setup.as_dict(),
             }
+            if kind == "ite+rules":
+                data |= {"adapt": c.adapt.as_dict(), "entry": DEFAULT_ENTRY}
         else:
             data = {
                 "format": files.FORMAT,
@@ -305,7 +316,7 @@ def run_study(
 
 def _start(study: StudyRun, resume: bool, note: Note | None) -> None:
     out = study.out
-    if "ite" in study.config.methods:  # a missing or damaged map stops before any run
+    if study.config.map_methods:  # a missing or damaged map stops before any run
         _ = study.map_digest, study.behaviour_map
     started = any((out / "runs").glob("*.json")) or any(out.glob("evolve/*/checkpoint.json"))
     if started and not resume:
@@ -436,7 +447,7 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
         "environment": environment(study.setup.sim.engine),
         "evolutions": evolutions,
     }
-    if "ite" in study.config.methods:  # a study without ite keeps its manifest as before
+    if study.config.map_methods:  # a study without ite keeps its manifest as before
         manifest["map"] = {"path": str(study.map_file), "sha256": study.map_digest}
     manifest |= {
         "summary": summary,

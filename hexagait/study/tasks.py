@@ -22,6 +22,7 @@ import numpy as np
 
 from hexagait.methods.adapt import run_adapt
 from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
+from hexagait.methods.ite.hybrid import run_hybrid
 from hexagait.methods.ite.mboa import run_ite
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
@@ -138,6 +139,47 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
     The run's result is its best trial's own episode (the simulation is deterministic, so
     walking that gait again would give the same episode): its r_GP, speed, reward terms and
     scored path. When every trial failed, the last trial's episode stands for the run."""
+    evaluate, episodes = _trials(setup, params, task)
+    ite, history = run_ite(
+        params["map"],
+        task.scenario.lost,
+        task.seed,
+        setup,
+        params["ite"],
+        evaluate,
+        task.injury,
+        task.policy or "keep",
+    )
+    return _map_run(params["map"], task, ite, history, episodes)
+
+
+def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+    """The hybrid (``methods.ite.hybrid``): the rule method's run, then M-BOA told its gait.
+    Its result is the best gait's episode, the rule gait's own (its adapt run, or its trial)
+    when no trial beat it."""
+    evaluate, episodes = _trials(setup, params, task)
+    ite, history, rules = run_hybrid(
+        params["map"],
+        task.scenario.lost,
+        task.seed,
+        setup,
+        params["ite"],
+        params["adapt"],
+        evaluate=evaluate,
+        damage=task.injury,
+        policy=task.policy or "keep",
+    )
+    best = ite["best"]
+    last = history[-1]["map_row"] if history else -1
+    if (best["map_row"] is None) if best is not None else last == -1:
+        # the rule gait is the answer (or every trial failed and the last was the rule gait's)
+        rhythm = GaitRhythm(tuple(ite["rules"]["phases"]), ite["rules"]["swing"], "rules")
+        return _summarised(task, rules, rhythm, ite, history)
+    return _map_run(params["map"], task, ite, history, episodes)
+
+
+def _trials(setup: Setup, params: Mapping[str, Any], task: Task):
+    """The trials' evaluator on the task's damaged robot, and the episodes it walked."""
     bmap = params["map"]
     episodes: dict[int, RunResult] = {}
     lost, injury = task.scenario.lost, task.injury
@@ -146,11 +188,29 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
         episodes[j] = score_gait(bmap.gaits[j], lost, setup, injury)
         return measured(episodes[j], setup)
 
-    ite, history = run_ite(
-        bmap, lost, task.seed, setup, params["ite"], evaluate, injury, task.policy or "keep"
-    )
-    j = ite["best"]["map_row"] if ite["best"] is not None else history[-1]["map_row"]
-    result, rhythm = episodes[j], bmap.gaits[j].rhythm
+    return evaluate, episodes
+
+
+def _map_run(
+    bmap: Any,
+    task: Task,
+    ite: dict[str, Any],
+    history: list[dict[str, Any]],
+    episodes: dict[int, RunResult],
+) -> tuple[RunResult, dict]:
+    """A run's result from its best map elite's episode (the last trial's if all failed)."""
+    best = ite["best"]
+    j = best["map_row"] if best is not None else history[-1]["map_row"]
+    return _summarised(task, episodes[j], bmap.gaits[j].rhythm, ite, history)
+
+
+def _summarised(
+    task: Task,
+    result: RunResult,
+    rhythm: GaitRhythm,
+    ite: dict[str, Any],
+    history: list[dict[str, Any]],
+) -> tuple[RunResult, dict]:
     amp = task.scenario.damage_vector
     ref = rhythm.phases[task.scenario.reference_leg]  # 0 unless leg 3 is lost: the map's phi3
     aligned = [float((p - ref) % (2 * np.pi)) for p in rhythm.phases]
@@ -169,6 +229,7 @@ RUNNERS: dict[str, Runner] = {
     "miguel": _miguel,
     "rescore": _rescore,
     "ite": _ite,
+    "ite+rules": _ite_rules,
 }
 
 

@@ -33,7 +33,7 @@ import numpy as np
 from hexagait.infra import logs
 from hexagait.infra.params import check_ranges, param
 from hexagait.infra.resume import STATUS_CODES
-from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
+from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gait
 from hexagait.methods.ite.map_file import BehaviourMap
 from hexagait.model.damage import Damage, told_amputated
 from hexagait.model.legs import N_LEGS
@@ -83,10 +83,21 @@ class IteState:
     tried: tuple[int, ...] = ()
     observed: tuple[float, ...] = ()  # normalised performance of each trial
     rng_state: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    #: observations at behaviours outside the map (``observe``: the hybrid's rule gait):
+    #: their descriptors, the prior mean there and the normalised performance observed
+    off_map: tuple[tuple[float, ...], ...] = ()
+    off_map_prior: tuple[float, ...] = ()
+    off_map_observed: tuple[float, ...] = ()
+    off_map_trials: int = 0  # how many of them were trials on the damaged robot
 
     @property
     def trials(self) -> int:
-        return len(self.tried)
+        return len(self.tried) + self.off_map_trials
+
+    @property
+    def all_observed(self) -> tuple[float, ...]:
+        """Every observation's normalised performance, the map's elites' and the others'."""
+        return self.observed + self.off_map_observed
 
 
 def initial_state(
@@ -103,12 +114,17 @@ def initial_state(
 def posterior(state: IteState) -> tuple[np.ndarray, np.ndarray]:
     """Posterior mean and standard deviation at every elite (normalised units)."""
     p = state.params
-    if not state.tried:
+    if not state.all_observed:
         return state.prior.copy(), np.full(len(state.prior), math.sqrt(p.variance))
-    idx = np.array(state.tried)
-    x = state.descriptors[idx]
-    resid = np.array(state.observed) - state.prior[idx]
-    kxx = matern52(x, x, p.rho, p.variance) + p.noise * np.eye(len(idx))
+    idx = np.array(state.tried, dtype=int)
+    x = np.vstack([state.descriptors[idx], np.reshape(state.off_map, (-1, x_dim(state)))])
+    resid = np.concatenate(
+        [
+            np.array(state.observed) - state.prior[idx],
+            np.array(state.off_map_observed) - np.array(state.off_map_prior),
+        ]
+    )
+    kxx = matern52(x, x, p.rho, p.variance) + p.noise * np.eye(len(x))
     chol = np.linalg.cholesky(kxx)
     ks = matern52(state.descriptors, x, p.rho, p.variance)  # (N, t)
     alpha = np.linalg.solve(chol.T, np.linalg.solve(chol, resid))
@@ -116,6 +132,31 @@ def posterior(state: IteState) -> tuple[np.ndarray, np.ndarray]:
     v = np.linalg.solve(chol, ks.T)  # (t, N)
     var = np.maximum(p.variance - (v * v).sum(0), 0.0)
     return mu, np.sqrt(var)
+
+
+def x_dim(state: IteState) -> int:
+    """The behaviour descriptor's length (six duty factors)."""
+    return int(state.descriptors.shape[1])
+
+
+def prior_at(state: IteState, descriptor: Sequence[float]) -> float:
+    """The map's prior mean at a behaviour outside the map: the value of its nearest elite
+    in descriptor space (the map as a nearest-neighbour function; docs/deviations.md)."""
+    d = np.asarray(descriptor, dtype=float)
+    if d.shape != (x_dim(state),):
+        raise ValueError(f"a descriptor has {x_dim(state)} numbers, got {d.shape}")
+    return float(state.prior[int(np.argmin(((state.descriptors - d) ** 2).sum(1)))])
+
+
+def predict_at(state: IteState, descriptor: Sequence[float]) -> tuple[float, float]:
+    """Posterior mean and standard deviation at a behaviour outside the map (normalised)."""
+    extra = _replace(
+        state,
+        descriptors=np.vstack([state.descriptors, np.asarray(descriptor, dtype=float)]),
+        prior=np.append(state.prior, prior_at(state, descriptor)),
+    )
+    mu, sigma = posterior(extra)
+    return float(mu[-1]), float(sigma[-1])
 
 
 def ask(state: IteState) -> tuple[int, IteState]:
@@ -157,17 +198,40 @@ def tell(state: IteState, index: int, value: float) -> tuple[IteState, TrialMetr
     new = _replace(
         state, tried=(*state.tried, int(index)), observed=(*state.observed, float(value))
     )
+    return new, _metrics(new, int(index), float(value))
+
+
+def observe(
+    state: IteState, descriptor: Sequence[float], value: float, trial: bool = False
+) -> tuple[IteState, TrialMetrics]:
+    """The state after observing normalised performance ``value`` at a behaviour outside the
+    map (the hybrid's rule gait), and the metrics (``index`` -1). Its prior mean there is
+    ``prior_at``; ``trial``: it was walked as a trial on the damaged robot (it counts), else
+    it was measured while the robot walked it anyway (it does not)."""
+    if not math.isfinite(value):
+        raise ValueError(f"an observation must be finite, got {value}")
+    d = tuple(float(v) for v in descriptor)
+    new = _replace(
+        state,
+        off_map=(*state.off_map, d),
+        off_map_prior=(*state.off_map_prior, prior_at(state, d)),
+        off_map_observed=(*state.off_map_observed, float(value)),
+        off_map_trials=state.off_map_trials + int(trial),
+    )
+    return new, _metrics(new, -1, float(value))
+
+
+def _metrics(new: IteState, index: int, value: float) -> TrialMetrics:
     predicted = best_predicted(new)
-    metrics = TrialMetrics(
+    return TrialMetrics(
         trial=new.trials,
-        index=int(index),
-        observed=float(value),
-        best_observed=max(new.observed),
+        index=index,
+        observed=value,
+        best_observed=max(new.all_observed),
         max_predicted=predicted,
         target=new.params.stop_fraction * predicted,
         stop=_stop_reason(new, predicted),
     )
-    return new, metrics
 
 
 def best_predicted(state: IteState) -> float:
@@ -178,16 +242,17 @@ def best_predicted(state: IteState) -> float:
 def stop_reason(state: IteState) -> str | None:
     """'target' when the best trial reaches stop_fraction x the best prediction, 'cap' at
     max_trials, 'exhausted' when every elite was tried, else None."""
-    return _stop_reason(state, best_predicted(state) if state.tried else math.nan)
+    return _stop_reason(state, best_predicted(state) if state.all_observed else math.nan)
 
 
 def _stop_reason(state: IteState, predicted: float) -> str | None:
     """``stop_reason`` with the best prediction ``predicted`` already computed."""
-    if state.tried and max(state.observed) >= state.params.stop_fraction * predicted:
+    seen = state.all_observed
+    if seen and max(seen) >= state.params.stop_fraction * predicted:
         return "target"
     if state.trials >= state.params.max_trials:
         return "cap"
-    if state.trials >= len(state.prior):
+    if len(state.tried) >= len(state.prior):
         return "exhausted"
     return None
 
@@ -232,6 +297,18 @@ def told_legs(amputated: Sequence[int], damage: Damage | None, policy: str) -> t
     return check_walkable(told_amputated(amputated, damage, policy))
 
 
+@dataclass(frozen=True)
+class Known:
+    """A gait outside the map whose performance on the damaged robot M-BOA is told before its
+    first pick (the hybrid's rule gait, ``methods.ite.hybrid``): walked as a trial
+    (``trial``), or measured while the robot walked it anyway (zero trials)."""
+
+    gait: Gait
+    outcome: MapEvaluation  # its r_GP (None: failed), status, duty factors, speed
+    trial: bool
+    source: str = "rules"
+
+
 def run_ite(
     bmap: BehaviourMap,
     amputated: Sequence[int],
@@ -241,13 +318,15 @@ def run_ite(
     evaluate: Callable[[int], Any] | None = None,
     damage: Damage | None = None,
     policy: str = "keep",
+    known: Sequence[Known] = (),
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Adapt to the loss of ``amputated`` (and to ``damage``, under ``policy`` keep or drop)
-    with M-BOA over ``bmap``.
+    with M-BOA over ``bmap``; ``known`` gaits are observed first (``observe``).
 
     Returns (summary, history): the summary as ``hexagait ite`` prints it in JSON, the history
-    one dict per trial (the rows of trials.csv). ``evaluate(j)`` walks map elite j on the
-    damaged robot and returns an object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
+    one dict per trial (the rows of trials.csv; a known gait walked as a trial is a row with
+    ``map_row`` -1). ``evaluate(j)`` walks map elite j on the damaged robot and returns an
+    object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
     amputated = told_legs(amputated, damage, policy)
     setup = setup or Setup()
     params = params or IteParams()
@@ -258,7 +337,27 @@ def run_ite(
     state = initial_state(bmap.duty, bmap.r_gp / scale, params, seed)
     history: list[dict[str, Any]] = []
     best_r: float | None = None
-    best_j: int | None = None
+    best: dict[str, Any] | None = None  # the best gait's JSON
+
+    def record(row: dict[str, Any], out: Any, gait: dict[str, Any]) -> None:
+        nonlocal best_r, best
+        if out.r_gp is not None and (best_r is None or out.r_gp > best_r):
+            best_r, best = float(out.r_gp), {"trial": row["trial"], **gait, "speed": out.speed}
+        row |= {"best_r_gp": best_r}
+
+    told: list[dict[str, Any]] = []
+    for k in known:
+        mu_k, sigma_k = predict_at(state, k.outcome.duty)
+        prior_k = prior_at(state, k.outcome.duty)
+        value = 0.0 if k.outcome.r_gp is None else k.outcome.r_gp / scale
+        state, metrics = observe(state, k.outcome.duty, value, k.trial)
+        row = _row(
+            -1, -1, k.outcome.duty, prior_k * scale, mu_k * scale, sigma_k * scale, k.outcome
+        )
+        row["trial"] = state.trials if k.trial else 0
+        record(row, k.outcome, _gait_json(k.gait, -1, None, k.outcome.duty, k.source))
+        row["max_predicted"] = metrics.max_predicted * scale
+        (history if k.trial else told).append(row)
     reason = stop_reason(state)
     while reason is None:
         mu, sigma = posterior(state)
@@ -267,27 +366,16 @@ def run_ite(
         value = 0.0 if out.r_gp is None else out.r_gp / scale
         state, metrics = tell(state, j, value)
         reason = metrics.stop
-        if out.r_gp is not None and (best_r is None or out.r_gp > best_r):
-            best_r, best_j = float(out.r_gp), j
-        history.append(
-            {
-                "trial": state.trials,
-                "map_row": j,
-                "cell": int(bmap.cell[j]),
-                **{f"duty{k}": float(bmap.duty[j, k]) for k in range(N_LEGS)},
-                "prior": float(bmap.r_gp[j]),
-                "predicted": float(mu[j] * scale),
-                "sigma": float(sigma[j] * scale),
-                "r_gp": None if out.r_gp is None else float(out.r_gp),
-                "speed": None if out.speed is None else float(out.speed),
-                "status": out.status,
-                "best_r_gp": best_r,
-                "max_predicted": metrics.max_predicted * scale,
-            }
+        row = _row(
+            j, int(bmap.cell[j]), bmap.duty[j], bmap.r_gp[j], mu[j] * scale, sigma[j] * scale, out
         )
+        row["trial"] = state.trials
+        record(row, out, _gait_json(bmap.gaits[j], j, bmap, bmap.duty[j], "map"))
+        row["max_predicted"] = metrics.max_predicted * scale
+        history.append(row)
     ref = int(bmap.best)
     intact_speed = float(bmap.speed[ref])
-    best = None if best_j is None else next(h for h in history if h["map_row"] == best_j)
+    speed = None if best is None else best.pop("speed")
     episode_s = SCORE_CYCLES * setup.sim.mc_seconds
     summary = {
         "amputated": list(amputated),
@@ -299,32 +387,62 @@ def run_ite(
         "damaged_seconds": state.trials * episode_s,
         "episode_seconds": episode_s,
         "r_gp": best_r,
-        "speed": None if best is None else best["speed"],
+        "speed": speed,
         "intact_speed": intact_speed,
         "intact_reference": "map best elite (highest r_GP) on the intact robot",
         "speed_percent": None
-        if best is None or best["speed"] is None or intact_speed <= 0
-        else 100.0 * best["speed"] / intact_speed,
-        "best": None if best is None or best_j is None else _gait_json(bmap, best_j, best),
+        if speed is None or intact_speed <= 0
+        else 100.0 * speed / intact_speed,
+        "best": best,
         "map_best_r_gp": scale,
-        "max_predicted": history[-1]["max_predicted"] if history else None,
+        "max_predicted": best_predicted(state) * scale if state.all_observed else None,
         "history_r_gp": [h["r_gp"] for h in history],
+        # the known gaits observed at zero trials (the hybrid's), only with some
+        **({"known": told} if told else {}),
     }
     return summary, history
 
 
-def _gait_json(bmap: BehaviourMap, j: int, h: dict[str, Any]) -> dict[str, Any]:
-    g = bmap.gaits[j]
+def _row(
+    j: int,
+    cell: int,
+    duty: Sequence[float],
+    prior: float,
+    predicted: float,
+    sigma: float,
+    out: Any,
+) -> dict[str, Any]:
+    """A trials.csv row but its trial, best and max_predicted (``run_ite`` adds them)."""
     return {
-        "trial": h["trial"],
+        "trial": 0,
         "map_row": j,
-        "cell": int(bmap.cell[j]),
+        "cell": cell,
+        **{f"duty{k}": float(duty[k]) for k in range(N_LEGS)},
+        "prior": float(prior),
+        "predicted": float(predicted),
+        "sigma": float(sigma),
+        "r_gp": None if out.r_gp is None else float(out.r_gp),
+        "speed": None if out.speed is None else float(out.speed),
+        "status": out.status,
+    }
+
+
+def _gait_json(
+    g: Gait, j: int, bmap: BehaviourMap | None, duty: Sequence[float], source: str
+) -> dict[str, Any]:
+    """The best gait as the summary reports it: a map elite's row, cell and intact r_GP
+    (``source`` 'map'), or a known gait's (``map_row``, ``cell``, ``map_r_gp`` None)."""
+    on_map = bmap is not None
+    return {
+        "map_row": j if on_map else None,
+        "cell": int(bmap.cell[j]) if bmap is not None else None,
         "phases": list(g.rhythm.phases),
         "swing": g.rhythm.swing,
         "stride": list(g.stride),
         "lift": list(g.lift),
-        "duty": [float(v) for v in bmap.duty[j]],
-        "map_r_gp": float(bmap.r_gp[j]),
+        "duty": [float(v) for v in duty],
+        "map_r_gp": float(bmap.r_gp[j]) if bmap is not None else None,
+        **({} if on_map else {"source": source}),
     }
 
 
