@@ -46,8 +46,8 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     "--methods",
     default=None,
     metavar="M,M,...",
-    help="Any of adapt, miguel, evolve, ite [default: adapt,miguel,evolve, and ite too "
-    "when --map is given].",
+    help="Any of adapt, miguel, evolve, ite, ite+rules (the rules + IT&E hybrid) [default: "
+    "adapt,miguel,evolve, and ite too when --map is given].",
 )
 @click.option(
     "--map",
@@ -57,7 +57,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     help="ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
     "ite run adapts from.",
 )
-@config_options(StudyConfig, ["seed", "replicates"])
+@config_options(StudyConfig, ["seed", "replicates", "hybrid_entry"])
 @config_options(EvolutionConfig, _EVOLUTION, help_prefix="Evolution: ")
 @click.option(
     "--damage",
@@ -119,7 +119,15 @@ def experiment(
     config = config_from(
         StudyConfig,
         settings,
-        ["runs", "seed", "replicates", "damage_runs", "damage_adapt_runs", "damage_evolutions"],
+        [
+            "runs",
+            "seed",
+            "replicates",
+            "hybrid_entry",
+            "damage_runs",
+            "damage_adapt_runs",
+            "damage_evolutions",
+        ],
         scenarios=scenarios,
         methods=chosen,
         map=map_path,

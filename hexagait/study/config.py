@@ -20,6 +20,7 @@ from hexagait.infra.params import check_ranges, param
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import TOP
+from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, ENTRIES
 from hexagait.methods.ite.mboa import IteParams
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
@@ -81,6 +82,13 @@ class StudyConfig:
     #: parameters; every ite run of the study adapts from this one map
     map: Path | None = None
     ite: IteParams = field(default_factory=IteParams)
+    #: ite+rules: how the rule method's gait enters M-BOA (``methods.ite.hybrid``)
+    hybrid_entry: str = param(
+        DEFAULT_ENTRY,
+        "ite+rules: the rule gait enters M-BOA as an observation (its own run, zero trials) "
+        "or as the first trial.",
+        choices=ENTRIES,
+    )
 
     def __post_init__(self) -> None:
         if not self.scenarios and not self.damage:
@@ -128,6 +136,8 @@ class StudyConfig:
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["scenarios"] = [list(s) for s in self.scenarios]
+        if "ite+rules" not in self.methods:  # a study without the hybrid keeps its manifest
+            d.pop("hybrid_entry")
         if self.map_methods:
             d["map"] = str(self.map)
         else:  # a study without ite keeps its manifest as before

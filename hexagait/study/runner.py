@@ -32,7 +32,6 @@ from hexagait.infra import logs
 from hexagait.infra.lock import locked
 from hexagait.infra.resume import refuse_other_settings, refuse_overwrite, run_identity
 from hexagait.methods.evolution.run import run_evolution
-from hexagait.methods.ite.hybrid import DEFAULT_ENTRY
 from hexagait.methods.ite.map_file import MAP_CSV, BehaviourMap, read_map
 from hexagait.model.damage import POLICIES, Damage
 from hexagait.model.limp import RULE_POLICIES
@@ -78,6 +77,7 @@ class StudyRun:
             "miguel_cycles": self.config.miguel_cycles,
             "miguel": self.config.miguel,
             "ite": self.config.ite,
+            "hybrid_entry": self.config.hybrid_entry,
             "map": self.behaviour_map if self.config.map_methods else None,
         }
 
@@ -182,7 +182,7 @@ class StudyRun:
                 "setup": self.setup.as_dict(),
             }
             if kind == "ite+rules":
-                data |= {"adapt": c.adapt.as_dict(), "entry": DEFAULT_ENTRY}
+                data |= {"adapt": c.adapt.as_dict(), "entry": c.hybrid_entry}
         else:
             data = {
                 "format": files.FORMAT,

@@ -22,7 +22,7 @@ import numpy as np
 
 from hexagait.methods.adapt import run_adapt
 from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
-from hexagait.methods.ite.hybrid import run_hybrid
+from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, run_hybrid
 from hexagait.methods.ite.mboa import run_ite
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
@@ -165,6 +165,7 @@ def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[Run
         setup,
         params["ite"],
         params["adapt"],
+        params.get("hybrid_entry", DEFAULT_ENTRY),
         evaluate=evaluate,
         damage=task.injury,
         policy=task.policy or "keep",
