@@ -87,18 +87,60 @@ def test_the_rule_gait_is_in_the_gp_at_its_measured_behaviour(entry, tiny_map):
     assert s["r_gp"] == best  # the answer is the best of the rule gait and the trials
 
 
-def test_in_the_study_each_hybrid_run_starts_from_the_rule_methods_run(tiny_map, tmp_path):
+@pytest.fixture(scope="module")
+def hybrid_study(tiny_map, tmp_path_factory):
+    out = tmp_path_factory.mktemp("hybrid-study")
     config = tiny_study_config(
-        runs=2, methods=("adapt", "ite+rules"), map=tiny_map, ite=IteParams(max_trials=2)
+        runs=2, methods=("adapt", "ite", "ite+rules"), map=tiny_map, ite=IteParams(max_trials=3)
     )
-    run_tiny_study(config, tmp_path)
-    rows = read_results(tmp_path / "results.csv")
+    run_tiny_study(config, out)
+    return out, config
+
+
+def test_in_the_study_each_hybrid_run_starts_from_the_rule_methods_run(hybrid_study):
+    out, _ = hybrid_study
+    rows = read_results(out / "results.csv")
     adapt = {r.run: r for r in rows if r.method == "adapt"}
     hybrid = [r for r in rows if r.method == "ite+rules"]
     assert len(hybrid) == 2
     for r in hybrid:
         assert r.seed == adapt[r.run].seed  # paired: the same run of the rule method
-        s = read_record(record_file(tmp_path, f"ite+rules-leg4-run{r.run:02d}"))["summary"]
+        s = read_record(record_file(out, f"ite+rules-leg4-run{r.run:02d}"))["summary"]
         assert s["rules"]["adapt_r_gp"] == adapt[r.run].r_gp
         assert r.r_gp >= adapt[r.run].r_gp and r.trials == s["trials"]
         assert np.isnan(r.phases[4]) and r.phases[3] == 0.0
+
+
+def test_within_a_budget_each_run_keeps_its_best_gait_so_far(hybrid_study):
+    from hexagait.study import files
+    from hexagait.study.budgets import budget_pairs, reached
+
+    out, _ = hybrid_study
+    study = files.load_study(out)
+    rules = reached(study, (4,), "adapt", 0)
+    assert (reached(study, (4,), "adapt", 5) == rules).all()  # it tries nothing
+    ite = [reached(study, (4,), "ite", k) for k in (1, 2, 3)]
+    hybrid = [reached(study, (4,), "ite+rules", k) for k in (0, 1, 2, 3)]
+    assert (np.diff(ite, axis=0) >= 0).all() and (np.diff(hybrid, axis=0) >= 0).all()
+    assert (hybrid[0] == rules).all()  # observed at zero trials: the rule run's own r_GP
+    final = [r.r_gp for r in study.select((4,), "ite+rules")]
+    assert list(hybrid[-1]) == final  # at its cap the budget's answer is the run's row
+    pairs = budget_pairs(out, (1, 3))
+    assert [(t.x, t.y) for t in pairs] == [
+        ("ite+rules@1", "adapt"),
+        ("ite+rules@1", "ite@1"),
+        ("ite+rules@3", "adapt"),
+        ("ite+rules@3", "ite@3"),
+    ]
+    assert all(t.p_holm >= t.comparison.p and t.n_x == 2 for t in pairs)
+
+
+def test_the_entry_is_in_the_hybrids_identity(hybrid_study, tmp_path):
+    import shutil
+    from dataclasses import replace
+
+    out, config = hybrid_study
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    with pytest.raises(ValueError, match="entry"):
+        run_tiny_study(replace(config, hybrid_entry="trial"), copy, resume=True)
