@@ -98,6 +98,29 @@ def study_figures(*legs: int) -> list[str]:
     ]
 
 
+def only_runner(monkeypatch, kind: str, check=None) -> list:
+    """Patch the study's runners so that only ``kind`` runs (``check(task)`` first, if given)
+    and every other raises ("resume ran a finished run again"); returns the tasks it ran."""
+    from hexagait.study import tasks
+
+    ran: list = []
+    runner = tasks.RUNNERS[kind]
+
+    def only(setup, params, task):
+        if check is not None:
+            check(task)
+        ran.append(task)
+        return runner(setup, params, task)
+
+    def no_run(*args):
+        raise AssertionError("resume ran a finished run again")
+
+    for name in list(tasks.RUNNERS):
+        monkeypatch.setitem(tasks.RUNNERS, name, no_run)
+    monkeypatch.setitem(tasks.RUNNERS, kind, only)
+    return ran
+
+
 # -- interrupted commands --------------------------------------------------------------------
 HEXAGAIT = str(Path(sys.executable).parent / "hexagait")
 

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import run_tiny_study, tiny_study_config
+from conftest import only_runner, run_tiny_study, tiny_study_config
 
 from hexagait.cli import main
 from hexagait.methods.adapt import AdaptParams
@@ -258,20 +258,11 @@ def test_adding_limp_to_a_study_runs_only_limp_on_the_same_seeds(
     for path in (out / "runs").glob("*-limp-*.json"):
         path.unlink()
     kept = {p.name: p.read_bytes() for p in (out / "runs").glob("*.json")}
-    ran: list[Task] = []
-    adapt = tasks.RUNNERS["adapt"]
 
-    def only_limp(setup, params, task):
+    def limp_only(task):
         assert task.policy == "limp", f"resume ran {task.name} again"
-        ran.append(task)
-        return adapt(setup, params, task)
 
-    def no_run(*args):
-        raise AssertionError("resume ran a finished run again")
-
-    for kind in list(tasks.RUNNERS):
-        monkeypatch.setitem(tasks.RUNNERS, kind, no_run)
-    monkeypatch.setitem(tasks.RUNNERS, "adapt", only_limp)
+    ran = only_runner(monkeypatch, "adapt", limp_only)
     run_tiny_study(TINY, out, resume=True)
     assert sorted(t.damage for t in ran) == ["weak:4=0.5", "weak:4=1"]
     assert {p.name: p.read_bytes() for p in (out / "runs").glob("*.json") if p.name in kept} == kept

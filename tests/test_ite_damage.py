@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 from click.testing import CliRunner
-from conftest import run_tiny_study
+from conftest import only_runner, run_tiny_study
 from test_damage_study import TINY
 from test_study_ite import write_tiny_map
 
@@ -16,8 +16,7 @@ from hexagait.methods.ite.map_file import read_map
 from hexagait.methods.ite.mboa import IteParams
 from hexagait.model.damage import KINDS, Damage
 from hexagait.sim.episode import Setup
-from hexagait.study import StudyRun, files, read_results, tasks
-from hexagait.study.tasks import Task
+from hexagait.study import StudyRun, files, read_results
 
 #: One spec of every kind, and the legs each policy walks without.
 SPECS = {
@@ -100,19 +99,7 @@ def test_adding_ite_to_a_finished_severity_study_runs_only_ite(tiny_map, tmp_pat
     out = tmp_path / "with-ite"
     shutil.copytree(src, out)
     kept = {p.name: p.read_bytes() for p in (out / "runs").glob("*.json")}
-    ran: list[Task] = []
-    ite = tasks.RUNNERS["ite"]
-
-    def only_ite(setup, params, task):
-        ran.append(task)
-        return ite(setup, params, task)
-
-    def no_run(*args):
-        raise AssertionError("resume ran a finished run again")
-
-    for kind in list(tasks.RUNNERS):
-        monkeypatch.setitem(tasks.RUNNERS, kind, no_run)
-    monkeypatch.setitem(tasks.RUNNERS, "ite", only_ite)
+    ran = only_runner(monkeypatch, "ite")
     run_tiny_study(_with_ite(tiny_map), out, resume=True)
     # the amputation scenario's ite run and one per damage point and policy
     assert sorted((t.damage, t.policy) for t in ran) == sorted(
