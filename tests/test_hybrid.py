@@ -144,3 +144,16 @@ def test_the_entry_is_in_the_hybrids_identity(hybrid_study, tmp_path):
     shutil.copytree(out, copy)
     with pytest.raises(ValueError, match="entry"):
         run_tiny_study(replace(config, hybrid_entry="trial"), copy, resume=True)
+
+
+def test_the_trials_figure_draws_the_hybrid_from_zero_trials(hybrid_study, tmp_path):
+    from hexagait.figures.trials import fig_trials
+    from hexagait.study import files
+
+    out, _ = hybrid_study
+    study = files.load_study(out)
+    adapt = [r.r_gp for r in study.select((4,), "adapt")]
+    hybrid = study.hybrid_histories[(4,)]
+    assert [h[0] for h in hybrid] == adapt  # trial 0: the rule gait's own run
+    assert [len(h) - 1 for h in hybrid] == [r.trials for r in study.select((4,), "ite+rules")]
+    assert fig_trials(study, tmp_path).stat().st_size > 0

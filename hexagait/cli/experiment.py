@@ -12,7 +12,7 @@ from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
-from hexagait.study.config import DAMAGE_EVOLUTION, StudyConfig
+from hexagait.study.config import DAMAGE_EVOLUTION, MAP_METHODS, StudyConfig
 
 _EVOLUTION = ("generations", "population", "min_population")
 
@@ -49,12 +49,8 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     help="Any of adapt, miguel, evolve, ite, ite+rules (the rules + IT&E hybrid) [default: "
     "adapt,miguel,evolve, and ite too when --map is given].",
 )
-@click.option(
-    "--map",
-    "map_path",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
+@base.map_option(
+    "ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
     "ite run adapts from.",
 )
 @config_options(StudyConfig, ["seed", "replicates", "hybrid_entry"])
@@ -81,9 +77,7 @@ def experiment(
     methods,
     map_path,
     damage,
-    workers,
-    executor,
-    scheduler,
+    pool,
     resume,
     out,
     as_json,
@@ -103,8 +97,6 @@ def experiment(
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
     """
-    from hexagait.infra.parallel import make_executor
-    from hexagait.sim.episode import simulation
     from hexagait.study import run_study
 
     if legs is None:
@@ -114,8 +106,8 @@ def experiment(
     if methods is None:
         methods = "adapt,miguel,evolve" + (",ite" if map_path is not None else "")
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
-    if map_path is not None and "ite" not in chosen:
-        _note("--map is not used: ite is not among --methods")
+    if map_path is not None and not set(chosen) & set(MAP_METHODS):
+        _note("--map is not used: neither ite nor ite+rules is among --methods")
     config = config_from(
         StudyConfig,
         settings,
@@ -137,7 +129,7 @@ def experiment(
     )
     setup = base.setup_from(weights, sim)
     out = out or Path("runs") / "study"
-    ex = make_executor(executor, workers, scheduler, initializer=simulation, initargs=(setup,))
+    ex = pool.start(setup)
     bars: dict[str, object] = {}
     show = not as_json and sys.stderr.isatty()
 

@@ -6,7 +6,8 @@ the interquartile range (thick) and the range (thin). The evolution: its best-so
 its evaluations, in the order it made them (evolve/<scenario>/individuals.csv, elite copies
 left out: they were not walked again). IT&E: the median over its runs of the best-so-far r_GP
 after each trial, with the interquartile band (each run's trials from its record's
-``summary.history``); a run that has stopped keeps its best. A dotted line marks 90 % of the
+``summary.history``); a run that has stopped keeps its best. The rules + IT&E hybrid, the
+same from trial 0 (its rule gait, observed at zero trials). A dotted line marks 90 % of the
 evolution's median r_GP (the issue's target). The x axis is symmetric-log (linear below one
 trial), so that 0 trials has a place.
 """
@@ -23,7 +24,7 @@ from matplotlib.figure import Figure
 from hexagait.analysis.trials import column_quantiles, evolution_curve, trial_curves
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
 from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy, NoData
+from hexagait.study.files import HYBRID, LoadedStudy, NoData
 
 #: The methods that try nothing on the damaged robot, and their x offsets at 0 trials.
 ZERO_TRIAL_METHODS = {"miguel": -0.12, "adapt": 0.12}
@@ -35,6 +36,7 @@ def has_trials_data(study: LoadedStudy, legs: tuple[int, ...]) -> bool:
     return bool(
         legs in study.individuals
         or legs in study.trial_histories
+        or legs in study.hybrid_histories
         or any(study.select(legs, m, True) for m in ZERO_TRIAL_METHODS)
     )
 
@@ -77,6 +79,16 @@ def draw_trials(ax: Axes, study: LoadedStudy, legs: tuple[int, ...]) -> None:
             x, med, where="post", color=c, lw=2, marker="o", ms=3,
             label=f"{method_label('ite')}, median best so far "
             f"({len(histories)} runs, median {trials:g} trials)",
+        )  # fmt: skip
+    hybrid = study.hybrid_histories.get(legs)
+    if hybrid:  # from trial 0: the rule gait observed while the robot walked it
+        x, curves = trial_curves(hybrid)
+        q1, med, q3 = column_quantiles(curves, (0.25, 0.5, 0.75))
+        c = method_colour(HYBRID)
+        ax.fill_between(x - 1, q1, q3, step="post", color=c, alpha=0.2, lw=0)
+        ax.step(
+            x - 1, med, where="post", color=c, lw=2, marker="s", ms=3,
+            label=f"{method_label(HYBRID)}, median best so far ({len(hybrid)} runs)",
         )  # fmt: skip
     ax.set_xscale("symlog", linthresh=1.0, linscale=0.5)
     ax.set_xlim(-0.4, None)

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from hexagait.model.actuator import ServoArrays
+from hexagait.model.damage import Damage
 from hexagait.model.legs import LEG_NAMES, N_LEGS
 from hexagait.model.robot import Morphology, _box_inertia, _rod_inertia_x
 from hexagait.sim.config import SimConfig
@@ -54,6 +55,13 @@ SOLVER = "Newton"
 #: legs splay until the servos carry the weight alone (body 2.4 mm lower, CF torques 2.7x
 #: PyBullet's). The noslip pass enforces dry friction as Bullet's solver does (docs/sim2sim.md).
 NOSLIP_ITERATIONS = 10
+#: The noslip pass is Gauss-Seidel over the contacts in their order (a left leg's before its
+#: mirror's), stopped early once an iteration improves less than its tolerance (MuJoCo's
+#: default 1e-6): a walk can stop one iteration earlier than its mirror image, which broke
+#: mirror symmetry by up to 0.8 % of r_GP on random rhythms. With no early stop both make all
+#: NOSLIP_ITERATIONS, and mirror pairs agree to rounding, at every step and no measurable cost
+#: (docs/sim2sim.md, "Mirror symmetry").
+NOSLIP_TOLERANCE = 0.0
 #: Robot geoms collide with the ground only (contype & conaffinity), as in PyBullet, where
 #: self-collision is off.
 _ROBOT_BITS = 'contype="2" conaffinity="1"'
@@ -66,6 +74,9 @@ LOCK_STIFFNESS = 200.0  # N m/rad
 LOCK_DAMPING = 2.0  # N m s/rad
 #: Actuators: the 18 position loops (joint order), then the 18 dead bands (joint order).
 N_SERVO_JOINTS = 3 * N_LEGS
+#: qpos layout: the free joint (position 3 + quaternion 4), then the 18 hinges in URDF joint
+#: order (3*leg + k).
+QPOS_JOINTS = 7
 #: Sensor layout of the model: the six CF position loops' forces, the six CF dead bands'
 #: forces, the six CF joints' speeds, per leg its tibia's contacts with the ground (count, then
 #: the first one's position), and the count of all the robot's contacts with the ground.
@@ -140,6 +151,22 @@ def apply_native_servo(model: Any, servo: NativeServo) -> None:
     model.dof_damping[6:] = servo.damping
 
 
+def servo_model(model: Any, servos: ServoArrays, damage: Damage) -> NativeServo:
+    """The native servo of ``servos`` with ``damage``'s locked joints held, written into
+    ``model``; returned for the controls and the torque readings."""
+    native = native_servo(servos, damage.locked())
+    apply_native_servo(model, native)
+    return native
+
+
+def start_world(mj: Any, model: Any, data: Any, start: np.ndarray) -> None:
+    """``data`` as an episode starts (both MuJoCo paths): reset to qpos0, the body at
+    (0, 0, start_height), upright and at rest, the joints in the ``start`` pose."""
+    mj.mj_resetData(model, data)
+    data.qpos[QPOS_JOINTS:] = start
+    mj.mj_forward(model, data)
+
+
 def control_rows(targets: np.ndarray, servo: NativeServo) -> np.ndarray:
     """The 36 actuators' controls for joint target rows (…, 18): the targets twice (loop and
     dead band), held joints pinned at their angles."""
@@ -206,7 +233,7 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
         f'  <option timestep="{_f(cfg.step_dt / cfg.engine_substeps)}" '
         f'gravity="0 0 {_f(-cfg.gravity)}" integrator="{cfg.mujoco_integrator}" cone="{CONE}" '
         f'solver="{SOLVER}" iterations="{cfg.solver_iterations}" '
-        f'noslip_iterations="{NOSLIP_ITERATIONS}"/>\n',
+        f'noslip_iterations="{NOSLIP_ITERATIONS}" noslip_tolerance="{_f(NOSLIP_TOLERANCE)}"/>\n',
         "  <default>\n",
         # condim 3: sliding friction only, as Bullet without spinning or rolling friction
         f'    <geom condim="3" {_ROBOT_BITS} priority="1" friction="{_f(mu_link)} 0 0"/>\n',

@@ -24,11 +24,17 @@ import numpy as np
 from hexagait.analysis.evidence import compare, holm, seeded
 from hexagait.model.scenario import Scenario
 from hexagait.study.evidence import PairTest
-from hexagait.study.files import LoadedStudy, load_study, read_record, record_file, run_name
+from hexagait.study.files import (
+    HYBRID,
+    LoadedStudy,
+    load_study,
+    read_record,
+    record_file,
+    run_name,
+)
 
 #: The budgets the issue asks about: 1, 3 and 5 trials.
 BUDGETS = (1, 3, 5)
-HYBRID = "ite+rules"
 #: What the hybrid is compared with at every budget.
 ALONE = ("adapt", "ite")
 
