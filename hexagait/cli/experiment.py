@@ -11,8 +11,8 @@ import click
 from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution.optimiser import EvolutionConfig
-from hexagait.model.scenario import THESIS_SCENARIOS, Scenario
-from hexagait.study.config import DAMAGE_EVOLUTION, StudyConfig
+from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
+from hexagait.study.config import DAMAGE_EVOLUTION, MAP_METHODS, StudyConfig
 
 _EVOLUTION = ("generations", "population", "min_population")
 
@@ -22,7 +22,7 @@ def _note(message: str) -> None:
 
 
 def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
-    """'0,4,2' -> ((0,), (4,), (2,)); '0+3' is one scenario losing legs 0 and 3."""
+    """'0,4,2' -> ((0,), (4,), (2,)); '0+3' (or 'S2') is one scenario losing legs 0 and 3."""
     out = []
     for part in text.split(","):
         if not part.strip():
@@ -36,22 +36,24 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     "--legs",
     default=None,
     metavar="L,L,...",
-    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once "
-    f"[default: {','.join(Scenario(s).tag for s in THESIS_SCENARIOS)}; none with --damage].",
+    help="Scenarios: amputated legs, comma-separated; '0+3' loses two legs at once, and "
+    "Mailer et al.'s failure classes are named "
+    + ", ".join(f"{k} ({Scenario(v).tag})" for k, v in FAILURE_CLASSES.items())
+    + f" [default: {','.join(Scenario(s).tag for s in THESIS_SCENARIOS)}; none with --damage].",
 )
 @config_options(StudyConfig, ["runs"])
 @click.option(
     "--methods",
     default=None,
     metavar="M,M,...",
-    help="Any of adapt, miguel, evolve, ite [default: adapt,miguel,evolve, and ite too "
-    "when --map is given].",
+    help="Any of adapt, miguel, evolve, ite, ite+rules (the rules + IT&E hybrid) [default: "
+    "adapt,miguel,evolve, and ite too when --map is given].",
 )
 @base.map_option(
     "ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
     "ite run adapts from.",
 )
-@config_options(StudyConfig, ["seed", "replicates"])
+@config_options(StudyConfig, ["seed", "replicates", "hybrid_entry"])
 @config_options(EvolutionConfig, _EVOLUTION, help_prefix="Evolution: ")
 @click.option(
     "--damage",
@@ -104,12 +106,20 @@ def experiment(
     if methods is None:
         methods = "adapt,miguel,evolve" + (",ite" if map_path is not None else "")
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
-    if map_path is not None and "ite" not in chosen:
-        _note("--map is not used: ite is not among --methods")
+    if map_path is not None and not set(chosen) & set(MAP_METHODS):
+        _note("--map is not used: neither ite nor ite+rules is among --methods")
     config = config_from(
         StudyConfig,
         settings,
-        ["runs", "seed", "replicates", "damage_runs", "damage_adapt_runs", "damage_evolutions"],
+        [
+            "runs",
+            "seed",
+            "replicates",
+            "hybrid_entry",
+            "damage_runs",
+            "damage_adapt_runs",
+            "damage_evolutions",
+        ],
         scenarios=scenarios,
         methods=chosen,
         map=map_path,

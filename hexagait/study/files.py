@@ -33,7 +33,7 @@ from hexagait.methods.evolution.run import COLUMNS as INDIVIDUAL_FILE_COLUMNS
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
-from hexagait.model.scenario import THESIS_SCENARIOS, Scenario
+from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
 from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
 
 FORMAT = "hexagait-study/1"
@@ -321,17 +321,22 @@ def read_results(path: Path) -> list[Run]:
 
 
 def read_trial_history(path: Path) -> np.ndarray:
-    """An ite run's r_GP trial by trial (nan: a failed trial), from its record's summary."""
-    history = read_record(path)["summary"].get("history")
+    """An ite run's r_GP trial by trial (nan: a failed trial), from its record's summary; a
+    hybrid run's (``HYBRID``) from trial 0, its rule gait observed at zero trials (nan when
+    that entered as a trial) first."""
+    summary = read_record(path)["summary"]
+    history = summary.get("history")
+    zero = [] if "rules" not in summary else [h["r_gp"] for h in summary.get("known", ())] or [None]
     ok = isinstance(history, list) and all(
         isinstance(h, dict)
         and (h.get("r_gp") is None or isinstance(h.get("r_gp"), int | float))
         and not isinstance(h.get("r_gp"), bool)
         for h in history
     )
-    if not ok or not history:
+    if not ok or not (history or zero):
         raise ValueError(f"{path}: an ite run record without its trials (summary.history)")
-    return np.array([math.nan if h["r_gp"] is None else float(h["r_gp"]) for h in history])
+    values = zero + [h["r_gp"] for h in history]
+    return np.array([math.nan if v is None else float(v) for v in values])
 
 
 def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, np.ndarray]:
@@ -344,7 +349,9 @@ def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, 
 
 #: The order in which tables and figures present the methods (Table 1: Miguel, proposed,
 #: evolution); methods not named here follow, sorted.
-METHOD_ORDER = ("miguel", "adapt", "evolve", REPLICATE_BESTS, "ite")
+#: The rules + IT&E hybrid's method name (``methods.ite.hybrid``).
+HYBRID = "ite+rules"
+METHOD_ORDER = ("miguel", "adapt", "evolve", REPLICATE_BESTS, "ite", HYBRID)
 
 
 def method_rows(runs: Iterable[Run], legs: tuple[int, ...]) -> dict[str, list[Run]]:
@@ -378,12 +385,17 @@ class LoadedStudy:
     references: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     #: per scenario, each ite run's r_GP trial by trial (nan: a failed trial), in run order
     trial_histories: dict[tuple[int, ...], list[np.ndarray]] = field(default_factory=dict)
+    #: the same of the hybrid's runs (``HYBRID``), from trial 0: the rule gait observed at
+    #: zero trials (nan when it entered as the first trial), then its trials
+    hybrid_histories: dict[tuple[int, ...], list[np.ndarray]] = field(default_factory=dict)
 
     def scenarios(self) -> list[tuple[int, ...]]:
         """Amputated-leg sets present, the thesis's first (``THESIS_SCENARIOS``), then the
-        others (the severity study's damage points are not among them: ``damage_points``)."""
+        failure classes' (``FAILURE_CLASSES``), then the others (the severity study's damage
+        points are not among them: ``damage_points``)."""
         present = {r.legs for r in self.runs if not r.damage} | set(self.individuals)
-        first = [s for s in THESIS_SCENARIOS if s in present]
+        named = (*THESIS_SCENARIOS, *FAILURE_CLASSES.values())
+        first = [s for s in dict.fromkeys(named) if s in present]
         return first + sorted(present - set(first), key=lambda s: (len(s), s))
 
     def select(self, legs: tuple[int, ...], method: str, ok_only: bool = False) -> list[Run]:
@@ -457,10 +469,14 @@ def load_study(path: Path) -> LoadedStudy:
             study.individuals[scenario.lost] = _read_checked(
                 ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
             )
-    for run in sorted((r for r in runs if r.method == "ite"), key=lambda r: (r.legs, r.run)):
-        record = record_file(study.root, run_name("ite", run.scenario, run.run))
-        if record.is_file():  # a results.csv copied without its runs/ has no histories
-            study.trial_histories.setdefault(run.legs, []).append(read_trial_history(record))
+    for method, histories in (("ite", study.trial_histories), (HYBRID, study.hybrid_histories)):
+        of = sorted(
+            (r for r in runs if r.method == method and not r.damage), key=lambda r: (r.legs, r.run)
+        )
+        for run in of:
+            record = record_file(study.root, run_name(method, run.scenario, run.run))
+            if record.is_file():  # a results.csv copied without its runs/ has no histories
+                histories.setdefault(run.legs, []).append(read_trial_history(record))
     for gait in REFERENCE_GAITS:
         ref = reference_file(study.root, gait)
         if ref.is_file():
