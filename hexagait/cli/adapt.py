@@ -35,7 +35,7 @@ from hexagait.model.scenario import Scenario
     help="Also draw the adaptation figure (PNG) next to the log.",
 )
 @base.user_errors
-def adapt(legs, damage, policy, seed, out, as_json, weights, sim, plot, gui, **settings) -> None:
+def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
     Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
@@ -53,10 +53,10 @@ def adapt(legs, damage, policy, seed, out, as_json, weights, sim, plot, gui, **s
     told = told_lost(legs, injury, policy)
     validate(told, params, injury is not None and bool(injury.injuries))
     amputated = base.walkable_legs(legs)
-    setup = base.setup_from(weights, sim, gui)
+    setup = target.setup(gui)
     scenario = Scenario(told) if injury is None else Scenario.damaged(injury, policy)
     tag = scenario.file_tag
-    out = out or Path("runs") / "adapt" / f"{tag}-seed{seed}"
+    out = target.out_or(Path("runs") / "adapt" / f"{tag}-seed{seed}")
     logs.ensure_dir(out)
     result, data = run_adapt(amputated, seed, setup, params, injury, policy)
     config = {
@@ -88,4 +88,4 @@ def adapt(legs, damage, policy, seed, out, as_json, weights, sim, plot, gui, **s
         for f in data.get("figures", []):
             click.echo(f"figure      {f}")
 
-    base.finish_run(out, result, data, config, setup, as_json, human, plot)
+    base.finish_run(out, result, data, config, setup, target.as_json, human, plot)

@@ -333,10 +333,37 @@ rule_policy_option = _policy_option(
 )
 
 
+@dataclasses.dataclass(frozen=True)
+class RunTarget:
+    """What a command that simulates and writes a run was asked for: where it writes (--out,
+    None for the command's own default under runs/), whether it prints JSON (--json), and the
+    reward weights and simulation settings it runs with (--weights, --sim, --engine)."""
+
+    out: Path | None = None
+    as_json: bool = False
+    weights: str = "calibrated"
+    sim: tuple[str, ...] = ()
+
+    def setup(self, gui: bool = False) -> Setup:
+        """The Setup the run simulates with (``setup_from``)."""
+        return setup_from(self.weights, self.sim, gui)
+
+    def out_or(self, default: Path) -> Path:
+        """--out, or ``default`` when it was not given."""
+        return self.out or default
+
+
 def run_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """--out, --json, --weights, --sim and --engine: what every command that simulates and
-    writes a run takes, in that order."""
-    return out_option(json_option(weights_option(sim_option(fn))))
+    writes a run takes, in that order, given to the command as one ``target``, a ``RunTarget``."""
+
+    @functools.wraps(fn)
+    def command(
+        *args: Any, out: Path | None, as_json: bool, weights: str, sim: tuple[str, ...], **kw: Any
+    ) -> Any:
+        return fn(*args, target=RunTarget(out, as_json, weights, sim), **kw)
+
+    return out_option(json_option(weights_option(sim_option(command))))
 
 
 def damage_from(specs: tuple[str, ...]):

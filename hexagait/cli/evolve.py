@@ -36,10 +36,7 @@ def evolve(
     pool,
     batch_size,
     resume,
-    out,
-    as_json,
-    weights,
-    sim,
+    target,
     **evolution,
 ) -> None:
     """Evolve the free swing starts against r_GP (thesis Algs. 1-2).
@@ -51,7 +48,7 @@ def evolve(
     from hexagait.methods.evolution.run import EvolutionRun, fresh_note
 
     config = config_from(EvolutionConfig, evolution)
-    setup = base.setup_from(weights, sim)
+    setup = target.setup()
     injury = base.damage_from(damage)
     if legs or injury is not None:
         from hexagait.model.damage import told_amputated
@@ -59,11 +56,11 @@ def evolve(
         scenarios = [base.walkable_legs(told_amputated(legs, injury, policy))]
         scenario = Scenario(scenarios[0]) if injury is None else Scenario.damaged(injury, policy)
         tag = scenario.file_tag
-        root = out or Path("runs") / "evolve" / f"{tag}-seed{seed}"
+        root = target.out_or(Path("runs") / "evolve" / f"{tag}-seed{seed}")
         dirs = [root]
     else:
         scenarios = list(THESIS_SCENARIOS)
-        root = out or Path("runs") / "evolve" / f"thesis-seed{seed}"
+        root = target.out_or(Path("runs") / "evolve" / f"thesis-seed{seed}")
         dirs = [root / Scenario(s).file_tag for s in THESIS_SCENARIOS]
     # check every scenario's directory before the first simulation
     runs = [
@@ -77,19 +74,19 @@ def evolve(
         click.echo(f"hexagait: {in_flags(fresh_note(fresh))}", err=True)
 
     ex = pool.start(setup)
-    show = not as_json and sys.stderr.isatty()
+    show = not target.as_json and sys.stderr.isatty()
     summaries: list[dict[str, Any]] = []
     with ex:  # an interrupt or error kills the local workers on the way out
         for run in runs:
             t0 = time.perf_counter()
             summaries.append(_run_one(run, ex, batch_size, show))
-            if not as_json:
+            if not target.as_json:
                 _report(summaries[-1], run, time.perf_counter() - t0)
 
     for s, d in zip(summaries, dirs, strict=True):
         s["out"] = str(d)
     data = summaries[0] if len(runs) == 1 else {"scenarios": summaries}
-    if as_json:
+    if target.as_json:
         base.emit(data, True, lambda: None)
     if any(s["best"] is None for s in summaries):
         click.echo("hexagait: run failed: no individual walked without failing", err=True)

@@ -75,15 +75,17 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @base.run_options
 @base.gui_option
 @base.user_errors
-def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights, sim, gui) -> None:
+def score(gait, phases, swing, legs, damage, cycles, seed, target, gui) -> None:
     """Score one fixed gait rhythm with the reward function."""
     from hexagait.methods.scoring import rhythm_from_options, score_rhythm, summary
 
     injury = base.damage_from(damage)
     amputated = base.walkable_legs(told_amputated(legs, injury))
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
-    setup = base.setup_from(weights, sim, gui)
-    out = out or Path("runs") / "score" / f"{gait or 'custom'}-{Scenario(amputated).file_tag}"
+    setup = target.setup(gui)
+    out = target.out_or(
+        Path("runs") / "score" / f"{gait or 'custom'}-{Scenario(amputated).file_tag}"
+    )
     logs.ensure_dir(out)
     result = score_rhythm(rhythm, amputated, cycles, setup, damage=injury)
     data = {
@@ -101,7 +103,7 @@ def score(gait, phases, swing, legs, damage, cycles, seed, out, as_json, weights
         "seed": seed,
         "damage": data["damage"],
     }
-    base.finish_run(out, result, data, config, setup, as_json, _report)
+    base.finish_run(out, result, data, config, setup, target.as_json, _report)
 
 
 def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:

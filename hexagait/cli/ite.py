@@ -49,10 +49,7 @@ def map_command(
     batch_size,
     resume,
     no_plot,
-    out,
-    as_json,
-    weights,
-    sim,
+    target,
     **settings,
 ) -> None:
     """Build the behaviour-performance map on the intact robot with MAP-Elites (pyribs).
@@ -66,12 +63,12 @@ def map_command(
 
     config = config_from(MapConfig, settings, _MAP_OPTIONS)
     genome = config.genome
-    setup = base.setup_from(weights, sim)
-    out = out or Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}"
+    setup = target.setup()
+    out = target.out_or(Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}")
     run = MapRun(config, seed, setup, out)
     run.open(resume)
     ex = pool.start(setup)
-    show = not as_json and sys.stderr.isatty()
+    show = not target.as_json and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
         summary = _run_map(run, ex, batch_size, show)
@@ -84,7 +81,7 @@ def map_command(
     if not no_plot and summary["elites"]:
         _plot_map(out)
     summary["out"] = str(out)
-    base.emit(summary, as_json, lambda: _report_map(summary, run, seconds))
+    base.emit(summary, target.as_json, lambda: _report_map(summary, run, seconds))
     if summary["best"] is None:
         click.echo("hexagait: run failed: no episode walked without failing", err=True)
         sys.exit(base.EXIT_RUN_FAILED)
@@ -152,9 +149,7 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
 @base.user_errors
-def ite_command(
-    legs, damage, policy, map_path, seed, out, as_json, weights, sim, **settings
-) -> None:
+def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> None:
     """Adapt to a lost leg, or to any --damage, with M-BOA over a behaviour map (Cully et
     al. 2015).
 
@@ -173,9 +168,9 @@ def ite_command(
     amputated = told_legs(base.walkable_legs(legs), injury, policy)
     params = config_from(IteParams, settings, _ITE_OPTIONS)
     bmap = read_map(map_path)
-    setup = base.setup_from(weights, sim)
+    setup = target.setup()
     scenario = Scenario(amputated) if injury is None else Scenario.damaged(injury, policy)
-    out = out or Path("runs") / "ite" / f"{scenario.file_tag}-seed{seed}"
+    out = target.out_or(Path("runs") / "ite" / f"{scenario.file_tag}-seed{seed}")
     summary, history = run_ite(bmap, amputated, seed, setup, params, None, injury, policy)
     config = {
         "amputated": list(amputated),
@@ -187,7 +182,7 @@ def ite_command(
     }
     write_ite(out, summary, history, config, setup)
     summary["out"] = str(out)
-    base.emit(summary, as_json, lambda: _report_ite(summary, history))
+    base.emit(summary, target.as_json, lambda: _report_ite(summary, history))
     if summary["r_gp"] is None:
         click.echo("hexagait: run failed: no trial walked without failing", err=True)
         sys.exit(base.EXIT_RUN_FAILED)

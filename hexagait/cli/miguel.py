@@ -69,10 +69,7 @@ def miguel(
     learners,
     drive,
     pool,
-    out,
-    as_json,
-    weights,
-    sim,
+    target,
     gui,
 ) -> None:
     """Walk with per-leg CPGs coupled only through load feedback, legs already amputated.
@@ -94,7 +91,7 @@ def miguel(
     check_cycles(cycles)
     alphas = parse_alphas(fixed_alpha) if fixed_alpha is not None else ()
     sweep = seeds is not None or len(alphas) > 1
-    setup = base.setup_from(weights, sim, gui)
+    setup = target.setup(gui)
     if sweep:
         if seed is not None:
             raise ValueError("--seed is for one run; a sweep takes --seeds")
@@ -109,8 +106,8 @@ def miguel(
             cycles,
             setup,
             pool,
-            out,
-            as_json,
+            target.out,
+            target.as_json,
         )
         return
     if pool.chosen:
@@ -123,7 +120,7 @@ def miguel(
         learner=learners[0] if learners else "rescaled",
         drive=drive,
     )
-    _single(amputated, seed, cycles, params, setup, out, as_json, injury)
+    _single(amputated, seed, cycles, params, setup, target.out, target.as_json, injury)
 
 
 def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -> None:
