@@ -121,3 +121,18 @@ def test_play_batch_on_pybullet_is_play_one_by_one():
     np.testing.assert_array_equal(a.position, b.position)
     with pytest.raises(ValueError, match="damages"):
         play_batch([tr], setup, [])
+
+
+@needs_mujoco
+def test_adapts_open_loop_walk_is_one_rollout_the_per_step_recording(monkeypatch):
+    """adapt's amputation is in its trajectory (no damage object), so its walk is batched
+    whatever its amputation instant: the same recording and the same run as per step."""
+    from hexagait.methods import adapt
+    from hexagait.sim import episode
+
+    setup = Setup(sim=SimConfig(engine="mujoco"))
+    batched, summary = adapt.run_adapt((4,), 3, setup)
+    monkeypatch.setattr(episode, "batched", lambda _setup: False)
+    per_step, summary_steps = adapt.run_adapt((4,), 3, setup)
+    assert_same(batched.recording, per_step.recording)
+    assert batched.r_gp == per_step.r_gp and summary == summary_steps

@@ -145,9 +145,10 @@ def play(
     ``full=False`` reads only what the reward needs (``Engine.reset``). ``damage`` (its
     joint damage: weak, slow, free, locked) strikes before iteration ``damage_at``; lost legs
     are already in the trajectory, and a shortened leg in ``setup.morphology``. On an engine
-    that batches, an episode damaged from the start is one rollout (``play_batch``), the
-    same recording as ``play_steps``."""
-    if batched(setup) and damage_at <= 0:  # one call: no Python per iteration
+    that batches, an episode damaged from the start (or not at all: ``damage_at`` is then
+    moot, as for adapt's amputations, which are in the trajectory) is one rollout
+    (``play_batch``), the same recording as ``play_steps``."""
+    if batched(setup) and (damage is None or damage_at <= 0):  # no Python per iteration
         return simulation(setup).play_batch([trajectory.targets], full, damage)[0]
     return play_steps(trajectory, setup, full, damage, damage_at)
 
