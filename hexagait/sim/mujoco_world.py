@@ -121,40 +121,40 @@ class MujocoSimulation(Engine):
 
     def _drive(self, rows: np.ndarray, buf: dict[str, list]) -> None:
         """The hot loop: per control iteration one ctrl write and the physics steps (the
-        servos are the model's actuators), then sense. ``rows`` are the servos' targets,
-        shape (k, 18)."""
+        servos are the model's actuators), and a copy of the state and the sensors; the
+        readings are computed from the copies for the whole chunk afterwards, with the
+        same arithmetic per row (so the same numbers as row by row). ``rows`` are the
+        servos' targets, shape (k, 18)."""
         m, d = self.model, self.data
         step = self._mj.mj_step
         steps = self.config.steps_per_iteration
         substeps = self.config.engine_substeps
         native = self.native
         ctrl_rows = control_rows(rows, native)
-        inv_steps = 1.0 / steps
+        k = len(ctrl_rows)
         qpos, ctrl, sensed = d.qpos, d.ctrl, d.sensordata
-        angle = qpos[_QPOS_JOINTS:]  # views: always the current state
-        pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
-        con_l, body_l, foot_l = buf["contact"], buf["body"], buf["foot_xy"]
-        full = self._full
-        for target in ctrl_rows:
-            ctrl[:] = target
+        states = np.empty((k, len(qpos)))
+        last = np.empty((k, len(sensed)))  # the sensors after the iteration's last step
+        summed = last if steps == 1 else np.zeros((k, len(sensed)))
+        for i in range(k):
+            ctrl[:] = ctrl_rows[i]
             if steps == 1:
                 step(m, d, substeps)
-                summed = sensed.copy()
             else:
-                summed = np.zeros(len(sensed))
                 for _ in range(steps):
                     step(m, d, substeps)
-                    summed += sensed
-            tau_l.append(cf_torque(summed, native, inv_steps).tolist())
-            if full:
-                feet, foot_xy, body = contacts(sensed)
-                q_l.append(angle.tolist())
-                con_l.append(feet.tolist())
-                body_l.append(bool(body))
-                foot_l.append(foot_xy.tolist())
-            pos_l.append(qpos[0:3].tolist())
-            w, x, y, z = qpos[3:7].tolist()
-            orn_l.append((x, y, z, w))
+                    summed[i] += sensed
+            last[i] = sensed
+            states[i] = qpos
+        buf["tau"].extend(cf_torque(summed, native, 1.0 / steps).tolist())
+        buf["pos"].extend(states[:, 0:3].tolist())
+        buf["orn"].extend(states[:, [4, 5, 6, 3]].tolist())  # w-first to (x, y, z, w)
+        if self._full:
+            feet, foot_xy, body = contacts(last)
+            buf["q"].extend(states[:, _QPOS_JOINTS:].tolist())
+            buf["contact"].extend(feet.tolist())
+            buf["body"].extend(body.tolist())
+            buf["foot_xy"].extend(foot_xy.tolist())
 
 
 def servo_model(model: Any, servos: ServoArrays, damage: Damage) -> NativeServo:
