@@ -24,28 +24,26 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any
 
 import numpy as np
 
-from hexagait.model.actuator import ServoArrays
 from hexagait.model.damage import Damage
 from hexagait.sim.engine import Engine
 from hexagait.sim.engines import ENGINES
 from hexagait.sim.mjcf import (
-    NativeServo,
+    QPOS_JOINTS,
     apply_native_servo,
     cf_torque,
     contacts,
     control_rows,
     native_servo,
+    servo_model,
+    start_world,
     to_mjcf,
 )
 from hexagait.sim.recording import Recording
 
-#: qpos / qvel layout: the free joint (position 3 + quaternion 4 / 6 velocities), then the
-#: 18 hinges in URDF joint order (3*leg + k).
-_QPOS_JOINTS = 7
+#: qvel layout: the free joint's 6 velocities, then the 18 hinges (qpos: ``mjcf.QPOS_JOINTS``).
 _QVEL_JOINTS = 6
 
 
@@ -74,10 +72,7 @@ class MujocoSimulation(Engine):
     # The model and data are freed with the object: nothing to close.
 
     def _new_world(self, start: np.ndarray) -> None:
-        mj, m, d = self._mj, self.model, self.data
-        mj.mj_resetData(m, d)  # qpos0: body at (0, 0, start_height), upright, at rest
-        d.qpos[_QPOS_JOINTS:] = start
-        mj.mj_forward(m, d)
+        start_world(self._mj, self.model, self.data, start)
 
     def _pose(self) -> tuple[list[float], list[float]]:
         return self.data.qpos[0:3].tolist(), self._orientation()
@@ -98,7 +93,7 @@ class MujocoSimulation(Engine):
         from hexagait.model.actuator import servo_arrays
 
         m, d, substeps, step = self.model, self.data, self.config.engine_substeps, self._mj.mj_step
-        joints = np.ones(len(d.qpos) - _QPOS_JOINTS)
+        joints = np.ones(len(d.qpos) - QPOS_JOINTS)
         unpowered = servo_arrays(joints, joints, joints, 0 * joints, enabled=joints == 0)
         apply_native_servo(m, native_servo(unpowered))
         for _ in range(n):
@@ -151,15 +146,7 @@ class MujocoSimulation(Engine):
         buf["orn"].extend(states[:, [4, 5, 6, 3]].tolist())  # w-first to (x, y, z, w)
         if self._full:
             feet, foot_xy, body = contacts(last)
-            buf["q"].extend(states[:, _QPOS_JOINTS:].tolist())
+            buf["q"].extend(states[:, QPOS_JOINTS:].tolist())
             buf["contact"].extend(feet.tolist())
             buf["body"].extend(body.tolist())
             buf["foot_xy"].extend(foot_xy.tolist())
-
-
-def servo_model(model: Any, servos: ServoArrays, damage: Damage) -> NativeServo:
-    """The native servo of ``servos`` with ``damage``'s locked joints held, written into
-    ``model``; returned for the controls and the torque readings."""
-    native = native_servo(servos, damage.locked())
-    apply_native_servo(model, native)
-    return native
