@@ -146,10 +146,12 @@ def play(
     ``full=False`` reads only what the reward needs (``Engine.reset``). ``damage`` (its
     joint damage: weak, slow, free, locked) strikes before iteration ``damage_at``; lost legs
     are already in the trajectory, and a shortened leg in ``setup.morphology``. On an engine
-    that batches, an episode damaged from the start is one rollout (``play_batch``), the
-    same recording as the per-step path, iteration by iteration (``advance``), which
-    ``per_step`` takes whatever the engine."""
-    if not per_step and batched(setup) and damage_at <= 0:  # one call: no Python per iteration
+    that batches, an episode damaged from the start (or not at all: ``damage_at`` is then
+    moot, as for adapt's amputations, which are in the trajectory) is one rollout
+    (``play_batch``), the same recording as the per-step path, iteration by iteration
+    (``advance``), which ``per_step`` takes whatever the engine."""
+    no_change = damage is None or damage_at <= 0
+    if not per_step and batched(setup) and no_change:  # one call: no Python per iteration
         return simulation(setup).play_batch([trajectory.targets], full, damage)[0]
     sim = simulation(setup)
     if damage is None or damage_at <= 0:
