@@ -85,8 +85,9 @@ class StudyConfig:
     #: ite+rules: how the rule method's gait enters M-BOA (``methods.ite.hybrid``)
     hybrid_entry: str = param(
         DEFAULT_ENTRY,
-        "ite+rules: the rule gait enters M-BOA as an observation (its own run, zero trials) "
-        "or as the first trial.",
+        "ite+rules: the rule gait enters M-BOA as an observation (its own run, zero trials), "
+        "as the first trial, or as an observation that guides the search without ending it "
+        "(guide).",
         choices=ENTRIES,
     )
 

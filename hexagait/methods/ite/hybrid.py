@@ -11,7 +11,9 @@ ways in (``ENTRIES``):
   adapts and is scored over its final five MCs, zero trials) is the observation: its r_GP at
   the duty factors its feet showed in that window;
 * ``trial``: the rule method's final rhythm is walked as M-BOA's first trial (a 5-MC episode
-  from rest, as every trial), observed at that trial's duty factors; it counts as a trial.
+  from rest, as every trial), observed at that trial's duty factors; it counts as a trial;
+* ``guide``: as ``observation``, but left out of the stop test: the rule gait guides the GP and
+  stays the answer to beat, and only a trial can end the search.
 
 Either way the observation is at a behaviour that is not one of the map's elites, so its prior
 mean is that of the nearest elite (``mboa.prior_at``), and the hybrid's answer is the best of
@@ -32,7 +34,7 @@ from hexagait.model.damage import Damage
 from hexagait.model.rhythm import GaitRhythm
 from hexagait.sim.episode import RunResult, Setup
 
-ENTRIES = ("observation", "trial")
+ENTRIES = ("observation", "trial", "guide")
 DEFAULT_ENTRY = "observation"
 
 
@@ -76,7 +78,7 @@ def run_hybrid(
         evaluate,
         damage,
         policy,
-        known=(Known(gait, outcome, trial=entry == "trial"),),
+        known=(Known(gait, outcome, trial=entry == "trial", stops=entry != "guide"),),
     )
     summary["rules"] = {
         "entry": entry,

@@ -89,6 +89,8 @@ class IteState:
     off_map_prior: tuple[float, ...] = ()
     off_map_observed: tuple[float, ...] = ()
     off_map_trials: int = 0  # how many of them were trials on the damaged robot
+    #: whether each counts in the stop test (False: it guides the GP, the trials must stop it)
+    off_map_stops: tuple[bool, ...] = ()
 
     @property
     def trials(self) -> int:
@@ -202,12 +204,17 @@ def tell(state: IteState, index: int, value: float) -> tuple[IteState, TrialMetr
 
 
 def observe(
-    state: IteState, descriptor: Sequence[float], value: float, trial: bool = False
+    state: IteState,
+    descriptor: Sequence[float],
+    value: float,
+    trial: bool = False,
+    stops: bool = True,
 ) -> tuple[IteState, TrialMetrics]:
     """The state after observing normalised performance ``value`` at a behaviour outside the
     map (the hybrid's rule gait), and the metrics (``index`` -1). Its prior mean there is
     ``prior_at``; ``trial``: it was walked as a trial on the damaged robot (it counts), else
-    it was measured while the robot walked it anyway (it does not)."""
+    it was measured while the robot walked it anyway (it does not). ``stops`` False: it is
+    left out of the stop test (only the trials can end the search)."""
     if not math.isfinite(value):
         raise ValueError(f"an observation must be finite, got {value}")
     d = tuple(float(v) for v in descriptor)
@@ -217,6 +224,7 @@ def observe(
         off_map_prior=(*state.off_map_prior, prior_at(state, d)),
         off_map_observed=(*state.off_map_observed, float(value)),
         off_map_trials=state.off_map_trials + int(trial),
+        off_map_stops=(*state.off_map_stops, bool(stops)),
     )
     return new, _metrics(new, -1, float(value))
 
@@ -247,7 +255,8 @@ def stop_reason(state: IteState) -> str | None:
 
 def _stop_reason(state: IteState, predicted: float) -> str | None:
     """``stop_reason`` with the best prediction ``predicted`` already computed."""
-    seen = state.all_observed
+    stopping = zip(state.off_map_observed, state.off_map_stops, strict=True)
+    seen = state.observed + tuple(v for v, stops in stopping if stops)
     if seen and max(seen) >= state.params.stop_fraction * predicted:
         return "target"
     if state.trials >= state.params.max_trials:
@@ -307,6 +316,7 @@ class Known:
     outcome: MapEvaluation  # its r_GP (None: failed), status, duty factors, speed
     trial: bool
     source: str = "rules"
+    stops: bool = True  # counts in the stop test (``observe``)
 
 
 def run_ite(
@@ -350,7 +360,7 @@ def run_ite(
         mu_k, sigma_k = predict_at(state, k.outcome.duty)
         prior_k = prior_at(state, k.outcome.duty)
         value = 0.0 if k.outcome.r_gp is None else k.outcome.r_gp / scale
-        state, metrics = observe(state, k.outcome.duty, value, k.trial)
+        state, metrics = observe(state, k.outcome.duty, value, k.trial, k.stops)
         row = _row(
             -1, -1, k.outcome.duty, prior_k * scale, mu_k * scale, sigma_k * scale, k.outcome
         )
