@@ -48,6 +48,13 @@ def test_a_good_enough_observation_stops_mboa_before_any_trial():
     best = float(state.prior.max())
     new, metrics = mboa.observe(state, tuple(state.descriptors[0] + 0.01), 2 * best)
     assert metrics.stop == "target" and mboa.stop_reason(new) == "target" and new.trials == 0
+    # a guiding observation moves the GP just as much but leaves the stop to the trials
+    guided, metrics = mboa.observe(state, tuple(state.descriptors[0] + 0.01), 2 * best, stops=False)
+    assert metrics.stop is None and mboa.stop_reason(guided) is None
+    assert np.array_equal(mboa.posterior(guided)[0], mboa.posterior(new)[0])
+    j, guided = mboa.ask(guided)
+    after, metrics = mboa.tell(guided, j, 0.95 * metrics.max_predicted)
+    assert metrics.stop == "target"  # a trial that meets the test ends it
 
 
 def test_the_hybrid_is_appended_last():
@@ -70,7 +77,7 @@ def test_the_rule_gait_is_in_the_gp_at_its_measured_behaviour(entry, tiny_map):
     s, history, episode = run_hybrid(bmap, (4,), 7, None, params, AdaptParams(max_cycles=9), entry)
     rules = s["rules"]
     assert rules["entry"] == entry and episode.r_gp == rules["r_gp"]
-    if entry == "observation":  # the adapt run's own r_GP, zero trials
+    if entry != "trial":  # the adapt run's own r_GP, zero trials
         assert rules["r_gp"] == rules["adapt_r_gp"] and s["known"][0]["trial"] == 0
         assert s["trials"] == len(history)
     else:
