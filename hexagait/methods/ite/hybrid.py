@@ -35,7 +35,7 @@ from hexagait.model.rhythm import GaitRhythm
 from hexagait.sim.episode import RunResult, Setup
 
 ENTRIES = ("observation", "trial", "guide")
-DEFAULT_ENTRY = "observation"
+DEFAULT_ENTRY = "guide"
 
 
 def rule_gait(data: dict[str, Any]) -> Gait:
