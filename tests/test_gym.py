@@ -300,4 +300,19 @@ def test_bench_times_the_environment_beside_the_scoring_loop():
     data = run_bench(Setup(), cycles=5, repeats=1, loops={"gym": tripod_steps})
     assert data["gym_overhead"] > 0 and len(data["gym_overhead_range"]) == 2
     assert data["gym_overhead_fastest"] > 0
+    # PyBullet's scoring loop is per step already: it is the one yardstick
+    assert "gym_overhead_batched" not in data and "per_step_loop_steps_per_s" not in data
     assert "gym_overhead" not in run_bench(Setup(), cycles=5, repeats=1)
+
+
+def test_bench_judges_the_environment_on_mujoco_by_the_per_step_loop():
+    """MuJoCo's scoring loop is one batched rollout; an environment stepped from Python is
+    timed against the same walk through ``advance`` (the target) and, labelled, the rollout."""
+    from hexagait.gym.timing import tripod_steps
+    from hexagait.study.bench import run_bench
+
+    mujoco = Setup(sim=SimConfig(engine="mujoco"))
+    data = run_bench(mujoco, cycles=5, repeats=1, loops={"gym": tripod_steps})
+    assert data["per_step_loop_steps_per_s"] > 0
+    for key in ("gym_overhead", "gym_overhead_batched"):
+        assert data[key] > 0 and data[f"{key}_fastest"] > 0 and len(data[f"{key}_range"]) == 2

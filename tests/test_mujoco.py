@@ -95,6 +95,52 @@ def test_native_servo_is_the_python_servo_within_the_current_limit(damage):
 
 
 @needs_mujoco
+@pytest.mark.parametrize(
+    "damage", [None, "locked:2.cf=0.3", "free:1.cf+weak:3=0.4+locked:4.bc=-0.1"]
+)
+def test_the_loops_row_sensing_is_mjcfs_array_code_bit_for_bit(damage):
+    """The per-step loop's plain-float sensing and control pinning (``RowSensing``,
+    ``row_contacts``) give the bytes of ``mjcf.cf_torque``, ``mjcf.contacts`` and
+    ``mjcf.control_rows`` on the same rows: signed zeros, NaN and held joints included."""
+    from hexagait.model.actuator import uniform_servos
+    from hexagait.model.damage import Damage
+    from hexagait.sim.mjcf import (
+        ALL_CONTACTS,
+        FOOT_CONTACTS,
+        cf_torque,
+        contacts,
+        control_rows,
+        native_servo,
+    )
+    from hexagait.sim.mujoco_world import RowSensing, row_contacts
+
+    dmg = Damage.parse([damage]) if damage else Damage()
+    native = native_servo(uniform_servos(MUJOCO.morphology.servo, dmg), dmg.locked())
+    row = RowSensing.of(native)
+    rng = np.random.default_rng(5)
+    rows = rng.normal(0, 2, (300, ALL_CONTACTS + 1))
+    rows[rng.random(rows.shape) < 0.1] = -0.0
+    found = rows[:, FOOT_CONTACTS][:, 0::4]
+    found[:] = rng.integers(0, 3, found.shape)
+    rows[:, FOOT_CONTACTS.start :: 4][:, :6] = found
+    rows[:, ALL_CONTACTS] = found.sum(axis=1) + rng.integers(0, 2, len(rows))
+    for values in rows:
+        for scale in (1.0, 1.0 / 3):
+            expected = cf_torque(values, native, scale)
+            assert np.array(row.cf_torque(values.tolist(), scale)).tobytes() == expected.tobytes()
+        feet, where, body = contacts(values)
+        got_feet, got_where, got_body = row_contacts(values.tolist())
+        assert got_feet == feet.tolist() and got_body == bool(body)
+        assert np.array(got_where).tobytes() == where.tobytes()
+    assert 0 < found.astype(bool).mean() < 1
+    targets = rng.uniform(-1, 1, (5, 18))
+    pinned = np.concatenate([targets, targets], axis=1)
+    pinned[:, row.held] = row.held_at
+    assert pinned.tobytes() == control_rows(targets, native).tobytes()
+    assert len(row.held) == 2 * len(dmg.locked())
+
+
+@needs_mujoco
 def test_mujoco_tripod_walks_forward_and_straight():
     run = score_rhythm(TRIPOD, (), 5, MUJOCO)
     p = run.recording.position

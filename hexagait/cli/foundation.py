@@ -162,7 +162,8 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     "with_gym",
     is_flag=True,
     help="Also time the same walk through hexagait/Hexapod-v0, one Gymnasium step per control "
-    "iteration, as a ratio over the scoring loop (needs the gym extra).",
+    "iteration, as a ratio over the engine's per-step scoring loop (on MuJoCo also over its "
+    "batched one; needs the gym extra).",
 )
 @base.json_option
 @base.sim_option
@@ -212,11 +213,14 @@ def bench(
             f"overhead       {data['overhead']:8.3f}  (range {lo:.3f}-{hi:.3f}, "
             f"{data['repeats']} repeats of {data['physics_steps']} steps)"
         )
-        if "gym_overhead" in data:
-            lo, hi = data["gym_overhead_range"]
-            click.echo(
-                f"Hexapod-v0     {data['gym_overhead']:8.3f}  (range {lo:.3f}-{hi:.3f}, fastest "
-                f"repeats {data['gym_overhead_fastest']:.3f}) x the scoring loop"
-            )
+        if "per_step_loop_steps_per_s" in data:
+            click.echo(f"per-step loop  {data['per_step_loop_steps_per_s']:8.0f} steps/s")
+        for key, yardstick in (("gym_overhead", "per-step"), ("gym_overhead_batched", "batched")):
+            if key in data:
+                lo, hi = data[f"{key}_range"]
+                click.echo(
+                    f"Hexapod-v0     {data[key]:8.3f}  (range {lo:.3f}-{hi:.3f}, fastest repeats "
+                    f"{data[f'{key}_fastest']:.3f}) x the {yardstick} scoring loop"
+                )
 
     base.emit(data, as_json, human)

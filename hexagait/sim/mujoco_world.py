@@ -22,7 +22,9 @@ MuJoCo is an optional extra (``pip install 'hexagait[mujoco]'``) imported only h
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from types import ModuleType
 
 import numpy as np
@@ -31,11 +33,15 @@ from hexagait.model.damage import Damage
 from hexagait.sim.engine import Engine
 from hexagait.sim.engines import ENGINES
 from hexagait.sim.mjcf import (
+    ALL_CONTACTS,
+    CF_BAND,
+    CF_LOOP,
+    CF_SPEED,
+    FOOT_CONTACTS,
+    N_SERVO_JOINTS,
     QPOS_JOINTS,
+    NativeServo,
     apply_native_servo,
-    cf_torque,
-    contacts,
-    control_rows,
     native_servo,
     servo_model,
     start_world,
@@ -45,6 +51,65 @@ from hexagait.sim.recording import Recording
 
 #: qvel layout: the free joint's 6 velocities, then the 18 hinges (qpos: ``mjcf.QPOS_JOINTS``).
 _QVEL_JOINTS = 6
+#: Per foot in the sensor rows (``mjcf.FOOT_CONTACTS``): contact count, then x, y, z.
+_FOOT_FOUND, _FOOT_X, _FOOT_Y = slice(0, None, 4), slice(1, None, 4), slice(2, None, 4)
+
+
+@dataclass(frozen=True)
+class RowSensing:
+    """What the per-step loop needs of a ``NativeServo`` to write one iteration's controls
+    and read its sensors, in plain Python: built once per servo model, not per ``_drive``
+    call (a Gymnasium step is one call, where NumPy's per-call cost on six numbers would be
+    most of the sensing's time).
+
+    ``held`` are the controls pinned by a lock (both actuators of a held joint) and
+    ``held_at`` their angles, as ``mjcf.control_rows`` pins them; ``cf_damping`` and
+    ``cf_enabled`` are ``mjcf.cf_torque``'s."""
+
+    held: np.ndarray
+    held_at: np.ndarray
+    cf_damping: tuple[float, ...]
+    cf_enabled: tuple[bool, ...]
+
+    @classmethod
+    def of(cls, servo: NativeServo) -> RowSensing:
+        joints = sorted(servo.hold)
+        held = np.array([*joints, *(j + N_SERVO_JOINTS for j in joints)], dtype=int)
+        held_at = np.array([servo.hold[j] for j in joints] * 2, dtype=float)
+        return cls(
+            held,
+            held_at,
+            tuple(servo.cf_damping.tolist()),
+            tuple(bool(e) for e in servo.cf_enabled),
+        )
+
+    def cf_torque(self, summed: list[float], scale: float) -> list[float]:
+        """``mjcf.cf_torque`` of one (summed) sensor row as a list: the same arithmetic in
+        the same order, in floats."""
+        return [
+            ((loop + band) - damping * speed) * scale if on else 0.0
+            for loop, band, speed, damping, on in zip(
+                summed[CF_LOOP],
+                summed[CF_BAND],
+                summed[CF_SPEED],
+                self.cf_damping,
+                self.cf_enabled,
+                strict=True,
+            )
+        ]
+
+
+def row_contacts(sensed: list[float]) -> tuple[list[bool], list[list[float]], bool]:
+    """``mjcf.contacts`` of one sensor row as lists: foot contacts, their ground positions
+    ([NaN, NaN] without contact) and body contact."""
+    feet = sensed[FOOT_CONTACTS]
+    found = feet[_FOOT_FOUND]
+    touching = [n > 0 for n in found]
+    where = [
+        [x, y] if t else [math.nan, math.nan]
+        for t, x, y in zip(touching, feet[_FOOT_X], feet[_FOOT_Y], strict=True)
+    ]
+    return touching, where, sensed[ALL_CONTACTS] > sum(found)
 
 
 def load_mujoco() -> ModuleType:
@@ -67,7 +132,15 @@ class MujocoSimulation(Engine):
         mj = self._mj = load_mujoco()
         self.model = mj.MjModel.from_xml_string(to_mjcf(self.morphology, self.config))
         self.data = mj.MjData(self.model)
-        self.native = servo_model(self.model, self.servos, self.damage)
+        self._set_native(servo_model(self.model, self.servos, self.damage))
+        n = N_SERVO_JOINTS
+        # the loop's views of the data's buffers (MjData keeps them for its lifetime)
+        self._loop_ctrl, self._band_ctrl = self.data.ctrl[:n], self.data.ctrl[n:]
+        self._summed = np.empty(self.model.nsensordata)
+
+    def _set_native(self, native: NativeServo) -> None:
+        self.native = native
+        self._row = RowSensing.of(native)
 
     # The model and data are freed with the object: nothing to close.
 
@@ -82,7 +155,7 @@ class MujocoSimulation(Engine):
         (``mjcf.native_servo``). A locked joint is held by a stiff actuator (mjcf.LOCK_STIFFNESS,
         LOCK_DAMPING, at most LOCK_TORQUE) instead of PyBullet's constraint motor; a 1 N m load
         moves it by 0.005 rad. Everything is recomputed from ``damage`` alone."""
-        self.native = servo_model(self.model, self.servos, damage)
+        self._set_native(servo_model(self.model, self.servos, damage))
 
     def _orientation(self) -> list[float]:
         w, x, y, z = self.data.qpos[3:7]  # MuJoCo is w-first; the recording is (x, y, z, w)
@@ -122,31 +195,38 @@ class MujocoSimulation(Engine):
         step = self._mj.mj_step
         steps = self.config.steps_per_iteration
         substeps = self.config.engine_substeps
-        native = self.native
-        ctrl_rows = control_rows(rows, native)
+        row = self._row
+        held, held_at = row.held, row.held_at
         inv_steps = 1.0 / steps
-        qpos, ctrl, sensed = d.qpos, d.ctrl, d.sensordata
+        qpos, ctrl, sensed, summed = d.qpos, d.ctrl, d.sensordata, self._summed
+        loop_ctrl, band_ctrl = self._loop_ctrl, self._band_ctrl
         angle = qpos[QPOS_JOINTS:]  # views: always the current state
         pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
         con_l, body_l, foot_l = buf["contact"], buf["body"], buf["foot_xy"]
         full = self._full
-        for target in ctrl_rows:
-            ctrl[:] = target
+        for target in rows:
+            # mjcf.control_rows of the row: the targets twice, held joints pinned
+            loop_ctrl[:] = target
+            band_ctrl[:] = target
+            if len(held):
+                ctrl[held] = held_at
             if steps == 1:
                 step(m, d, substeps)
-                summed = sensed.copy()
+                values = sensed.tolist()
+                tau_l.append(row.cf_torque(values, inv_steps))
             else:
-                summed = np.zeros(len(sensed))
+                summed.fill(0.0)
                 for _ in range(steps):
                     step(m, d, substeps)
                     summed += sensed
-            tau_l.append(cf_torque(summed, native, inv_steps).tolist())
+                values = sensed.tolist()
+                tau_l.append(row.cf_torque(summed.tolist(), inv_steps))
             if full:
-                feet, foot_xy, body = contacts(sensed)
+                feet, foot_xy, body = row_contacts(values)
                 q_l.append(angle.tolist())
-                con_l.append(feet.tolist())
-                body_l.append(bool(body))
-                foot_l.append(foot_xy.tolist())
+                con_l.append(feet)
+                body_l.append(body)
+                foot_l.append(foot_xy)
             pos_l.append(qpos[0:3].tolist())
             w, x, y, z = qpos[3:7].tolist()
             orn_l.append((x, y, z, w))

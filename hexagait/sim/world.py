@@ -36,6 +36,9 @@ TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
 #: Link index -> foot slot; the body (-1) and every other link count as body contact. Built
 #: once: ``_drive`` runs once per ``advance`` call, and a Gymnasium step is one call.
 _FOOT_OF = {link: leg for leg, link in enumerate(TIBIA_LINKS)}
+#: The CF joints (``engine.CF_JOINTS``, 3 * leg + 1) as a slice: a view, not a gather.
+_CF = slice(1, N_JOINTS, 3)
+assert tuple(range(N_JOINTS)[_CF]) == CF_JOINTS
 #: Inertia axis of each joint's child link that the joint turns about: BC about z, CF and FT
 #: about y (the URDF's inertial frames are aligned with the joint frames).
 _JOINT_AXIS = tuple((2, 1, 1)[j % 3] for j in range(N_JOINTS))
@@ -61,6 +64,10 @@ class PyBulletSimulation(Engine):
         self._joints = list(range(N_JOINTS))
         self.robot = -1
         self.plane = -1
+        # the hot loop's buffers, built once: a Gymnasium step is one ``_drive`` call
+        self._angle = np.empty(N_JOINTS)
+        self._speed = np.empty(N_JOINTS)
+        self._applied = np.empty(N_JOINTS)
 
     def _close(self) -> None:
         if self.client >= 0 and pybullet.isConnected(self.client):
@@ -178,7 +185,6 @@ class PyBulletSimulation(Engine):
         base = pybullet.getBasePositionAndOrientation
         contacts = pybullet.getContactPoints
         torque_mode = pybullet.TORQUE_CONTROL
-        cf = list(CF_JOINTS)
         foot_of = _FOOT_OF
         pos_l, orn_l, tau_l, q_l = buf["pos"], buf["orn"], buf["tau"], buf["q"]
         con_l, body_l, foot_l = buf["contact"], buf["body"], buf["foot_xy"]
@@ -188,20 +194,20 @@ class PyBulletSimulation(Engine):
             import time
 
             wall0, dt = time.perf_counter(), self.config.control_dt
-        angle = np.empty(N_JOINTS)
-        speed = np.empty(N_JOINTS)
+        angle, speed, applied = self._angle, self._speed, self._applied
+        cf = applied[_CF]  # a view of the summed torques
         for k, target in enumerate(rows):
-            applied = np.zeros(N_JOINTS)
+            applied.fill(0.0)
             for _ in range(steps):
-                js = states(robot, joints, physicsClientId=c)
-                for j, s in enumerate(js):
-                    angle[j] = s[0]
-                    speed[j] = s[1]
+                # a joint state is (angle, speed, reaction forces, torque): zip transposes
+                column = zip(*states(robot, joints, physicsClientId=c), strict=True)
+                angle[:] = next(column)
+                speed[:] = next(column)
                 tau = servo_torque(target, angle, speed, servos)
                 control(robot, joints, torque_mode, forces=tau.tolist(), physicsClientId=c)
                 step(physicsClientId=c)
                 applied += tau
-            tau_l.append((applied[cf] * inv_steps).tolist())
+            tau_l.append((cf * inv_steps).tolist())
             if full:
                 js = states(robot, joints, physicsClientId=c)
                 feet = [False] * N_LEGS

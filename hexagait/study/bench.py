@@ -12,7 +12,11 @@ loop (world reset, trajectory, servo torques, sensing, reward) of the intact tri
 same number of physics steps. Repeated and interleaved, so slow drift of the machine affects
 both sides alike; the reported overhead is the median ratio. Callers may time further
 loops of the same walk beside them (``loops``: the Gymnasium environment's, from
-``hexagait bench`` with its gym option), each reported as its median ratio over the scoring loop.
+``hexagait bench`` with its gym option), each reported as its median ratio over the engine's
+per-step loop: the scoring loop walked one ``advance`` call per MC, as a caller that steps
+the engine itself must walk it. On an engine that batches (MuJoCo), whose scoring loop is
+one rollout with no Python per iteration, that per-step loop is timed beside it, and each
+loop is also reported over the batched scoring loop (docs/gym.md, Overhead).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from hexagait.infra.params import check_ranges, param
 from hexagait.methods.scoring import score_rhythm, score_rhythms
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
 from hexagait.model.trajectory import fixed_rhythm
-from hexagait.sim.episode import Setup, simulation
+from hexagait.sim.episode import Setup, batched, play, score, simulation
 
 
 @dataclass(frozen=True)
@@ -53,13 +57,27 @@ def _bare(setup: Setup, steps: int) -> float:
     return time.perf_counter() - t
 
 
-def _loop(setup: Setup, cycles: int) -> float:
+def _loop(setup: Setup, cycles: int, per_step: bool = False) -> float:
+    """Seconds of the scoring loop (``score_rhythm``'s walk of the intact tripod, fully
+    sensed); ``per_step`` walks it through ``advance`` even on an engine that batches."""
     t = time.perf_counter()
-    result = score_rhythm(TRIPOD, (), cycles, setup)
+    tr = fixed_rhythm(TRIPOD, cycles * ITERATIONS_PER_MC, np.zeros(6, bool), setup.mapping)
+    result = score(tr, play(tr, setup, True, per_step=per_step), setup)
     elapsed = time.perf_counter() - t
     if result.r_gp is None:
         raise RuntimeError(f"benchmark walk failed: {result.status}")
     return elapsed
+
+
+def _ratios(times: list[float], over: list[float]) -> dict[str, Any]:
+    """The median of the repeats' ratios ``times / over``, their range, and the ratio of the
+    fastest repeats (the least disturbed by a shared machine)."""
+    r = np.array(times) / np.array(over)
+    return {
+        "": float(np.median(r)),
+        "_range": [float(r.min()), float(r.max())],
+        "_fastest": float(min(times) / min(over)),
+    }
 
 
 def run_bench(
@@ -70,31 +88,43 @@ def run_bench(
 ) -> dict[str, Any]:
     """``loops`` maps a name to a function that walks the intact tripod for ``cycles`` MCs
     in its own way and returns its seconds; each is reported as ``<name>_overhead``, its
-    median ratio over the scoring loop (timed in the same repeats), and as
-    ``<name>_overhead_fastest``, the ratio of the two loops' fastest repeats."""
+    median ratio over the engine's per-step loop (timed in the same repeats; on an engine
+    that does not batch, the scoring loop itself), ``<name>_overhead_range`` and
+    ``<name>_overhead_fastest``, the ratio of the two loops' fastest repeats. On an engine
+    that batches, ``<name>_overhead_batched`` (and its range and fastest) is the same over
+    the batched scoring loop, and ``per_step_loop_steps_per_s`` the per-step loop's rate."""
     setup = setup or Setup()
     cfg = setup.sim
     settle = cfg.settle_iterations
     steps = (settle + cycles * ITERATIONS_PER_MC) * cfg.steps_per_iteration
     loops = dict(loops or {})
+    # the yardstick of a loop stepped from Python: timed apart only where the scoring loop
+    # is not itself per step
+    separate = bool(loops) and batched(setup)
     _loop(setup, cycles)  # warm-up: imports, first world, caches
+    if separate:
+        _loop(setup, cycles, per_step=True)
     for walk in loops.values():
         walk(setup, cycles)
-    bare, loop = [], []
+    bare, loop, per_step = [], [], []
     extra: dict[str, list[float]] = {name: [] for name in loops}
     for _ in range(repeats):
         bare.append(_bare(setup, steps))
         loop.append(_loop(setup, cycles))
+        if separate:
+            per_step.append(_loop(setup, cycles, per_step=True))
         for name, walk in loops.items():
             extra[name].append(walk(setup, cycles))
     ratios = np.array(loop) / np.array(bare)
     added: dict[str, Any] = {}
+    if separate:
+        added["per_step_loop_steps_per_s"] = steps / float(np.median(per_step))
     for name, times in extra.items():
-        r = np.array(times) / np.array(loop)
-        added[f"{name}_overhead"] = float(np.median(r))
-        added[f"{name}_overhead_range"] = [float(r.min()), float(r.max())]
-        # the fastest repeat of each: the least disturbed by a shared machine
-        added[f"{name}_overhead_fastest"] = float(min(times) / min(loop))
+        for key, value in _ratios(times, per_step if separate else loop).items():
+            added[f"{name}_overhead{key}"] = value
+        if separate:
+            for key, value in _ratios(times, loop).items():
+                added[f"{name}_overhead_batched{key}"] = value
     return {
         "engine": cfg.engine,
         "physics_steps": steps,
