@@ -8,8 +8,9 @@ generates from the same ``Morphology`` and ``SimConfig`` as PyBullet's URDF.
 The servo is MuJoCo's own (``mjcf.native_servo``: the position loop and its dead band as two
 ``general`` actuators whose control is the target angle, the back-EMF as joint damping), so the
 loop only writes the targets into ``ctrl`` once per control iteration and steps; the recorded
-CF torque and the contacts are read from the model's sensors (``mjcf.cf_torque``,
-``mjcf.contacts``), with no Python per physics step beyond one array add. Recording, the
+CF torque and the contacts are read from the model's sensors, once per iteration in plain
+floats (``RowSensing``, ``row_contacts``: ``mjcf.cf_torque`` and ``mjcf.contacts`` of one row,
+bit for bit), with no Python per physics step beyond one array add. Recording, the
 tip-over and blow-up checks and ``cf_torque_tail`` are the engine base's
 (``hexagait.sim.engine``), fed with the same raw readings as PyBullet's; MuJoCo's quaternions are
 w-first and are stored as PyBullet's (x, y, z, w).
