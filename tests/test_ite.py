@@ -18,6 +18,7 @@ pytest.importorskip("ribs")
 pytest.importorskip("sklearn")
 
 from hexagait.cli import main  # noqa: E402
+from hexagait.infra import logs  # noqa: E402
 from hexagait.methods.ite.genome import (  # noqa: E402
     Gait,
     decode,
@@ -365,3 +366,78 @@ def test_an_old_pickle_checkpoint_is_refused_and_never_unpickled(tmp_path):
         assert "\n" not in line and "checkpoint.pkl: old pickle checkpoint: start afresh" in line
     assert not marker.exists()
     assert not (out / "map.csv").exists()
+
+
+# -- a cvt archive on MuJoCo's batched path ---------------------------------------------------
+TINY_CVT = [
+    "--archive",
+    "cvt",
+    "--cells",
+    "12",
+    "--evaluations",
+    "40",
+    "--batch",
+    "10",
+    "--initial",
+    "20",
+    "--no-plot",
+    "--sim",
+    "engine=mujoco",
+]
+
+
+@pytest.fixture(scope="module")
+def cvt_reference(tmp_path_factory):
+    pytest.importorskip("mujoco")
+    out = tmp_path_factory.mktemp("cvt") / "ref"
+    r = cli("map", *TINY_CVT, "--executor", "inline", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    return out, json.loads(r.stdout)
+
+
+def _cvt_files(out: Path) -> dict[str, bytes]:
+    return {n: (out / n).read_bytes() for n in ("map.csv", "map.json", "centroids.csv")}
+
+
+def test_a_cvt_map_reports_pyribs_statistics_and_is_the_same_on_two_workers(
+    cvt_reference, tmp_path
+):
+    ref, data = cvt_reference
+    bmap = read_map(ref)
+    # pyribs' archive.stats: coverage of the cells, the QD score with its offset, per cell
+    assert data["archive"] == "cvt" and data["cells"] == 12
+    assert data["coverage"] == len(bmap) / 12 and 0 < len(bmap) <= 12
+    offset = data["qd_score_offset"]
+    assert offset < 0 and data["qd_score"] == pytest.approx(float(np.sum(bmap.r_gp - offset)))
+    assert data["norm_qd_score"] == pytest.approx(data["qd_score"] / 12)
+    side = json.loads((ref / "map.json").read_text())
+    assert side["descriptor"]["archive"] == "cvt" and side["config"]["map"]["cells"] == 12
+    assert side["config"]["setup"]["sim"]["engine"] == "mujoco"
+    assert set(bmap.cell) <= set(range(12)) and len(set(bmap.cell)) == len(bmap)
+    # every elite lies in the Voronoi cell of its centroid
+    c = logs.read_columns(ref / "centroids.csv")
+    centroids = np.column_stack([c[f"d{k}"] for k in range(6)])
+    nearest = np.argmin(((bmap.duty[:, None, :] - centroids[None]) ** 2).sum(-1), axis=1)
+    assert list(nearest) == list(bmap.cell)
+    out = tmp_path / "two"
+    r = cli("map", *TINY_CVT, "--workers", "2", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    assert _cvt_files(out) == _cvt_files(ref)
+
+
+@pytest.mark.parametrize("stop_at", [10, 20])  # before and once the archive exists
+def test_a_cvt_map_killed_and_resumed_is_the_uninterrupted_map(cvt_reference, tmp_path, stop_at):
+    ref, _ = cvt_reference
+    out = tmp_path / "killed"
+    kill_9_when(
+        ["map", *TINY_CVT, "--workers", "1", "--out", str(out)],
+        lambda: _evaluated(out) >= stop_at,
+        180,
+    )
+    assert stop_at <= _evaluated(out) < 40
+    r = cli("map", *TINY_CVT, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert "resumed from" in r.stdout
+    assert _cvt_files(out) == _cvt_files(ref)
+    r = CliRunner().invoke(main, ["map", *TINY_CVT, "--cells", "13", "--out", str(out), "--resume"])
+    assert r.exit_code == 2 and "cells" in r.stderr

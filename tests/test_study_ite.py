@@ -44,7 +44,11 @@ def write_tiny_map(path):
 
 def tiny(map_path, methods=("adapt", "miguel", "evolve", "ite")):
     return tiny_study_config(
-        runs=2, methods=methods, top=2, map=map_path, ite=IteParams(max_trials=2)
+        runs=2,
+        methods=methods,
+        top=2,
+        maps=() if map_path is None else (map_path,),
+        ite=IteParams(max_trials=2),
     )
 
 
@@ -190,3 +194,38 @@ def test_the_trials_figure_draws_all_four_methods(ite_study, tmp_path):
     for name in ("Miguel", "proposed", "evolution", "IT&E"):
         assert name in labels
     assert fig_trials(study, tmp_path).is_file()
+
+
+def test_several_maps_spread_the_runs_and_a_resume_keeps_each_runs_map(ite_study, tmp_path):
+    """With R maps, ite run r adapts from map r mod R: its record names the map and its
+    identity holds that map's digest, so a resume with the maps in another order is refused
+    (naming map) and one with the same maps keeps every run."""
+    root, bmap, _ = ite_study
+    other = write_tiny_map(tmp_path / "other" / "map.csv")
+    other.write_text(other.read_text().replace("2400", "1000"))  # another prior, another GP
+    config = replace(tiny(bmap, ("ite",)), runs=3, maps=(bmap, other))
+    out = tmp_path / "two-maps"
+    with make_executor("inline") as ex:
+        run_study(config, Setup(), out, ex)
+    records = [read_record(files.record_file(out, f"ite-leg4-run{r:02d}")) for r in range(3)]
+    assert [rec["summary"]["map_index"] for rec in records] == [0, 1, 0]
+    assert records[0]["identity"] == records[2]["identity"] != records[1]["identity"]
+    one = {r.run: r for r in read_results(root / "study" / "results.csv") if r.method == "ite"}
+    rows = {r.run: r for r in read_results(out / "results.csv")}
+    assert rows[0].r_gp == one[0].r_gp  # run 0 is on the first map in both studies
+    manifest = json.loads((out / "experiment.json").read_text())
+    assert [m["path"] for m in manifest["map"]] == [str(bmap), str(other)]
+    assert manifest["config"]["map"] == [str(bmap), str(other)]
+    done = []
+    with make_executor("inline") as ex:
+        run_study(config, Setup(), out, ex, resume=True, progress=lambda *a: done.append(a))
+    assert done[0] == ("runs", 3 + 3, 3 + 3)
+    swapped = replace(config, maps=(other, bmap))
+    with pytest.raises(ValueError, match="map"), make_executor("inline") as ex:
+        run_study(swapped, Setup(), out, ex, resume=True)
+    missing = tmp_path / "missing.csv"  # --map is repeatable: the second one is read too
+    r = CliRunner().invoke(
+        main,
+        ["experiment", "--map", str(bmap), "--map", str(missing), "--out", str(tmp_path / "s")],
+    )
+    assert r.exit_code == 2 and "missing.csv" in r.stderr

@@ -49,11 +49,11 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 )
 @click.option(
     "--map",
-    "map_path",
+    "map_paths",
     type=click.Path(path_type=Path),
-    default=None,
-    help="ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
-    "ite run adapts from.",
+    multiple=True,
+    help="ite: a behaviour map (map.csv from `hexagait map`, or its directory); repeatable: "
+    "with R maps, ite run r of a scenario adapts from the (r mod R)-th.",
 )
 @config_options(StudyConfig, ["seed", "replicates"])
 @config_options(EvolutionConfig, _EVOLUTION, help_prefix="Evolution: ")
@@ -77,7 +77,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 def experiment(
     legs,
     methods,
-    map_path,
+    map_paths,
     damage,
     workers,
     executor,
@@ -90,7 +90,7 @@ def experiment(
     **settings,
 ) -> None:
     """Run the study: adapt and miguel `--runs` times per scenario, --replicates evolutions each,
-    and with --map `--runs` IT&E adaptations per scenario from that map.
+    and with --map `--runs` IT&E adaptations per scenario, spread over the maps given.
 
     With --damage, the severity study: at every point of every ladder adapt and miguel run
     --damage-runs times and --damage-evolutions evolutions run, under both policies (keep the
@@ -110,9 +110,9 @@ def experiment(
     else:
         scenarios = _scenarios(legs) if legs.strip() else ()
     if methods is None:
-        methods = "adapt,miguel,evolve" + (",ite" if map_path is not None else "")
+        methods = "adapt,miguel,evolve" + (",ite" if map_paths else "")
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
-    if map_path is not None and "ite" not in chosen:
+    if map_paths and "ite" not in chosen:
         _note("--map is not used: ite is not among --methods")
     config = config_from(
         StudyConfig,
@@ -120,7 +120,7 @@ def experiment(
         ["runs", "seed", "replicates", "damage_runs", "damage_adapt_runs", "damage_evolutions"],
         scenarios=scenarios,
         methods=chosen,
-        map=map_path,
+        maps=tuple(map_paths),
         evolution=config_from(EvolutionConfig, settings, _EVOLUTION),
         damage=tuple(damage),
         damage_evolution=config_from(DAMAGE_EVOLUTION, settings, _EVOLUTION, prefix="damage-"),

@@ -17,7 +17,17 @@ from hexagait.model.scenario import Scenario
 
 _D: dict[str, Any] = {"show_default": True}
 #: The options' order in --help.
-_MAP_OPTIONS = ("genome", "evaluations", "batch", "initial", "emitters", "iso_sigma", "line_sigma")
+_MAP_OPTIONS = (
+    "genome",
+    "archive",
+    "cells",
+    "evaluations",
+    "batch",
+    "initial",
+    "emitters",
+    "iso_sigma",
+    "line_sigma",
+)
 _ITE_OPTIONS = ("max_trials", "kappa", "rho", "noise", "stop_fraction")
 
 

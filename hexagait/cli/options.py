@@ -145,7 +145,8 @@ def flag_error(error: ValueError, flags: Mapping[str, str] | None = None) -> Val
 LIBRARY_NAMES = {
     "amputated": "legs",
     "scenarios": "legs",
-    "map": "map_path",
+    "map": "map_paths",
+    "maps": "map_paths",
     "kind": "executor",
     "alphas": "fixed_alpha",
 }

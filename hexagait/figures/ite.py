@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.image import AxesImage
 
 from hexagait.infra.logs import atomic_open
-from hexagait.methods.ite.genome import BINS
+from hexagait.methods.ite.genome import BINS, DUTY_RANGE
 from hexagait.methods.ite.map_file import BehaviourMap
 from hexagait.model.legs import N_LEGS
 
@@ -20,10 +20,16 @@ def draw_map(ax: Axes, bmap: BehaviourMap) -> AxesImage:
     the bins of legs 0, 1, 2 (leg 0 slowest-varying), the row those of legs 3, 4, 5; empty
     cells are blank. Returns the image for a colour bar."""
     grid = np.full((BINS**3, BINS**3), np.nan)
-    idx = np.array(np.unravel_index(bmap.cell, (BINS,) * N_LEGS)).T  # (N, 6) bin per leg
+    archive = bmap.config.get("map", {}).get("archive", "grid")
+    if archive == "grid":
+        idx = np.array(np.unravel_index(bmap.cell, (BINS,) * N_LEGS)).T  # (N, 6) bin per leg
+    else:  # a cvt map's elites binned as the grid's; the best of a bin is shown
+        low, high = DUTY_RANGE
+        idx = np.clip(np.floor((bmap.duty - low) / (high - low) * BINS).astype(int), 0, BINS - 1)
     col = idx[:, 0] * BINS**2 + idx[:, 1] * BINS + idx[:, 2]
     row = idx[:, 3] * BINS**2 + idx[:, 4] * BINS + idx[:, 5]
-    grid[row, col] = bmap.r_gp
+    for r, c, v in sorted(zip(row, col, bmap.r_gp, strict=True), key=lambda t: t[2]):
+        grid[r, c] = v  # ascending r_GP: the best of a bin is written last
     im = ax.imshow(grid, origin="lower", interpolation="nearest", cmap="viridis", aspect="equal")
     ticks = np.arange(BINS) * BINS**2 + (BINS**2 - 1) / 2
     labels = [f"{v:.2g}" for v in np.linspace(0, 1, BINS)]
@@ -34,7 +40,9 @@ def draw_map(ax: Axes, bmap: BehaviourMap) -> AxesImage:
         ax.axhline(k * BINS**2 - 0.5, color="0.8", lw=0.5)
     ax.set_xlabel("duty factor: leg 0 (outer), 1, 2 (inner)")
     ax.set_ylabel("duty factor: leg 3 (outer), 4, 5 (inner)")
-    ax.set_title(f"{len(bmap)} elites of {BINS**N_LEGS} cells, r_GP")
+    shown = int(np.isfinite(grid).sum())
+    where = f"{BINS**N_LEGS} cells" if archive == "grid" else f"a cvt archive, {shown} bins shown"
+    ax.set_title(f"{len(bmap)} elites of {where}, r_GP")
     return im
 
 

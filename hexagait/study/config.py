@@ -74,9 +74,9 @@ class StudyConfig:
     )
     damage_evolutions: int = param(1, "Damage: evolutions per point and policy.", low=1)
     damage_evolution: EvolutionConfig = DAMAGE_EVOLUTION
-    #: ite: the behaviour map (map.csv of ``hexagait map``, or its directory) and M-BOA's
-    #: parameters; every ite run of the study adapts from this one map
-    map: Path | None = None
+    #: ite: the behaviour maps (map.csv of ``hexagait map``, or its directory) and M-BOA's
+    #: parameters; ite run r of a scenario adapts from map r mod len(maps)
+    maps: tuple[Path, ...] = ()
     ite: IteParams = field(default_factory=IteParams)
 
     def __post_init__(self) -> None:
@@ -91,7 +91,8 @@ class StudyConfig:
             raise ValueError(
                 f"methods: must be among {', '.join(METHODS)}, got {unknown or 'none'}"
             )
-        if "ite" in self.methods and self.map is None:
+        object.__setattr__(self, "maps", tuple(Path(m) for m in self.maps))
+        if "ite" in self.methods and not self.maps:
             raise ValueError("methods: ite needs a `map` (a map.csv from `hexagait map`)")
         check_ranges(self)
         if not 1 <= self.top:
@@ -119,11 +120,11 @@ class StudyConfig:
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["scenarios"] = [list(s) for s in self.scenarios]
-        if "ite" in self.methods:
-            d["map"] = str(self.map)
+        maps = [str(m) for m in d.pop("maps")]
+        if "ite" in self.methods:  # one map: the manifest as before several were possible
+            d["map"] = maps[0] if len(maps) == 1 else maps
         else:  # a study without ite keeps its manifest as before
-            for key in ("map", "ite"):
-                d.pop(key)
+            d.pop("ite")
         if self.replicates == 1:  # a study of one evolution keeps its manifest as before
             d.pop("replicates")
         if self.damage_adapt_runs is None:  # as before the option existed

@@ -40,7 +40,7 @@ from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
 from hexagait.study import files
 from hexagait.study.config import METHODS, StudyConfig, policies, run_seed
-from hexagait.study.tasks import Task, TaskOutput, run_tasks
+from hexagait.study.tasks import Task, TaskOutput, map_index, run_tasks
 
 Progress = Callable[[str, int, int], None]
 Note = Callable[[str], None]
@@ -69,28 +69,30 @@ class StudyRun:
             "miguel_cycles": self.config.miguel_cycles,
             "miguel": self.config.miguel,
             "ite": self.config.ite,
-            "map": self.behaviour_map if "ite" in self.config.methods else None,
+            "maps": self.behaviour_maps if "ite" in self.config.methods else None,
         }
 
     @cached_property
-    def map_file(self) -> Path:
-        """The ite runs' map.csv (``StudyConfig.map`` names it or its directory)."""
-        if self.config.map is None:
+    def map_files(self) -> tuple[Path, ...]:
+        """The ite runs' map.csv files (``StudyConfig.maps`` names each or its directory)."""
+        if not self.config.maps:
             raise ValueError("methods: ite needs a `map` (a map.csv from `hexagait map`)")
-        path = Path(self.config.map)
-        return path / MAP_CSV if path.is_dir() else path
+        return tuple(p / MAP_CSV if p.is_dir() else p for p in map(Path, self.config.maps))
 
     @cached_property
-    def behaviour_map(self) -> BehaviourMap:
-        return read_map(self.map_file)
+    def behaviour_maps(self) -> tuple[BehaviourMap, ...]:
+        return tuple(read_map(p) for p in self.map_files)
 
     @cached_property
-    def map_digest(self) -> str:
-        """SHA-256 of map.csv's bytes: the map's identity (its path is not)."""
-        try:
-            return hashlib.sha256(self.map_file.read_bytes()).hexdigest()
-        except OSError as e:
-            raise ValueError(f"{self.map_file}: cannot read the map ({e.strerror})") from None
+    def map_digests(self) -> tuple[str, ...]:
+        """SHA-256 of each map.csv's bytes: a map's identity (its path is not)."""
+        out = []
+        for path in self.map_files:
+            try:
+                out.append(hashlib.sha256(path.read_bytes()).hexdigest())
+            except OSError as e:
+                raise ValueError(f"{path}: cannot read the map ({e.strerror})") from None
+        return tuple(out)
 
     def tasks(self) -> list[Task]:
         """The online methods' runs and the reference gaits, in a fixed order."""
@@ -147,29 +149,35 @@ class StudyRun:
             method = record["row"]["method"]
             if method == "ite" and "ite" not in self.config.methods:
                 continue  # not this study's: its map need not be given to resume the others
-            refuse_other_settings(path, record["identity"], self.identity(method))
+            run = int(record["row"].get("run", 0))
+            refuse_other_settings(path, record["identity"], self.identity(method, run))
             self._records[path.stem] = record
             self._rows[path.stem] = record["row"]
 
-    def identity(self, method: str = "adapt") -> dict[str, Any]:
-        """What makes a finished run of ``method`` reusable: everything but the study's size.
+    def identity(self, method: str = "adapt", run: int = 0) -> dict[str, Any]:
+        """What makes finished run ``run`` of ``method`` reusable: everything but the study's
+        size.
 
         adapt, miguel and evolve share one identity (as before ite joined, so older study
         directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
-        the digest of its map."""
-        kind = "ite" if method == "ite" else "online"
+        the digest of its map (run r's is map r mod the number of maps)."""
+        kind = f"ite{self.map_index(run)}" if method == "ite" else "online"
         if kind not in self._identities:
             self._identities[kind] = self._identity(kind)
         return self._identities[kind]
 
+    def map_index(self, run: int) -> int:
+        """The map that ite run ``run`` adapts from (``tasks._ite`` takes the same one)."""
+        return map_index(run, len(self.config.maps))
+
     def _identity(self, kind: str) -> dict[str, Any]:
         c = self.config
-        if kind == "ite":
+        if kind.startswith("ite"):
             data = {
                 "format": files.FORMAT,
                 "seed": c.seed,
                 "ite": c.ite.as_dict(),
-                "map": {"sha256": self.map_digest},
+                "map": {"sha256": self.map_digests[int(kind[3:])]},
                 "setup": self.setup.as_dict(),
             }
         else:
@@ -195,7 +203,7 @@ class StudyRun:
         row = files.as_stored(out.row)
         record = {
             "seed": task.seed,
-            "identity": self.identity(task.method),
+            "identity": self.identity(task.method, task.run),
             "row": row,
             "summary": out.summary,
         }
@@ -306,7 +314,7 @@ def run_study(
 def _start(study: StudyRun, resume: bool, note: Note | None) -> None:
     out = study.out
     if "ite" in study.config.methods:  # a missing or damaged map stops before any run
-        _ = study.map_digest, study.behaviour_map
+        _ = study.map_digests, study.behaviour_maps
     started = any((out / "runs").glob("*.json")) or any(out.glob("evolve/*/checkpoint.json"))
     if started and not resume:
         refuse_overwrite(out, "study")
@@ -437,7 +445,11 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
         "evolutions": evolutions,
     }
     if "ite" in study.config.methods:  # a study without ite keeps its manifest as before
-        manifest["map"] = {"path": str(study.map_file), "sha256": study.map_digest}
+        maps = [
+            {"path": str(p), "sha256": d}
+            for p, d in zip(study.map_files, study.map_digests, strict=True)
+        ]
+        manifest["map"] = maps[0] if len(maps) == 1 else maps  # one map: as before
     manifest |= {
         "summary": summary,
         "timings_s": study.timings,

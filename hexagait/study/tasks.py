@@ -130,13 +130,21 @@ def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRe
     return result, summary
 
 
+def map_index(run: int, maps: int) -> int:
+    """The map of ite run ``run`` among ``maps`` maps: run r adapts from map r mod maps, so the
+    runs spread evenly over the maps (the first run of each scenario on the first map)."""
+    return run % maps
+
+
 def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    """M-BOA over the study's map (``params["map"]``, a ``BehaviourMap``) on the damaged robot.
+    """M-BOA over the study's maps (``params["maps"]``, ``BehaviourMap``s; run r on map r mod
+    their number, ``map_index``) on the damaged robot.
 
     The run's result is its best trial's own episode (the simulation is deterministic, so
     walking that gait again would give the same episode): its r_GP, speed, reward terms and
     scored path. When every trial failed, the last trial's episode stands for the run."""
-    bmap = params["map"]
+    k = map_index(task.run, len(params["maps"]))
+    bmap = params["maps"][k]
     episodes: dict[int, RunResult] = {}
 
     def evaluate(j: int) -> MapEvaluation:
@@ -154,6 +162,7 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
         "phases": [None if amp[i] else aligned[i] for i in range(len(amp))],
         "swing": float(rhythm.swing),
         "cycles": SCORE_CYCLES,
+        "map_index": k,
         "history": history,
     }
     return result, summary

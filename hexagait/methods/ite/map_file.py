@@ -2,7 +2,9 @@
 
 * ``map.csv``: one row per elite, ordered by cell (``MAP_COLUMNS``, docs/ite.md): the flat
   ``GridArchive`` index, the decoded gait, the six duty factors, r_GP and speed;
-* ``map.json``: the sidecar (``FORMAT``; summary, configuration, Setup, versions, progress).
+* ``map.json``: the sidecar (``FORMAT``; summary, configuration, Setup, versions, progress);
+* ``centroids.csv`` (a cvt map's, once its archive exists): one row per cell, ``d0``..``d5``,
+  the cell's centroid in duty factors (row k is cell k of ``map.csv``).
 
 ``read_map`` gives a :class:`BehaviourMap`, what ``ite`` and the study walk on the damaged
 robot; ``map_columns`` turns an archive's elites into ``map.csv``'s columns.
@@ -23,6 +25,7 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import GaitRhythm
 
 MAP_CSV = "map.csv"
+CENTROIDS_CSV = "centroids.csv"
 SIDECAR = "map.json"
 FORMAT = "hexagait-map/1"
 
@@ -59,8 +62,17 @@ class BehaviourMap:
 
 
 # -- the file format --------------------------------------------------------------------------
-def write_map(out: Path, columns: dict[str, np.ndarray], sidecar: dict[str, Any]) -> None:
-    """``map.csv`` and ``map.json`` (the sidecar) into ``out``."""
+def write_map(
+    out: Path,
+    columns: dict[str, np.ndarray],
+    sidecar: dict[str, Any],
+    centroids: np.ndarray | None = None,
+) -> None:
+    """``map.csv`` and ``map.json`` (the sidecar) into ``out``; ``centroids.csv`` too when
+    there are centroids."""
+    if centroids is not None:
+        c = np.asarray(centroids, dtype=float)
+        logs.write_columns(Path(out) / CENTROIDS_CSV, {f"d{k}": c[:, k] for k in range(N_LEGS)})
     logs.write_columns(Path(out) / MAP_CSV, columns)
     logs.write_json(Path(out) / SIDECAR, sidecar)
 

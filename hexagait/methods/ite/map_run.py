@@ -1,9 +1,14 @@
 """The MAP-Elites run that builds Intelligent Trial and Error's behaviour map on the intact
 robot (Cully et al., Nature 521:503, 2015), with pyribs.
 
-* **Archive**: ``ribs.archives.GridArchive`` with five bins per duty factor (``genome.BINS``,
-  5^6 = 15625 cells); emitters ``ribs.emitters.IsoLineEmitter`` (Iso+LineDD, Vassiliades &
-  Mouret, GECCO 2018); the ``ribs.schedulers.Scheduler`` asks and is told in batches.
+* **Archive** (``MapConfig.archive``): ``grid``, ``ribs.archives.GridArchive`` with five bins
+  per duty factor (``genome.BINS``, 5^6 = 15625 cells); or ``cvt``, ``ribs.archives.CVTArchive``
+  whose ``cells`` centroids are k-means centroids (``ribs.archives.k_means_centroids``) of the
+  duty factors that the random initial genomes actually reached (``cvt_centroids``), so that
+  no cell is spent on duty factors this robot does not walk. Emitters
+  ``ribs.emitters.IsoLineEmitter`` (Iso+LineDD, Vassiliades & Mouret, GECCO 2018); the
+  ``ribs.schedulers.Scheduler`` asks and is told in batches. A ``cvt`` run first walks its
+  ``initial`` genomes (in batches, checkpointed), then builds the archive and adds them.
 * **Checkpoint** (``checkpoint.json``, written last after every batch: the commit point
   a resume starts from, through ``infra.resume``): the run's identity and progress, and
   the scheduler as data.
@@ -32,7 +37,7 @@ from hexagait.methods.ite.genome import (
     evaluate_batch,
     genome_dim,
 )
-from hexagait.methods.ite.map_file import FORMAT, MAP_CSV, map_columns, write_map
+from hexagait.methods.ite.map_file import CENTROIDS_CSV, FORMAT, MAP_CSV, map_columns, write_map
 from hexagait.methods.ite.scheduler_state import restore, scheduler_data
 from hexagait.model.legs import N_LEGS
 from hexagait.sim.episode import (
@@ -43,6 +48,16 @@ from hexagait.sim.episode import (
 
 FAILED_OBJECTIVE = -1e13
 THRESHOLD_MIN = -1e12
+ARCHIVES = ("grid", "cvt")
+#: pyribs' ``qd_score_offset``: subtracted from every elite's r_GP in the QD score, so that an
+#: elite adds to it unless it walks worse than standing still badly (docs/ite.md).
+QD_SCORE_OFFSET = -1000.0
+#: The cvt centroids: each reached duty-factor vector stands for a small Gaussian cloud
+#: (standard deviation ``CENTROID_JITTER``, clipped to [0, 1]) of ``CENTROID_SAMPLES`` points in
+#: all, which k-means clusters into the cells: more samples than cells, none far from a gait.
+CENTROID_JITTER = 0.02
+CENTROID_SAMPLES = 20_000
+DUTY_UNIT = (0.0, 1.0)
 
 CHECKPOINT = "checkpoint.json"
 CHECKPOINT_FORMAT = "hexagait-map-checkpoint/1"
@@ -73,6 +88,13 @@ class MapConfig:
     initial: int = param(200, "Random genomes (uniform in the unit cube) before Iso+LineDD.", low=1)
     iso_sigma: float = param(0.01, "Iso+LineDD sigma_iso (Vassiliades & Mouret 2018).", low=0)
     line_sigma: float = param(0.2, "Iso+LineDD sigma_line (Vassiliades & Mouret 2018).", low=0)
+    archive: str = param(
+        "grid",
+        "grid: five bins per duty factor (Cully et al. 2015); cvt: `cells` centroids where the "
+        "initial genomes' duty factors lie (docs/ite.md).",
+        choices=ARCHIVES,
+    )
+    cells: int = param(3000, "cvt: the archive's cells (k-means centroids).", low=1)
 
     def __post_init__(self) -> None:
         check_ranges(self)
@@ -82,7 +104,16 @@ class MapConfig:
             raise ValueError(f"initial: ({self.initial}) must be a multiple of `emitters`")
 
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The settings that determine the map: a grid map has no ``archive`` and ``cells``
+        (its identity is that of the maps built before CVT archives existed)."""
+        d = asdict(self)
+        if self.archive == "grid":
+            del d["archive"], d["cells"]
+        return d
+
+    @property
+    def n_cells(self) -> int:
+        return BINS**N_LEGS if self.archive == "grid" else self.cells
 
 
 def seeds(seed: int, count: int) -> list[int]:
@@ -92,24 +123,62 @@ def seeds(seed: int, count: int) -> list[int]:
     ]
 
 
-def make_scheduler(config: MapConfig, seed: int):
-    """The pyribs archive, emitters and scheduler, every generator seeded from ``seed``."""
-    from ribs.archives import GridArchive
+def initial_genomes(config: MapConfig, seed: int) -> np.ndarray:
+    """The random genomes (uniform in the unit cube) that start the run."""
+    s = seeds(seed, 2)
+    return np.random.default_rng(s[1]).random((config.initial, genome_dim(config.genome)))
+
+
+def centroid_seed(config: MapConfig, seed: int) -> int:
+    """The centroids' seed: the child after the archive's, the initial genomes' and the
+    emitters' (``seeds``), so that adding it changed none of theirs."""
+    return seeds(seed, 3 + config.emitters)[-1]
+
+
+def cvt_centroids(duty: np.ndarray, cells: int, seed: int) -> np.ndarray:
+    """``cells`` centroids over the duty factors reached (``duty``, (n, 6)): k-means
+    (``ribs.archives.k_means_centroids``) of ``CENTROID_SAMPLES`` points drawn around them
+    (at least four per cell), every draw from ``seed``."""
+    from ribs.archives import k_means_centroids
+
+    duty = np.asarray(duty, dtype=float)
+    if duty.ndim != 2 or duty.shape[1] != N_LEGS or not len(duty):
+        raise ValueError("the cvt centroids need the duty factors of at least one walked genome")
+    rng = np.random.default_rng(seed)
+    samples = max(CENTROID_SAMPLES, 4 * cells)
+    around = duty[rng.integers(len(duty), size=samples)]
+    points = np.clip(around + rng.normal(0.0, CENTROID_JITTER, around.shape), *DUTY_UNIT)
+    k_seed = int(rng.integers(2**31))  # scikit-learn's random_state takes 32 bits
+    centroids, _ = k_means_centroids(
+        centroids=cells, ranges=[DUTY_UNIT] * N_LEGS, samples=points, seed=k_seed
+    )
+    return np.asarray(centroids, dtype=float)
+
+
+def make_scheduler(config: MapConfig, seed: int, centroids: np.ndarray | None = None):
+    """The pyribs archive, emitters and scheduler, every generator seeded from ``seed``;
+    a cvt archive needs its ``centroids``."""
+    from ribs.archives import CVTArchive, GridArchive
     from ribs.emitters import IsoLineEmitter
     from ribs.schedulers import Scheduler
 
     dim = genome_dim(config.genome)
     s = seeds(seed, 2 + config.emitters)
-    archive = GridArchive(
-        solution_dim=dim,
-        dims=[BINS] * N_LEGS,
-        ranges=[DUTY_RANGE] * N_LEGS,
-        threshold_min=THRESHOLD_MIN,
-        learning_rate=1.0,  # with threshold_min: plain MAP-Elites replacement
-        seed=s[0],
-        extra_fields={"speed": ((), np.float64)},
-    )
-    initial = np.random.default_rng(s[1]).random((config.initial, dim))
+    common: dict[str, Any] = {
+        "solution_dim": dim,
+        "threshold_min": THRESHOLD_MIN,
+        "learning_rate": 1.0,  # with threshold_min: plain MAP-Elites replacement
+        "qd_score_offset": QD_SCORE_OFFSET,
+        "seed": s[0],
+        "extra_fields": {"speed": ((), np.float64)},
+    }
+    if config.archive == "grid":
+        archive: Any = GridArchive(dims=[BINS] * N_LEGS, ranges=[DUTY_RANGE] * N_LEGS, **common)
+    else:
+        if centroids is None:
+            raise ValueError("a cvt archive needs its centroids")
+        archive = CVTArchive(centroids=centroids, ranges=[DUTY_UNIT] * N_LEGS, **common)
+    initial = initial_genomes(config, seed)
     per = config.initial // config.emitters
     emitters = [
         IsoLineEmitter(
@@ -146,7 +215,9 @@ class MapRun(ResumableRun):
     def __init__(self, config: MapConfig, seed: int, setup: Setup, out: Path) -> None:
         self.config, self.seed, self.setup, self.out = config, seed, setup, Path(out)
         self.identity = identity(config, seed, setup)
-        self.scheduler: Any = None  # a ribs Scheduler once opened
+        self.scheduler: Any = None  # a ribs Scheduler once opened (cvt: once centroids exist)
+        self.centroids: np.ndarray | None = None  # cvt: the archive's centroids
+        self.walked: list[dict[str, Any]] = []  # cvt: the initial genomes walked so far
         self.evaluated = 0
         self.failed = 0
         self.steps = 0
@@ -164,7 +235,8 @@ class MapRun(ResumableRun):
         )
 
     def _load(self, saved: dict[str, Any] | None) -> None:
-        self.scheduler = make_scheduler(self.config, self.seed)
+        if self.config.archive == "grid":
+            self.scheduler = make_scheduler(self.config, self.seed)
         if saved is not None:
             self._resume(saved)
 
@@ -184,7 +256,10 @@ class MapRun(ResumableRun):
             evaluated, failed, steps = (int(data[k]) for k in ("evaluated", "failed", "steps"))
             if not isinstance(progress, list) or min(evaluated, failed, steps) < 0:
                 raise ValueError("progress or counts of the wrong type")
-            restore(self.scheduler, data["scheduler"])
+            if self.config.archive == "cvt":
+                self._resume_cvt(data)
+            else:
+                restore(self.scheduler, data["scheduler"])
         except KeyError as e:
             raise ValueError(f"{path}: not a readable map checkpoint (no {e})") from None
         except ValueError as e:
@@ -202,12 +277,78 @@ class MapRun(ResumableRun):
         self.evaluated, self.failed, self.steps = evaluated, failed, steps
         self.resumed_from = evaluated
 
+    def _resume_cvt(self, data: dict[str, Any]) -> None:
+        """A cvt checkpoint holds the walked initial genomes until the archive exists, then
+        the centroids and the scheduler."""
+        if data["centroids"] is None:
+            walked = data["walked"]
+            if not isinstance(walked, list) or len(walked) > self.config.initial:
+                raise ValueError("walked initial genomes of the wrong type or number")
+            self.walked = walked
+            return
+        centroids = np.array(data["centroids"], dtype=float)
+        if centroids.shape != (self.config.cells, N_LEGS):
+            raise ValueError(f"centroids of shape {centroids.shape}, not ({self.config.cells}, 6)")
+        self.centroids = centroids
+        self.scheduler = make_scheduler(self.config, self.seed, centroids)
+        restore(self.scheduler, data["scheduler"])
+
+    def _ask(self) -> np.ndarray:
+        """The next solutions: pyribs' ask, or (cvt, before the archive exists) the next
+        batch of the initial genomes."""
+        if self.scheduler is not None:
+            return self.scheduler.ask()
+        k = len(self.walked)
+        return initial_genomes(self.config, self.seed)[k : k + self.config.batch]
+
+    def _tell(self, sols, obj: np.ndarray, duty: np.ndarray, speed: np.ndarray) -> None:
+        """pyribs' tell; or keep the initial genomes' episodes and, once all are walked, build
+        the cvt archive on the duty factors they reached and add them to it."""
+        if self.scheduler is not None:
+            self.scheduler.tell(obj, duty, speed=speed)
+            return
+        for x, o, d, v in zip(sols, obj, duty, speed, strict=True):
+            self.walked.append(
+                {
+                    "solution": [float(u) for u in x],
+                    "objective": float(o),
+                    "duty": list(d),
+                    "speed": None if math.isnan(v) else float(v),
+                }
+            )
+        if len(self.walked) < self.config.initial:
+            return
+        obj_all = np.array([w["objective"] for w in self.walked])
+        duty_all = np.array([w["duty"] for w in self.walked], dtype=float)
+        ok = obj_all > THRESHOLD_MIN
+        self.centroids = cvt_centroids(
+            duty_all[ok] if ok.any() else duty_all,
+            self.config.cells,
+            centroid_seed(self.config, self.seed),
+        )
+        self.scheduler = make_scheduler(self.config, self.seed, self.centroids)
+        speed_all = np.array([math.nan if w["speed"] is None else w["speed"] for w in self.walked])
+        sol_all = np.array([w["solution"] for w in self.walked])
+        self.scheduler.archive.add(sol_all, obj_all, duty_all, speed=speed_all)
+        self.walked = []
+
+    def _stats(self) -> tuple[int, float, float | None]:
+        """Elites, coverage and best r_GP so far (none before a cvt archive exists)."""
+        if self.scheduler is None:
+            return 0, 0.0, None
+        st = self.scheduler.archive.stats
+        return (
+            int(st.num_elites),
+            float(st.coverage),
+            None if st.obj_max is None else float(st.obj_max),
+        )
+
     @property
     def done(self) -> bool:
         return self.evaluated >= self.config.evaluations
 
     def _save(self) -> None:
-        write_map(self.out, self.elites(), self.sidecar())
+        write_map(self.out, self.elites(), self.sidecar(), self.centroids)
         self.directory.save(
             {
                 "ribs": _library_versions()["ribs"],
@@ -215,7 +356,15 @@ class MapRun(ResumableRun):
                 "evaluated": self.evaluated,
                 "failed": self.failed,
                 "steps": self.steps,
-                "scheduler": scheduler_data(self.scheduler),
+                "scheduler": None if self.scheduler is None else scheduler_data(self.scheduler),
+                **(
+                    {}
+                    if self.config.archive == "grid"
+                    else {
+                        "centroids": None if self.centroids is None else self.centroids.tolist(),
+                        "walked": self.walked,
+                    }
+                ),
             }
         )
 
@@ -232,25 +381,25 @@ class MapRun(ResumableRun):
             fn = partial(evaluate_batch, self.setup, self.config.genome)
             self._save()
             while not self.done:
-                sols = self.scheduler.ask()
+                sols = self._ask()
                 evals = map_batches(
                     executor, fn, [tuple(map(float, x)) for x in sols], batch_size, on_batch
                 )
                 obj = np.array([FAILED_OBJECTIVE if e.r_gp is None else e.r_gp for e in evals])
                 duty = np.array([e.duty for e in evals])
                 speed = np.array([math.nan if e.speed is None else e.speed for e in evals])
-                self.scheduler.tell(obj, duty, speed=speed)
+                self._tell(sols, obj, duty, speed)
                 self.evaluated += len(evals)
                 self.failed += sum(e.r_gp is None for e in evals)
                 self.steps += sum(e.steps for e in evals)
-                stats = self.scheduler.archive.stats
+                elites, coverage, best = self._stats()
                 self.progress.append(
                     {
                         "evaluated": self.evaluated,
                         "failed": self.failed,
-                        "elites": int(stats.num_elites),
-                        "coverage": float(stats.coverage),
-                        "best": None if stats.obj_max is None else float(stats.obj_max),
+                        "elites": elites,
+                        "coverage": coverage,
+                        "best": best,
                         "batch_best": None if not len(evals) else _max_or_none(obj),
                     }
                 )
@@ -260,8 +409,15 @@ class MapRun(ResumableRun):
             return self.summary()
 
     def elites(self) -> dict[str, np.ndarray]:
-        """The archive as ``map.csv`` columns, ordered by cell."""
-        data = self.scheduler.archive.data(["index", "solution", "objective", "measures", "speed"])
+        """The archive as ``map.csv`` columns, ordered by cell (none before a cvt archive
+        exists)."""
+        if self.scheduler is None:
+            dim = genome_dim(self.config.genome)
+            data = {"index": np.zeros(0, int), "solution": np.zeros((0, dim)), "speed": np.zeros(0)}
+            data |= {"objective": np.zeros(0), "measures": np.zeros((0, N_LEGS))}
+        else:
+            fields = ["index", "solution", "objective", "measures", "speed"]
+            data = self.scheduler.archive.data(fields)
         return map_columns(
             data["index"],
             data["solution"],
@@ -285,7 +441,8 @@ class MapRun(ResumableRun):
                 "phases": [float(cols[f"phi{k}"][j]) for k in range(N_LEGS)],
                 "swing": float(cols["swing"][j]),
             }
-        cells = BINS**N_LEGS
+        cells = self.config.n_cells
+        qd = self._qd()
         return {
             "genome": self.config.genome,
             "evaluations": self.evaluated,
@@ -293,12 +450,25 @@ class MapRun(ResumableRun):
             "physics_steps": self.steps,
             "finished": self.done,
             "elites": n,
+            "archive": self.config.archive,
             "cells": cells,
             "coverage": n / cells,
             "best": best,
             "mean_r_gp": float(np.mean(cols["r_gp"])) if n else None,
-            "qd_score": float(np.sum(cols["r_gp"])) if n else 0.0,
+            **qd,
             "seed": self.seed,
+        }
+
+    def _qd(self) -> dict[str, float]:
+        """pyribs' ``archive.stats``: QD score with ``QD_SCORE_OFFSET`` (the sum over the
+        elites of r_GP - offset, QDax's definition too), the same per cell, coverage."""
+        if self.scheduler is None:
+            return {"qd_score": 0.0, "norm_qd_score": 0.0, "qd_score_offset": QD_SCORE_OFFSET}
+        st = self.scheduler.archive.stats
+        return {
+            "qd_score": float(st.qd_score),
+            "norm_qd_score": float(st.norm_qd_score),
+            "qd_score_offset": float(self.scheduler.archive.qd_score_offset),
         }
 
     def sidecar(self) -> dict[str, Any]:
@@ -306,14 +476,22 @@ class MapRun(ResumableRun):
             "format": FORMAT,
             "summary": self.summary(),
             "config": {"command": "map", **self.identity},
-            "descriptor": {
-                "name": "duty factor per leg over the scored window",
-                "bins": BINS,
-                "range": list(DUTY_RANGE),
-            },
+            "descriptor": self._descriptor(),
             "environment": {**environment(self.setup.sim.engine), **_library_versions()},
             "progress": self.progress,
             "files": {"map": MAP_CSV, "checkpoint": CHECKPOINT},
+        }
+
+    def _descriptor(self) -> dict[str, Any]:
+        name = "duty factor per leg over the scored window"
+        if self.config.archive == "grid":
+            return {"name": name, "archive": "grid", "bins": BINS, "range": list(DUTY_RANGE)}
+        return {
+            "name": name,
+            "archive": "cvt",
+            "cells": self.config.cells,
+            "range": list(DUTY_UNIT),
+            "centroids": CENTROIDS_CSV,
         }
 
 
