@@ -34,6 +34,7 @@ from hexagait.methods.ite.mboa import (  # noqa: E402
     best_predicted,
     initial_state,
     posterior,
+    posterior_shift,
     run_ite,
     stop_reason,
     tell,
@@ -74,6 +75,20 @@ def _line_map(n: int = 21):
     t = np.linspace(0.0, 1.0, n)
     d = np.column_stack([t, np.full(n, 0.5), np.full(n, 0.5), t, np.full(n, 0.5), 0.5 + 0 * t])
     return d, 0.5 + 0.5 * t
+
+
+def test_posterior_shift_is_how_far_the_trials_moved_the_map():
+    d, prior = _line_map()
+    s = initial_state(d, prior, IteParams(), 0)
+    assert posterior_shift(s) == 0.0  # no trial: the posterior mean is the map
+    confirmed, _ = tell(s, 10, float(prior[10]))  # the damaged robot does what the map says
+    assert posterior_shift(confirmed) == pytest.approx(0.0, abs=1e-3)
+    worse, _ = tell(s, 10, float(prior[10]) - 0.5)
+    much_worse, _ = tell(s, 10, float(prior[10]) - 1.0)
+    shift = posterior_shift(worse)
+    assert 0 < shift < 0.5 and posterior_shift(much_worse) == pytest.approx(2 * shift, rel=1e-2)
+    mu = posterior(worse)[0]
+    assert shift == pytest.approx(float(np.mean(np.abs(mu - prior))))
 
 
 def test_prior_mean_is_the_map_and_an_observation_pulls_its_neighbourhood():
@@ -441,3 +456,26 @@ def test_a_cvt_map_killed_and_resumed_is_the_uninterrupted_map(cvt_reference, tm
     assert _cvt_files(out) == _cvt_files(ref)
     r = CliRunner().invoke(main, ["map", *TINY_CVT, "--cells", "13", "--out", str(out), "--resume"])
     assert r.exit_code == 2 and "cells" in r.stderr
+
+
+def test_rewalk_finds_each_scenarios_best_elite(reference, tmp_path):
+    from hexagait.methods.ite.rewalk import elite_sample
+
+    ref, _ = reference
+    bmap = read_map(ref)
+    out = tmp_path / "rewalk"
+    args = ["rewalk", "--map", str(ref), "--legs", "4,0+3", "--sample", "3", "--seed", "2"]
+    r = cli(*args, "--executor", "inline", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    rows = json.loads(r.stdout)["scenarios"]
+    assert [row["tag"] for row in rows] == ["4", "0+3"]
+    sampled = elite_sample(bmap, 3, 2)
+    assert len(sampled) == 3 == rows[0]["walked"] and len(set(sampled)) == 3
+    for row, legs in zip(rows, ((4,), (0, 3)), strict=True):
+        walked = {int(j): score_gait(bmap.gaits[j], legs).r_gp for j in sampled}
+        ok = {j: v for j, v in walked.items() if v is not None}
+        assert row["best_r_gp"] == max(ok.values())
+        assert row["best_row"] == max(ok, key=ok.get)
+        assert row["best_intact_r_gp"] == bmap.r_gp[row["best_row"]]
+    assert (out / "rewalk.json").is_file()
+    assert list(elite_sample(bmap, None, 0)) == list(range(len(bmap)))

@@ -224,3 +224,144 @@ def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
             + ("" if pct is None else f" = {pct:.1f} % of the intact map best")
         )
     click.echo(f"output        {s['out']}")
+
+
+@base.main.command("rewalk")
+@click.option(
+    "--map",
+    "map_path",
+    type=click.Path(path_type=Path),
+    required=True,
+    help="map.csv from `hexagait map` (or its directory).",
+)
+@click.option(
+    "--legs",
+    default="0,4,2,0+3,0+5,0+1",
+    show_default=True,
+    metavar="L,L,...",
+    help="Scenarios: lost legs, comma-separated; '0+3' loses two legs at once.",
+)
+@click.option(
+    "--sample",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Walk this many elites, drawn by --seed, instead of all (a lower bound of the best).",
+)
+@click.option("--seed", type=int, default=0, help="Seed of the --sample draw.", **_D)
+@click.option(
+    "--study",
+    "study_dir",
+    type=click.Path(path_type=Path, exists=True, file_okay=False),
+    default=None,
+    help="A study directory: each scenario's best elite as a percentage of the median r_GP "
+    "of the study's evolution (Table 1's row) for that scenario.",
+)
+@base.executor_options
+@base.batch_size_option("Episodes", "scenario")
+@base.run_options
+@base.user_errors
+def rewalk_command(
+    map_path,
+    legs,
+    sample,
+    seed,
+    study_dir,
+    workers,
+    executor,
+    scheduler,
+    batch_size,
+    out,
+    as_json,
+    weights,
+    sim,
+) -> None:
+    """Walk a map's elites on the damaged robot: each scenario's best elite, the most that
+    IT&E over this map can reach. Writes rewalk.json into --out (default: the map's
+    directory, rewalk-<engine>)."""
+    need_extra()
+    from hexagait.infra import logs
+    from hexagait.infra.parallel import make_executor
+    from hexagait.methods.ite.map_file import read_map
+    from hexagait.methods.ite.rewalk import rewalk
+    from hexagait.sim.episode import environment, simulation
+
+    scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
+    bmap = read_map(map_path)
+    setup = base.setup_from(weights, sim)
+    medians = _evolution_medians(study_dir, scenarios) if study_dir is not None else {}
+    base_dir = map_path if map_path.is_dir() else map_path.parent
+    out = out or base_dir / f"rewalk-{setup.sim.engine}"
+    pool = make_executor(executor, workers, scheduler, simulation, (setup,))
+    with pool:
+        results = rewalk(
+            bmap, scenarios, setup, pool, sample=sample, seed=seed, batch_size=batch_size
+        )
+    rows = []
+    for r in results:
+        med = medians.get(r.legs)
+        rows.append(
+            {
+                "legs": list(r.legs),
+                "tag": Scenario(r.legs).tag,
+                "walked": r.walked,
+                "failed": r.failed,
+                "best_r_gp": r.best_r_gp,
+                "best_row": r.best_row,
+                "best_cell": None if r.best_row is None else int(bmap.cell[r.best_row]),
+                "best_intact_r_gp": r.best_intact_r_gp,
+                "evolution_median": med,
+                "percent_of_evolution": None
+                if med is None or r.best_r_gp is None
+                else 100.0 * r.best_r_gp / med,
+            }
+        )
+    data = {
+        "scenarios": rows,
+        "config": {
+            "map": str(map_path),
+            "map_config": bmap.config,
+            "elites": len(bmap),
+            "sample": sample,
+            "seed": seed,
+            "study": None if study_dir is None else str(study_dir),
+        },
+        "setup": setup.as_dict(),
+        "environment": environment(setup.sim.engine),
+    }
+    logs.write_json(logs.ensure_dir(out) / "rewalk.json", data)
+    base.emit({"scenarios": rows, "out": str(out)}, as_json, lambda: _report_rewalk(rows, out))
+
+
+def _evolution_medians(
+    study_dir: Path, scenarios: tuple[tuple[int, ...], ...]
+) -> dict[tuple[int, ...], float]:
+    """Each scenario's median r_GP of the study's evolution row (``files.method_rows``)."""
+    import numpy as np
+
+    from hexagait.study.files import method_rows, read_results
+
+    runs = read_results(study_dir / "results.csv")
+    out = {}
+    for legs in scenarios:
+        evolve = method_rows(runs, legs).get("evolve", [])
+        r = [x.r_gp for x in evolve if x.r_gp == x.r_gp]
+        if r:
+            out[legs] = float(np.median(r))
+    return out
+
+
+def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
+    head = ("scenario", "walked", "failed", "best r_GP", "intact", "evolution", "%")
+    widths = (10, 8, 8, 11, 9, 11, 7)
+    click.echo(
+        f"{head[0]:<10}" + "".join(f"{h:>{w}}" for h, w in zip(head[1:], widths[1:], strict=True))
+    )
+    for r in rows:
+        best = "-" if r["best_r_gp"] is None else f"{r['best_r_gp']:.1f}"
+        intact = "-" if r["best_intact_r_gp"] is None else f"{r['best_intact_r_gp']:.1f}"
+        med = "-" if r["evolution_median"] is None else f"{r['evolution_median']:.1f}"
+        pct = "-" if r["percent_of_evolution"] is None else f"{r['percent_of_evolution']:.1f}"
+        click.echo(
+            f"{r['tag']:<10}{r['walked']:>8}{r['failed']:>8}{best:>11}{intact:>9}{med:>11}{pct:>7}"
+        )
+    click.echo(f"output        {out}")

@@ -174,6 +174,14 @@ def best_predicted(state: IteState) -> float:
     return float(posterior(state)[0].max())
 
 
+def posterior_shift(state: IteState) -> float:
+    """How far the trials moved the GP from the map: the mean over the map's elites of
+    |posterior mean - prior mean|, in units of the map's best r_GP (the normalisation of
+    ``run_ite``). 0 before any trial; a map whose predictions the damaged robot confirms
+    stays near 0, so across an engine gap it measures the gap as M-BOA sees it."""
+    return float(np.mean(np.abs(posterior(state)[0] - state.prior)))
+
+
 def stop_reason(state: IteState) -> str | None:
     """'target' when the best trial reaches stop_fraction x the best prediction, 'cap' at
     max_trials, 'exhausted' when every elite was tried, else None."""
@@ -290,6 +298,7 @@ def run_ite(
         "best": None if best is None or best_j is None else _gait_json(bmap, best_j, best),
         "map_best_r_gp": scale,
         "max_predicted": history[-1]["max_predicted"] if history else None,
+        "posterior_shift": posterior_shift(state),
         "history_r_gp": [h["r_gp"] for h in history],
     }
     return summary, history
