@@ -229,3 +229,34 @@ def test_several_maps_spread_the_runs_and_a_resume_keeps_each_runs_map(ite_study
         ["experiment", "--map", str(bmap), "--map", str(missing), "--out", str(tmp_path / "s")],
     )
     assert r.exit_code == 2 and "missing.csv" in r.stderr
+
+
+def test_ite_report_judges_the_rows_against_the_evolutions_median(ite_study, tmp_path):
+    from hexagait.study.ite_report import gap_tests, ite_cells, target, trials_to
+
+    assert trials_to(np.array([np.nan, 1.0, 3.0, 2.0]), 2.5) == 3.0
+    assert trials_to(np.array([1.0]), 2.0) == math.inf
+    assert target((0,)) == (0.9, 5) and target((0, 3)) == (0.8, 15)
+    root, _, _ = ite_study
+    study = load_study(root / "study")
+    (cell,) = ite_cells(study)
+    evolve = [r.r_gp for r in study.select((4,), "evolve", ok_only=True)]
+    ite = [r for r in study.select((4,), "ite")]
+    assert cell.legs == (4,) and cell.runs == 2 == len(ite) and cell.maps == 1
+    assert cell.evolution_median == float(np.median(evolve))
+    assert cell.r_gp.point == float(np.median([r.r_gp for r in ite if r.ok]))
+    needed = [trials_to(h, 0.9 * cell.evolution_median) for h in study.trial_histories[(4,)]]
+    assert cell.trials_to_target == float(np.median(needed))
+    assert cell.reached == sum(math.isfinite(n) for n in needed)
+    assert cell.posterior_shift.point >= 0
+    (same,) = gap_tests(study, study)  # a study against itself: A12 one half
+    assert same.r_gp.a12.point == 0.5
+    out = tmp_path / "ite.md"
+    r = CliRunner().invoke(
+        main, ["ite-report", str(root / "study"), "--gap", str(root / "study"), "--out", str(out)]
+    )
+    assert r.exit_code == 0, r.stderr
+    text = out.read_text()
+    assert "IT&E / evolution" in text and "A12" in text and text == r.stdout
+    r = CliRunner().invoke(main, ["ite-report", str(root / "study"), "--json"])
+    assert r.exit_code == 0 and json.loads(r.stdout)["study"][0]["legs"] == [4]

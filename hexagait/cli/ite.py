@@ -365,3 +365,57 @@ def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
             f"{r['tag']:<10}{r['walked']:>8}{r['failed']:>8}{best:>11}{intact:>9}{med:>11}{pct:>7}"
         )
     click.echo(f"output        {out}")
+
+
+@base.main.command("ite-report")
+@click.argument("study_dir", type=click.Path(path_type=Path, exists=True, file_okay=False))
+@click.option(
+    "--evolution",
+    "evolution_dir",
+    type=click.Path(path_type=Path, exists=True, file_okay=False),
+    default=None,
+    help="Take the evolution's median from this study [default: STUDY_DIR's own].",
+)
+@click.option(
+    "--gap",
+    "gap_dir",
+    type=click.Path(path_type=Path, exists=True, file_okay=False),
+    default=None,
+    help="A study whose IT&E runs adapted from maps built on the engine they adapt on: its "
+    "table too, and STUDY_DIR's IT&E r_GP against it per scenario (A12, Holm p).",
+)
+@base.output_option("Write the Markdown tables to this file.", directory=False)
+@base.json_option
+@base.user_errors
+def ite_report_command(study_dir, evolution_dir, gap_dir, out, as_json) -> None:
+    """IT&E's rows of a study against the evolution's median: median r_GP [95 % CI], trials,
+    trials until the target (90 % of the evolution's median for one lost leg, 80 % for two),
+    maps, and how far the trials moved the GP from the map (docs/ite.md)."""
+    from hexagait.infra import logs
+    from hexagait.study.files import load_study
+    from hexagait.study.ite_report import (
+        as_data,
+        cells_markdown,
+        gap_markdown,
+        gap_tests,
+        ite_cells,
+    )
+
+    study = load_study(study_dir)
+    evolution = load_study(evolution_dir) if evolution_dir is not None else None
+    cells = ite_cells(study, evolution)
+    if not cells:
+        raise ValueError(f"{study_dir}: the study has no ite runs")
+    text = cells_markdown(cells, f"IT&E in {study_dir}")
+    data: dict[str, Any] = {"study": [as_data(c) for c in cells]}
+    if gap_dir is not None:
+        gap = load_study(gap_dir)
+        gap_cells = ite_cells(gap, evolution or study)
+        tests = gap_tests(study, gap)
+        text += "\n" + cells_markdown(gap_cells, f"IT&E in {gap_dir}")
+        text += "\n" + gap_markdown(tests, str(study_dir), str(gap_dir))
+        data["gap_study"] = [as_data(c) for c in gap_cells]
+        data["gap"] = [as_data(t) for t in tests]
+    if out is not None:
+        logs.write_text(out, text)
+    base.emit(data, as_json, lambda: click.echo(text, nl=False))
