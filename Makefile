@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study damage-study robustness fidelity alpha-sweep clean
+.PHONY: install test test-slow demo bench lint study ite-study damage-study robustness fidelity alpha-sweep clean
 
 install: $(STAMP)
 
@@ -37,6 +37,36 @@ study: install
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
+
+# IT&E at the anchors' scale (issue 22, docs/ite.md "The IT&E study"): five CVT maps built on
+# MuJoCo (seeds 0-4, 2000 episodes each) and one on PyBullet (seed 0: the engine gap); then on
+# PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method,
+# IT&E's 30 runs per scenario spread over the five maps; IT&E from each engine's seed-0 map
+# alone; a sample of each seed-0 map's elites re-walked on every scenario; the tables
+# (docs/figures/ite-study/ite.md) and the study's figures. Every step resumes (--resume);
+# `rm -rf runs/ite-study` starts afresh.
+ITE_DIR  := runs/ite-study
+ITE_MAP  := $(BIN)/hexagait map --genome rhythm --archive cvt --cells 4000 --initial 1000 \
+  --evaluations 2000 --workers 2 --resume
+ITE_LEGS := 0,4,2,0+3,0+5,0+1
+ITE_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/mujoco-seed$(s))
+ITE_FIGS := docs/figures/ite-study
+ite-study: install
+	for s in 0 1 2 3 4; do \
+	  $(ITE_MAP) --engine mujoco --seed $$s --out $(ITE_DIR)/maps/mujoco-seed$$s || exit 1; done
+	$(ITE_MAP) --engine pybullet --seed 0 --out $(ITE_DIR)/maps/pybullet-seed0
+	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods adapt,miguel,evolve,ite $(ITE_MAPS) \
+	  --out $(ITE_DIR)/study --resume
+	for m in mujoco pybullet; do \
+	  $(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 1 \
+	    --map $(ITE_DIR)/maps/$$m-seed0 --out $(ITE_DIR)/gap-$$m --resume || exit 1; \
+	  $(BIN)/hexagait rewalk --map $(ITE_DIR)/maps/$$m-seed0 --legs $(ITE_LEGS) --sample 300 \
+	    --study $(ITE_DIR)/study --workers 2 --out $(ITE_DIR)/rewalk-$$m-seed0 || exit 1; done
+	mkdir -p $(ITE_FIGS)
+	$(BIN)/hexagait ite-report $(ITE_DIR)/study --out $(ITE_FIGS)/ite.md
+	$(BIN)/hexagait ite-report $(ITE_DIR)/gap-mujoco --evolution $(ITE_DIR)/study \
+	  --gap $(ITE_DIR)/gap-pybullet --out $(ITE_FIGS)/ite-gap.md
+	$(BIN)/hexagait plot $(ITE_DIR)/study --out $(ITE_FIGS)
 
 # The severity study of graded leg damage (docs/damage.md): weakened, shortened and CF-locked
 # legs 0, 4 and 2, each at its ladder's points, every method under both policies (keep, drop)
