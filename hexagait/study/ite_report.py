@@ -125,7 +125,7 @@ def gap_tests(x: LoadedStudy, y: LoadedStudy) -> list[GapTest]:
         if a and b:
             tag = Scenario(legs).tag
             cells.append((legs, compare(a, b, seeded(f"gap {tag}"))))
-    adjusted: Sequence[float] = holm([c.p for _, c in cells]) if cells else []
+    adjusted = [float(p) for p in holm([c.p for _, c in cells])] if cells else []
     return [GapTest(legs, c, float(p)) for (legs, c), p in zip(cells, adjusted, strict=True)]
 
 
