@@ -371,10 +371,11 @@ def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
 @click.argument("study_dir", type=click.Path(path_type=Path, exists=True, file_okay=False))
 @click.option(
     "--evolution",
-    "evolution_dir",
+    "evolution_dirs",
     type=click.Path(path_type=Path, exists=True, file_okay=False),
-    default=None,
-    help="Take the evolution's median from this study [default: STUDY_DIR's own].",
+    multiple=True,
+    help="Take each scenario's evolution median from the first of these studies that has one "
+    "(repeatable) [default: STUDY_DIR's own].",
 )
 @click.option(
     "--gap",
@@ -387,7 +388,7 @@ def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
 @base.output_option("Write the Markdown tables to this file.", directory=False)
 @base.json_option
 @base.user_errors
-def ite_report_command(study_dir, evolution_dir, gap_dir, out, as_json) -> None:
+def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None:
     """IT&E's rows of a study against the evolution's median: median r_GP [95 % CI], trials,
     trials until the target (90 % of the evolution's median for one lost leg, 80 % for two),
     maps, and how far the trials moved the GP from the map (docs/ite.md)."""
@@ -402,7 +403,7 @@ def ite_report_command(study_dir, evolution_dir, gap_dir, out, as_json) -> None:
     )
 
     study = load_study(study_dir)
-    evolution = load_study(evolution_dir) if evolution_dir is not None else None
+    evolution = [load_study(d) for d in evolution_dirs] or [study]
     cells = ite_cells(study, evolution)
     if not cells:
         raise ValueError(f"{study_dir}: the study has no ite runs")
@@ -410,7 +411,7 @@ def ite_report_command(study_dir, evolution_dir, gap_dir, out, as_json) -> None:
     data: dict[str, Any] = {"study": [as_data(c) for c in cells]}
     if gap_dir is not None:
         gap = load_study(gap_dir)
-        gap_cells = ite_cells(gap, evolution or study)
+        gap_cells = ite_cells(gap, evolution)
         tests = gap_tests(study, gap)
         text += "\n" + cells_markdown(gap_cells, f"IT&E in {gap_dir}")
         text += "\n" + gap_markdown(tests, str(study_dir), str(gap_dir))

@@ -69,18 +69,28 @@ class IteCell:
         return self.trials_to_target <= target(self.legs)[1]
 
 
-def ite_cells(study: LoadedStudy, evolution: LoadedStudy | None = None) -> list[IteCell]:
-    """Each scenario's IT&E row of ``study`` against the evolution's median of ``evolution``
-    (default: the same study's), in the study's scenario order."""
-    evolution = evolution or study
+def evolution_median(legs: tuple[int, ...], studies: Sequence[LoadedStudy]) -> float:
+    """The median r_GP of the evolution's row (its first evolution's best) of the first of
+    ``studies`` that evolved for ``legs``; nan if none did."""
+    for study in studies:
+        evo = [r.r_gp for r in study.select(legs, "evolve", ok_only=True)]
+        if evo:
+            return float(np.median(evo))
+    return math.nan
+
+
+def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list[IteCell]:
+    """Each scenario's IT&E row of ``study`` against the evolution's median, taken from the
+    first of ``evolution`` that has one for the scenario (default: the study itself), in the
+    study's scenario order."""
+    sources = list(evolution) or [study]
     out = []
     for legs in study.scenarios():
         runs = study.select(legs, "ite")
         if not runs:
             continue
         tag = Scenario(legs).tag
-        evo = [r.r_gp for r in evolution.select(legs, "evolve", ok_only=True)]
-        med = float(np.median(evo)) if evo else math.nan
+        med = evolution_median(legs, sources)
         fraction = target(legs)[0]
         histories = study.trial_histories.get(legs, [])
         needed = np.array([trials_to(h, fraction * med) for h in histories])
