@@ -93,7 +93,9 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
         med = evolution_median(legs, sources)
         fraction = target(legs)[0]
         histories = study.trial_histories.get(legs, [])
-        needed = np.array([trials_to(h, fraction * med) for h in histories])
+        needed = np.array(  # nan: no evolution median to reach
+            [trials_to(h, fraction * med) if math.isfinite(med) else math.nan for h in histories]
+        )
         records = [record_file(study.root, run_name("ite", Scenario(legs), r.run)) for r in runs]
         summaries = [read_record(p)["summary"] for p in records if p.is_file()]
         shifts = np.array([s.get("posterior_shift", math.nan) for s in summaries], dtype=float)
@@ -177,7 +179,7 @@ def cells_markdown(cells: Sequence[IteCell], title: str) -> str:
         "| :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for c in cells:
-        to = "never (median)" if math.isinf(c.trials_to_target) else _num(c.trials_to_target, 0)
+        to = "never (median)" if c.trials_to_target == math.inf else _num(c.trials_to_target, 0)
         lines.append(
             f"| {Scenario(c.legs).tag} | {c.runs} ({c.failed}) | {c.maps} | {_interval(c.r_gp)} "
             f"| {_num(c.evolution_median)} | {_num(c.percent)} % | {_interval(c.trials, 0)} | "
