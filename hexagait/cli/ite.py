@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -29,6 +30,27 @@ _MAP_OPTIONS = (
     "line_sigma",
 )
 _ITE_OPTIONS = ("max_trials", "kappa", "rho", "noise", "stop_fraction")
+
+
+_map_option = click.option(
+    "--map",
+    "map_path",
+    type=click.Path(path_type=Path),
+    required=True,
+    help="map.csv from `hexagait map` (or its directory).",
+)
+
+
+def _study_option(flag: str, name: str, help: str, multiple: bool = False):
+    """An option naming a study directory (that exists)."""
+    return click.option(
+        flag,
+        name,
+        type=click.Path(path_type=Path, exists=True, file_okay=False),
+        multiple=multiple,
+        default=() if multiple else None,
+        help=help,
+    )
 
 
 def need_extra() -> None:
@@ -159,13 +181,7 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 
 @base.main.command("ite")
 @base.leg_option
-@click.option(
-    "--map",
-    "map_path",
-    type=click.Path(path_type=Path),
-    required=True,
-    help="map.csv from `hexagait map` (or its directory).",
-)
+@_map_option
 @click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
@@ -227,13 +243,7 @@ def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
 
 
 @base.main.command("rewalk")
-@click.option(
-    "--map",
-    "map_path",
-    type=click.Path(path_type=Path),
-    required=True,
-    help="map.csv from `hexagait map` (or its directory).",
-)
+@_map_option
 @click.option(
     "--legs",
     default="0,4,2,0+3,0+5,0+1",
@@ -248,13 +258,11 @@ def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
     help="Walk this many elites, drawn by --seed, instead of all (a lower bound of the best).",
 )
 @click.option("--seed", type=int, default=0, help="Seed of the --sample draw.", **_D)
-@click.option(
+@_study_option(
     "--study",
     "study_dir",
-    type=click.Path(path_type=Path, exists=True, file_okay=False),
-    default=None,
-    help="A study directory: each scenario's best elite as a percentage of the median r_GP "
-    "of the study's evolution (Table 1's row) for that scenario.",
+    "A study directory: each scenario's best elite as a percentage of the median r_GP of the "
+    "study's evolution (Table 1's row) for that scenario.",
 )
 @base.executor_options
 @base.batch_size_option("Episodes", "scenario")
@@ -288,7 +296,13 @@ def rewalk_command(
     scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
     bmap = read_map(map_path)
     setup = base.setup_from(weights, sim)
-    medians = _evolution_medians(study_dir, scenarios) if study_dir is not None else {}
+    medians = {}
+    if study_dir is not None:
+        from hexagait.study.files import load_study
+        from hexagait.study.ite_report import evolution_median
+
+        study = load_study(study_dir)
+        medians = {legs: evolution_median(legs, [study]) for legs in scenarios}
     base_dir = map_path if map_path.is_dir() else map_path.parent
     out = out or base_dir / f"rewalk-{setup.sim.engine}"
     pool = make_executor(executor, workers, scheduler, simulation, (setup,))
@@ -298,7 +312,8 @@ def rewalk_command(
         )
     rows = []
     for r in results:
-        med = medians.get(r.legs)
+        m = medians.get(r.legs, math.nan)
+        med = m if math.isfinite(m) else None
         rows.append(
             {
                 "legs": list(r.legs),
@@ -332,24 +347,6 @@ def rewalk_command(
     base.emit({"scenarios": rows, "out": str(out)}, as_json, lambda: _report_rewalk(rows, out))
 
 
-def _evolution_medians(
-    study_dir: Path, scenarios: tuple[tuple[int, ...], ...]
-) -> dict[tuple[int, ...], float]:
-    """Each scenario's median r_GP of the study's evolution row (``files.method_rows``)."""
-    import numpy as np
-
-    from hexagait.study.files import method_rows, read_results
-
-    runs = read_results(study_dir / "results.csv")
-    out = {}
-    for legs in scenarios:
-        evolve = method_rows(runs, legs).get("evolve", [])
-        r = [x.r_gp for x in evolve if x.r_gp == x.r_gp]
-        if r:
-            out[legs] = float(np.median(r))
-    return out
-
-
 def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
     head = ("scenario", "walked", "failed", "best r_GP", "intact", "evolution", "%")
     widths = (10, 8, 8, 11, 9, 11, 7)
@@ -369,21 +366,18 @@ def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
 
 @base.main.command("ite-report")
 @click.argument("study_dir", type=click.Path(path_type=Path, exists=True, file_okay=False))
-@click.option(
+@_study_option(
     "--evolution",
     "evolution_dirs",
-    type=click.Path(path_type=Path, exists=True, file_okay=False),
-    multiple=True,
-    help="Take each scenario's evolution median from the first of these studies that has one "
+    "Take each scenario's evolution median from the first of these studies that has one "
     "(repeatable) [default: STUDY_DIR's own].",
+    multiple=True,
 )
-@click.option(
+@_study_option(
     "--gap",
     "gap_dir",
-    type=click.Path(path_type=Path, exists=True, file_okay=False),
-    default=None,
-    help="A study whose IT&E runs adapted from maps built on the engine they adapt on: its "
-    "table too, and STUDY_DIR's IT&E r_GP against it per scenario (A12, Holm p).",
+    "A study whose IT&E runs adapted from maps built on the engine they adapt on: its table "
+    "too, and STUDY_DIR's IT&E r_GP against it per scenario (A12, Holm p).",
 )
 @base.output_option("Write the Markdown tables to this file.", directory=False)
 @base.json_option
