@@ -47,13 +47,10 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     help="Any of adapt, miguel, evolve, ite [default: adapt,miguel,evolve, and ite too "
     "when --map is given].",
 )
-@click.option(
-    "--map",
-    "map_paths",
-    type=click.Path(path_type=Path),
-    multiple=True,
-    help="ite: a behaviour map (map.csv from `hexagait map`, or its directory); repeatable: "
+@base.map_option(
+    "ite: a behaviour map (map.csv from `hexagait map`, or its directory); repeatable: "
     "with R maps, ite run r of a scenario adapts from the (r mod R)-th.",
+    multiple=True,
 )
 @config_options(StudyConfig, ["seed", "replicates"])
 @config_options(EvolutionConfig, _EVOLUTION, help_prefix="Evolution: ")
@@ -79,9 +76,7 @@ def experiment(
     methods,
     map_paths,
     damage,
-    workers,
-    executor,
-    scheduler,
+    pool,
     resume,
     out,
     as_json,
@@ -101,8 +96,6 @@ def experiment(
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
     """
-    from hexagait.infra.parallel import make_executor
-    from hexagait.sim.episode import simulation
     from hexagait.study import run_study
 
     if legs is None:
@@ -127,7 +120,7 @@ def experiment(
     )
     setup = base.setup_from(weights, sim)
     out = out or Path("runs") / "study"
-    ex = make_executor(executor, workers, scheduler, initializer=simulation, initargs=(setup,))
+    ex = pool.start(setup)
     bars: dict[str, object] = {}
     show = not as_json and sys.stderr.isatty()
 
