@@ -3,8 +3,8 @@
 For each scenario (the amputated legs: 0, 4 and 2 by default) ``runs`` seeded runs of the
 coordination-rule method (``adapt``) and of the competitor (``miguel``), and one evolution
 (``evolve``) whose ``top`` best individuals enter the comparison, and optionally ``runs``
-seeded adaptations by Intelligent Trial and Error (``ite``) from one shared behaviour map
-(``StudyConfig.map``). Every seed derives from one
+seeded adaptations by Intelligent Trial and Error (``ite``) from shared behaviour maps
+(``StudyConfig.maps``: run r on map r mod their number). Every seed derives from one
 root seed (``config.run_seed``), so the whole study is reproducible; the results do not
 depend on the executor or on the number of workers. ``files`` owns the directory's format.
 
@@ -39,7 +39,15 @@ from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
 from hexagait.study import files
-from hexagait.study.config import METHODS, StudyConfig, policies, run_seed
+from hexagait.study.config import (
+    MAP_METHODS,
+    METHODS,
+    ONLINE_METHODS,
+    StudyConfig,
+    policies,
+    run_seed,
+    seed_method,
+)
 from hexagait.study.tasks import Task, TaskOutput, map_index, run_tasks
 
 Progress = Callable[[str, int, int], None]
@@ -60,7 +68,7 @@ class StudyRun:
     #: Every finished run's row by file stem: just run, or kept from its record by resume.
     _rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
     #: ``identity`` by method kind ('ite' or the others): config and setup never change.
-    _identities: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
+    _identities: dict[tuple[str, int], dict[str, Any]] = field(default_factory=dict, repr=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -69,7 +77,8 @@ class StudyRun:
             "miguel_cycles": self.config.miguel_cycles,
             "miguel": self.config.miguel,
             "ite": self.config.ite,
-            "maps": self.behaviour_maps if "ite" in self.config.methods else None,
+            "hybrid_entry": self.config.hybrid_entry,
+            "maps": self.behaviour_maps if self.config.map_methods else None,
         }
 
     @cached_property
@@ -99,22 +108,22 @@ class StudyRun:
         c = self.config
         out = [Task("reference", (), 0, 0, gait=g) for g in REFERENCE_GAITS]
         for legs in c.scenarios:
-            for method in ("adapt", "miguel", "ite"):
+            for method in ONLINE_METHODS:
                 if method in c.methods:
                     out += [
-                        Task(method, legs, r, run_seed(c.seed, method, legs, r))
+                        Task(method, legs, r, run_seed(c.seed, seed_method(method), legs, r))
                         for r in range(c.runs)
                     ]
         for damage in self.damage_points():
             for policy in RULE_POLICIES:
-                for method in ("adapt", "miguel"):
+                for method in ONLINE_METHODS:
                     if method in c.methods and policy in policies(method):
                         out += [
                             Task(
                                 method,
                                 (),
                                 r,
-                                run_seed(c.seed, method, (), r, damage.site),
+                                run_seed(c.seed, seed_method(method), (), r, damage.site),
                                 damage=damage.spec,
                                 policy=policy,
                             )
@@ -147,7 +156,7 @@ class StudyRun:
                     note(f"{e}; running it again")
                 continue
             method = record["row"]["method"]
-            if method == "ite" and "ite" not in self.config.methods:
+            if method in MAP_METHODS and method not in self.config.methods:
                 continue  # not this study's: its map need not be given to resume the others
             run = int(record["row"].get("run", 0))
             refuse_other_settings(path, record["identity"], self.identity(method, run))
@@ -160,8 +169,9 @@ class StudyRun:
 
         adapt, miguel and evolve share one identity (as before ite joined, so older study
         directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
-        the digest of its map (run r's is map r mod the number of maps)."""
-        kind = f"ite{self.map_index(run)}" if method == "ite" else "online"
+        the digest of its map (run r's is map r mod the number of maps); the hybrid's adds the
+        rule method's parameters and its entry."""
+        kind = (method, self.map_index(run)) if method in MAP_METHODS else ("online", 0)
         if kind not in self._identities:
             self._identities[kind] = self._identity(kind)
         return self._identities[kind]
@@ -170,16 +180,18 @@ class StudyRun:
         """The map that ite run ``run`` adapts from (``tasks._ite`` takes the same one)."""
         return map_index(run, len(self.config.maps))
 
-    def _identity(self, kind: str) -> dict[str, Any]:
+    def _identity(self, kind: tuple[str, int]) -> dict[str, Any]:
         c = self.config
-        if kind.startswith("ite"):
+        if kind[0] in MAP_METHODS:
             data = {
                 "format": files.FORMAT,
                 "seed": c.seed,
                 "ite": c.ite.as_dict(),
-                "map": {"sha256": self.map_digests[int(kind[3:])]},
+                "map": {"sha256": self.map_digests[kind[1]]},
                 "setup": self.setup.as_dict(),
             }
+            if kind[0] == "ite+rules":
+                data |= {"adapt": c.adapt.as_dict(), "entry": c.hybrid_entry}
         else:
             data = {
                 "format": files.FORMAT,
@@ -313,7 +325,7 @@ def run_study(
 
 def _start(study: StudyRun, resume: bool, note: Note | None) -> None:
     out = study.out
-    if "ite" in study.config.methods:  # a missing or damaged map stops before any run
+    if study.config.map_methods:  # a missing or damaged map stops before any run
         _ = study.map_digests, study.behaviour_maps
     started = any((out / "runs").glob("*.json")) or any(out.glob("evolve/*/checkpoint.json"))
     if started and not resume:
@@ -444,7 +456,7 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
         "environment": environment(study.setup.sim.engine),
         "evolutions": evolutions,
     }
-    if "ite" in study.config.methods:  # a study without ite keeps its manifest as before
+    if study.config.map_methods:  # a study without ite keeps its manifest as before
         maps = [
             {"path": str(p), "sha256": d}
             for p, d in zip(study.map_files, study.map_digests, strict=True)
