@@ -40,8 +40,8 @@ study: install
 
 # IT&E at the anchors' scale (issue 22, docs/ite.md "The IT&E study"): five CVT maps built on
 # MuJoCo (seeds 0-4, 2000 episodes each) and one on PyBullet (seed 0: the engine gap); then on
-# PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method,
-# IT&E's 30 runs per scenario spread over the five maps; IT&E from each engine's seed-0 map
+# PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method
+# (the rules + IT&E hybrid too), IT&E's 30 runs per scenario spread over the five maps; IT&E from each engine's seed-0 map
 # alone; a sample of each seed-0 map's elites re-walked on every scenario; the tables
 # (docs/figures/ite-study/ite.md) and the study's figures. Every step resumes (--resume);
 # `rm -rf runs/ite-study` starts afresh.
@@ -55,7 +55,8 @@ ite-study: install
 	for s in 0 1 2 3 4; do \
 	  $(ITE_MAP) --engine mujoco --seed $$s --out $(ITE_DIR)/maps/mujoco-seed$$s || exit 1; done
 	$(ITE_MAP) --engine pybullet --seed 0 --out $(ITE_DIR)/maps/pybullet-seed0
-	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods adapt,miguel,evolve,ite $(ITE_MAPS) \
+	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods adapt,miguel,evolve,ite,ite+rules \
+	  $(ITE_MAPS) \
 	  --out $(ITE_DIR)/study --resume
 	for m in mujoco pybullet; do \
 	  $(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 1 \
