@@ -249,6 +249,7 @@ def test_ite_report_judges_the_rows_against_the_evolutions_median(ite_study, tmp
     assert cell.trials_to_target == float(np.median(needed))
     assert cell.reached == sum(math.isfinite(n) for n in needed)
     assert cell.posterior_shift.point >= 0
+    assert cell.per_map == (cell.r_gp.point,)  # one map: its runs' median
     (same,) = gap_tests(study, study)  # a study against itself: A12 one half
     assert same.r_gp.a12.point == 0.5
     out = tmp_path / "ite.md"

@@ -56,6 +56,9 @@ class IteCell:
     trials_to_target: float
     reached: int  # runs whose best trial reached the target
     posterior_shift: Interval  # median [CI] over the runs; nan when not recorded
+    #: each map's median r_GP (in map order): a run's seed only breaks exact UCB ties, so the
+    #: runs on one map are one result repeated and the maps are the replicates
+    per_map: tuple[float, ...] = ()
 
     @property
     def percent(self) -> float:
@@ -97,10 +100,14 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
             [trials_to(h, fraction * med) if math.isfinite(med) else math.nan for h in histories]
         )
         records = [record_file(study.root, run_name("ite", Scenario(legs), r.run)) for r in runs]
-        summaries = [read_record(p)["summary"] for p in records if p.is_file()]
+        summaries = [read_record(p)["summary"] if p.is_file() else {} for p in records]
         shifts = np.array([s.get("posterior_shift", math.nan) for s in summaries], dtype=float)
         maps = {s.get("map_index", 0) for s in summaries}
         ok = np.array([r.r_gp for r in runs if r.ok])
+        by_map: dict[int, list[float]] = {}
+        for r, summ in zip(runs, summaries, strict=True):
+            if r.ok:
+                by_map.setdefault(int(summ.get("map_index", 0)), []).append(r.r_gp)
         out.append(
             IteCell(
                 legs=legs,
@@ -114,6 +121,7 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
                 trials_to_target=float(np.median(needed)) if len(needed) else math.nan,
                 reached=int(np.isfinite(needed).sum()),
                 posterior_shift=median_ci(shifts, seeded(f"shift {tag} ite")),
+                per_map=tuple(float(np.median(by_map[k])) for k in sorted(by_map)),
             )
         )
     return out
@@ -175,8 +183,8 @@ def cells_markdown(cells: Sequence[IteCell], title: str) -> str:
         "",
         "| lost | runs (failed) | maps | IT&E median r_GP [95 % CI] | evolution median | "
         "IT&E / evolution | trials, median [CI] | target | trials to target, median | "
-        "runs reaching it | posterior shift, median [CI] |",
-        "| :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "runs reaching it | posterior shift, median [CI] | per map |",
+        "| :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :--- |",
     ]
     for c in cells:
         to = "never (median)" if c.trials_to_target == math.inf else _num(c.trials_to_target, 0)
@@ -184,7 +192,7 @@ def cells_markdown(cells: Sequence[IteCell], title: str) -> str:
             f"| {Scenario(c.legs).tag} | {c.runs} ({c.failed}) | {c.maps} | {_interval(c.r_gp)} "
             f"| {_num(c.evolution_median)} | {_num(c.percent)} % | {_interval(c.trials, 0)} | "
             f"{100 * c.fraction:.0f} % in ≤ {target(c.legs)[1]} | {to} | {c.reached} | "
-            f"{_interval(c.posterior_shift, 3)} |"
+            f"{_interval(c.posterior_shift, 3)} | {', '.join(f'{v:.0f}' for v in c.per_map)} |"
         )
     return "\n".join(lines) + "\n"
 
