@@ -62,7 +62,10 @@ class IteCell:
 
     @property
     def percent(self) -> float:
-        """IT&E's median r_GP as a percentage of the evolution's median."""
+        """IT&E's median r_GP as a percentage of the evolution's median (nan unless that is
+        positive)."""
+        if not self.evolution_median > 0:
+            return math.nan
         return 100.0 * self.r_gp.point / self.evolution_median
 
     @property
@@ -96,9 +99,9 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
         med = evolution_median(legs, sources)
         fraction = target(legs)[0]
         histories = study.trial_histories.get(legs, [])
-        needed = np.array(  # nan: no evolution median to reach
-            [trials_to(h, fraction * med) if math.isfinite(med) else math.nan for h in histories]
-        )
+        # nan: no positive evolution median (a fraction of a negative r_GP is no target)
+        judged = math.isfinite(med) and med > 0
+        needed = np.array([trials_to(h, fraction * med) if judged else math.nan for h in histories])
         records = [record_file(study.root, run_name("ite", Scenario(legs), r.run)) for r in runs]
         summaries = [read_record(p)["summary"] if p.is_file() else {} for p in records]
         shifts = np.array([s.get("posterior_shift", math.nan) for s in summaries], dtype=float)
@@ -188,9 +191,10 @@ def cells_markdown(cells: Sequence[IteCell], title: str) -> str:
     ]
     for c in cells:
         to = "never (median)" if c.trials_to_target == math.inf else _num(c.trials_to_target, 0)
+        pct = f"{c.percent:.1f} %" if math.isfinite(c.percent) else "-"
         lines.append(
             f"| {Scenario(c.legs).tag} | {c.runs} ({c.failed}) | {c.maps} | {_interval(c.r_gp)} "
-            f"| {_num(c.evolution_median)} | {_num(c.percent)} % | {_interval(c.trials, 0)} | "
+            f"| {_num(c.evolution_median)} | {pct} | {_interval(c.trials, 0)} | "
             f"{100 * c.fraction:.0f} % in ≤ {target(c.legs)[1]} | {to} | {c.reached} | "
             f"{_interval(c.posterior_shift, 3)} | {', '.join(f'{v:.0f}' for v in c.per_map)} |"
         )
