@@ -275,9 +275,7 @@ def rewalk_command(
     sample,
     seed,
     study_dir,
-    workers,
-    executor,
-    scheduler,
+    pool,
     batch_size,
     out,
     as_json,
@@ -289,10 +287,9 @@ def rewalk_command(
     directory, rewalk-<engine>)."""
     need_extra()
     from hexagait.infra import logs
-    from hexagait.infra.parallel import make_executor
     from hexagait.methods.ite.map_file import read_map
     from hexagait.methods.ite.rewalk import rewalk
-    from hexagait.sim.episode import environment, simulation
+    from hexagait.sim.episode import environment
 
     scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
     bmap = read_map(map_path)
@@ -306,10 +303,9 @@ def rewalk_command(
         medians = {legs: evolution_median(legs, [study]) for legs in scenarios}
     base_dir = map_path if map_path.is_dir() else map_path.parent
     out = out or base_dir / f"rewalk-{setup.sim.engine}"
-    pool = make_executor(executor, workers, scheduler, simulation, (setup,))
-    with pool:
+    with pool.start(setup) as ex:
         results = rewalk(
-            bmap, scenarios, setup, pool, sample=sample, seed=seed, batch_size=batch_size
+            bmap, scenarios, setup, ex, sample=sample, seed=seed, batch_size=batch_size
         )
     rows = []
     for r in results:
