@@ -145,6 +145,7 @@ def cvt_centroids(duty: np.ndarray, cells: int, seed: int) -> np.ndarray:
     (``ribs.archives.k_means_centroids``) of ``CENTROID_SAMPLES`` points drawn around them
     (at least four per cell), every draw from ``seed``."""
     from ribs.archives import k_means_centroids
+    from threadpoolctl import threadpool_limits
 
     duty = np.asarray(duty, dtype=float)
     if duty.ndim != 2 or duty.shape[1] != N_LEGS or not len(duty):
@@ -154,9 +155,12 @@ def cvt_centroids(duty: np.ndarray, cells: int, seed: int) -> np.ndarray:
     around = duty[rng.integers(len(duty), size=samples)]
     points = np.clip(around + rng.normal(0.0, CENTROID_JITTER, around.shape), *DUTY_UNIT)
     k_seed = int(rng.integers(2**31))  # scikit-learn's random_state takes 32 bits
-    centroids, _ = k_means_centroids(
-        centroids=cells, ranges=[DUTY_UNIT] * N_LEGS, samples=points, seed=k_seed
-    )
+    # one thread: k-means' parallel sums differ in the last bit with the threads' scheduling
+    # (measured: a map killed and resumed got other centroids), and the cells must not
+    with threadpool_limits(limits=1):
+        centroids, _ = k_means_centroids(
+            centroids=cells, ranges=[DUTY_UNIT] * N_LEGS, samples=points, seed=k_seed
+        )
     return np.asarray(centroids, dtype=float)
 
 
