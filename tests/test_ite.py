@@ -235,17 +235,25 @@ def _evaluated(out: Path) -> int:
 def test_kill_9_and_resume_gives_the_uninterrupted_map(reference, tmp_path):
     ref, _ = reference
     out = tmp_path / "killed"
-    kill_9_when(
-        ["map", *TINY, "--workers", "1", "--out", str(out)], lambda: _evaluated(out) >= 10, 180
-    )
-    assert 10 <= _evaluated(out) < 30
-    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--resume")
-    assert r.exit_code == 0, r.stderr
-    assert "resumed from" in r.stdout
+    _kill_9_and_resume(TINY, out, 10, 30)
     assert _files(out) == _files(ref)
     # other settings are refused
     r = CliRunner().invoke(main, ["map", *TINY, "--seed", "1", "--out", str(out), "--resume"])
     assert r.exit_code == 2 and "seed" in r.stderr
+
+
+def _kill_9_and_resume(args: list[str], out: Path, stop_at: int, total: int) -> None:
+    """A map run of ``args`` into ``out`` killed with -9 after ``stop_at`` episodes, then
+    resumed inline to its ``total``."""
+    kill_9_when(
+        ["map", *args, "--workers", "1", "--out", str(out)],
+        lambda: _evaluated(out) >= stop_at,
+        180,
+    )
+    assert stop_at <= _evaluated(out) < total
+    r = cli("map", *args, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert "resumed from" in r.stdout
 
 
 def test_ite_is_deterministic_for_a_seed(reference, tmp_path):
@@ -444,15 +452,7 @@ def test_a_cvt_map_reports_pyribs_statistics_and_is_the_same_on_two_workers(
 def test_a_cvt_map_killed_and_resumed_is_the_uninterrupted_map(cvt_reference, tmp_path, stop_at):
     ref, _ = cvt_reference
     out = tmp_path / "killed"
-    kill_9_when(
-        ["map", *TINY_CVT, "--workers", "1", "--out", str(out)],
-        lambda: _evaluated(out) >= stop_at,
-        180,
-    )
-    assert stop_at <= _evaluated(out) < 40
-    r = cli("map", *TINY_CVT, "--executor", "inline", "--out", str(out), "--resume")
-    assert r.exit_code == 0, r.stderr
-    assert "resumed from" in r.stdout
+    _kill_9_and_resume(TINY_CVT, out, stop_at, 40)
     assert _cvt_files(out) == _cvt_files(ref)
     r = CliRunner().invoke(main, ["map", *TINY_CVT, "--cells", "13", "--out", str(out), "--resume"])
     assert r.exit_code == 2 and "cells" in r.stderr
