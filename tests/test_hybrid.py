@@ -98,7 +98,7 @@ def test_the_rule_gait_is_in_the_gp_at_its_measured_behaviour(entry, tiny_map):
 def hybrid_study(tiny_map, tmp_path_factory):
     out = tmp_path_factory.mktemp("hybrid-study")
     config = tiny_study_config(
-        runs=2, methods=("adapt", "ite", "ite+rules"), map=tiny_map, ite=IteParams(max_trials=3)
+        runs=2, methods=("adapt", "ite", "ite+rules"), maps=(tiny_map,), ite=IteParams(max_trials=3)
     )
     run_tiny_study(config, out)
     return out, config

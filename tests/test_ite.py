@@ -18,6 +18,7 @@ pytest.importorskip("ribs")
 pytest.importorskip("sklearn")
 
 from hexagait.cli import main  # noqa: E402
+from hexagait.infra import logs  # noqa: E402
 from hexagait.methods.ite.genome import (  # noqa: E402
     Gait,
     decode,
@@ -33,6 +34,7 @@ from hexagait.methods.ite.mboa import (  # noqa: E402
     best_predicted,
     initial_state,
     posterior,
+    posterior_shift,
     run_ite,
     stop_reason,
     tell,
@@ -73,6 +75,20 @@ def _line_map(n: int = 21):
     t = np.linspace(0.0, 1.0, n)
     d = np.column_stack([t, np.full(n, 0.5), np.full(n, 0.5), t, np.full(n, 0.5), 0.5 + 0 * t])
     return d, 0.5 + 0.5 * t
+
+
+def test_posterior_shift_is_how_far_the_trials_moved_the_map():
+    d, prior = _line_map()
+    s = initial_state(d, prior, IteParams(), 0)
+    assert posterior_shift(s) == 0.0  # no trial: the posterior mean is the map
+    confirmed, _ = tell(s, 10, float(prior[10]))  # the damaged robot does what the map says
+    assert posterior_shift(confirmed) == pytest.approx(0.0, abs=1e-3)
+    worse, _ = tell(s, 10, float(prior[10]) - 0.5)
+    much_worse, _ = tell(s, 10, float(prior[10]) - 1.0)
+    shift = posterior_shift(worse)
+    assert 0 < shift < 0.5 and posterior_shift(much_worse) == pytest.approx(2 * shift, rel=1e-2)
+    mu = posterior(worse)[0]
+    assert shift == pytest.approx(float(np.mean(np.abs(mu - prior))))
 
 
 def test_prior_mean_is_the_map_and_an_observation_pulls_its_neighbourhood():
@@ -219,17 +235,25 @@ def _evaluated(out: Path) -> int:
 def test_kill_9_and_resume_gives_the_uninterrupted_map(reference, tmp_path):
     ref, _ = reference
     out = tmp_path / "killed"
-    kill_9_when(
-        ["map", *TINY, "--workers", "1", "--out", str(out)], lambda: _evaluated(out) >= 10, 180
-    )
-    assert 10 <= _evaluated(out) < 30
-    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--resume")
-    assert r.exit_code == 0, r.stderr
-    assert "resumed from" in r.stdout
+    _kill_9_and_resume(TINY, out, 10, 30)
     assert _files(out) == _files(ref)
     # other settings are refused
     r = CliRunner().invoke(main, ["map", *TINY, "--seed", "1", "--out", str(out), "--resume"])
     assert r.exit_code == 2 and "seed" in r.stderr
+
+
+def _kill_9_and_resume(args: list[str], out: Path, stop_at: int, total: int) -> None:
+    """A map run of ``args`` into ``out`` killed with -9 after ``stop_at`` episodes, then
+    resumed inline to its ``total``."""
+    kill_9_when(
+        ["map", *args, "--workers", "1", "--out", str(out)],
+        lambda: _evaluated(out) >= stop_at,
+        180,
+    )
+    assert stop_at <= _evaluated(out) < total
+    r = cli("map", *args, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert "resumed from" in r.stdout
 
 
 def test_ite_is_deterministic_for_a_seed(reference, tmp_path):
@@ -365,3 +389,93 @@ def test_an_old_pickle_checkpoint_is_refused_and_never_unpickled(tmp_path):
         assert "\n" not in line and "checkpoint.pkl: old pickle checkpoint: start afresh" in line
     assert not marker.exists()
     assert not (out / "map.csv").exists()
+
+
+# -- a cvt archive on MuJoCo's batched path ---------------------------------------------------
+TINY_CVT = [
+    "--archive",
+    "cvt",
+    "--cells",
+    "12",
+    "--evaluations",
+    "40",
+    "--batch",
+    "10",
+    "--initial",
+    "20",
+    "--no-plot",
+    "--sim",
+    "engine=mujoco",
+]
+
+
+@pytest.fixture(scope="module")
+def cvt_reference(tmp_path_factory):
+    pytest.importorskip("mujoco")
+    out = tmp_path_factory.mktemp("cvt") / "ref"
+    r = cli("map", *TINY_CVT, "--executor", "inline", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    return out, json.loads(r.stdout)
+
+
+def _cvt_files(out: Path) -> dict[str, bytes]:
+    return {n: (out / n).read_bytes() for n in ("map.csv", "map.json", "centroids.csv")}
+
+
+def test_a_cvt_map_reports_pyribs_statistics_and_is_the_same_on_two_workers(
+    cvt_reference, tmp_path
+):
+    ref, data = cvt_reference
+    bmap = read_map(ref)
+    # pyribs' archive.stats: coverage of the cells, the QD score with its offset, per cell
+    assert data["archive"] == "cvt" and data["cells"] == 12
+    assert data["coverage"] == len(bmap) / 12 and 0 < len(bmap) <= 12
+    offset = data["qd_score_offset"]
+    assert offset < 0 and data["qd_score"] == pytest.approx(float(np.sum(bmap.r_gp - offset)))
+    assert data["norm_qd_score"] == pytest.approx(data["qd_score"] / 12)
+    side = json.loads((ref / "map.json").read_text())
+    assert side["descriptor"]["archive"] == "cvt" and side["config"]["map"]["cells"] == 12
+    assert side["config"]["setup"]["sim"]["engine"] == "mujoco"
+    assert set(bmap.cell) <= set(range(12)) and len(set(bmap.cell)) == len(bmap)
+    # every elite lies in the Voronoi cell of its centroid
+    c = logs.read_columns(ref / "centroids.csv")
+    centroids = np.column_stack([c[f"d{k}"] for k in range(6)])
+    nearest = np.argmin(((bmap.duty[:, None, :] - centroids[None]) ** 2).sum(-1), axis=1)
+    assert list(nearest) == list(bmap.cell)
+    out = tmp_path / "two"
+    r = cli("map", *TINY_CVT, "--workers", "2", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    assert _cvt_files(out) == _cvt_files(ref)
+
+
+@pytest.mark.parametrize("stop_at", [10, 20])  # before and once the archive exists
+def test_a_cvt_map_killed_and_resumed_is_the_uninterrupted_map(cvt_reference, tmp_path, stop_at):
+    ref, _ = cvt_reference
+    out = tmp_path / "killed"
+    _kill_9_and_resume(TINY_CVT, out, stop_at, 40)
+    assert _cvt_files(out) == _cvt_files(ref)
+    r = CliRunner().invoke(main, ["map", *TINY_CVT, "--cells", "13", "--out", str(out), "--resume"])
+    assert r.exit_code == 2 and "cells" in r.stderr
+
+
+def test_rewalk_finds_each_scenarios_best_elite(reference, tmp_path):
+    from hexagait.methods.ite.rewalk import elite_sample
+
+    ref, _ = reference
+    bmap = read_map(ref)
+    out = tmp_path / "rewalk"
+    args = ["rewalk", "--map", str(ref), "--legs", "4,0+3", "--sample", "3", "--seed", "2"]
+    r = cli(*args, "--executor", "inline", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    rows = json.loads(r.stdout)["scenarios"]
+    assert [row["tag"] for row in rows] == ["4", "0+3"]
+    sampled = elite_sample(bmap, 3, 2)
+    assert len(sampled) == 3 == rows[0]["walked"] and len(set(sampled)) == 3
+    for row, legs in zip(rows, ((4,), (0, 3)), strict=True):
+        walked = {int(j): score_gait(bmap.gaits[j], legs).r_gp for j in sampled}
+        ok = {j: v for j, v in walked.items() if v is not None}
+        assert row["best_r_gp"] == max(ok.values())
+        assert row["best_row"] == max(ok, key=ok.get)
+        assert row["best_intact_r_gp"] == bmap.r_gp[row["best_row"]]
+    assert (out / "rewalk.json").is_file()
+    assert list(elite_sample(bmap, None, 0)) == list(range(len(bmap)))

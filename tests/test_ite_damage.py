@@ -75,7 +75,9 @@ def test_ite_damage_changes_the_trial_and_the_default_out_names_the_point(
 def _with_ite(map_path):
     from dataclasses import replace
 
-    return replace(TINY, methods=(*TINY.methods, "ite"), map=map_path, ite=IteParams(max_trials=2))
+    return replace(
+        TINY, methods=(*TINY.methods, "ite"), maps=(map_path,), ite=IteParams(max_trials=2)
+    )
 
 
 def test_the_severity_study_runs_ite_under_keep_and_drop_on_paired_seeds(tiny_map, tmp_path):

@@ -44,7 +44,11 @@ def write_tiny_map(path):
 
 def tiny(map_path, methods=("adapt", "miguel", "evolve", "ite")):
     return tiny_study_config(
-        runs=2, methods=methods, top=2, map=map_path, ite=IteParams(max_trials=2)
+        runs=2,
+        methods=methods,
+        top=2,
+        maps=() if map_path is None else (map_path,),
+        ite=IteParams(max_trials=2),
     )
 
 
@@ -190,3 +194,70 @@ def test_the_trials_figure_draws_all_four_methods(ite_study, tmp_path):
     for name in ("Miguel", "proposed", "evolution", "IT&E"):
         assert name in labels
     assert fig_trials(study, tmp_path).is_file()
+
+
+def test_several_maps_spread_the_runs_and_a_resume_keeps_each_runs_map(ite_study, tmp_path):
+    """With R maps, ite run r adapts from map r mod R: its record names the map and its
+    identity holds that map's digest, so a resume with the maps in another order is refused
+    (naming map) and one with the same maps keeps every run."""
+    root, bmap, _ = ite_study
+    other = write_tiny_map(tmp_path / "other" / "map.csv")
+    other.write_text(other.read_text().replace("2400", "1000"))  # another prior, another GP
+    config = replace(tiny(bmap, ("ite",)), runs=3, maps=(bmap, other))
+    out = tmp_path / "two-maps"
+    with make_executor("inline") as ex:
+        run_study(config, Setup(), out, ex)
+    records = [read_record(files.record_file(out, f"ite-leg4-run{r:02d}")) for r in range(3)]
+    assert [rec["summary"]["map_index"] for rec in records] == [0, 1, 0]
+    assert records[0]["identity"] == records[2]["identity"] != records[1]["identity"]
+    one = {r.run: r for r in read_results(root / "study" / "results.csv") if r.method == "ite"}
+    rows = {r.run: r for r in read_results(out / "results.csv")}
+    assert rows[0].r_gp == one[0].r_gp  # run 0 is on the first map in both studies
+    manifest = json.loads((out / "experiment.json").read_text())
+    assert [m["path"] for m in manifest["map"]] == [str(bmap), str(other)]
+    assert manifest["config"]["map"] == [str(bmap), str(other)]
+    done = []
+    with make_executor("inline") as ex:
+        run_study(config, Setup(), out, ex, resume=True, progress=lambda *a: done.append(a))
+    assert done[0] == ("runs", 3 + 3, 3 + 3)
+    swapped = replace(config, maps=(other, bmap))
+    with pytest.raises(ValueError, match="map"), make_executor("inline") as ex:
+        run_study(swapped, Setup(), out, ex, resume=True)
+    missing = tmp_path / "missing.csv"  # --map is repeatable: the second one is read too
+    r = CliRunner().invoke(
+        main,
+        ["experiment", "--map", str(bmap), "--map", str(missing), "--out", str(tmp_path / "s")],
+    )
+    assert r.exit_code == 2 and "missing.csv" in r.stderr
+
+
+def test_ite_report_judges_the_rows_against_the_evolutions_median(ite_study, tmp_path):
+    from hexagait.study.ite_report import gap_tests, ite_cells, target, trials_to
+
+    assert trials_to(np.array([np.nan, 1.0, 3.0, 2.0]), 2.5) == 3.0
+    assert trials_to(np.array([1.0]), 2.0) == math.inf
+    assert target((0,)) == (0.9, 5) and target((0, 3)) == (0.8, 15)
+    root, _, _ = ite_study
+    study = load_study(root / "study")
+    (cell,) = ite_cells(study)
+    evolve = [r.r_gp for r in study.select((4,), "evolve", ok_only=True)]
+    ite = [r for r in study.select((4,), "ite")]
+    assert cell.legs == (4,) and cell.runs == 2 == len(ite) and cell.maps == 1
+    assert cell.evolution_median == float(np.median(evolve))
+    assert cell.r_gp.point == float(np.median([r.r_gp for r in ite if r.ok]))
+    needed = [trials_to(h, 0.9 * cell.evolution_median) for h in study.trial_histories[(4,)]]
+    assert cell.trials_to_target == float(np.median(needed))
+    assert cell.reached == sum(math.isfinite(n) for n in needed)
+    assert cell.posterior_shift.point >= 0
+    assert cell.per_map == (cell.r_gp.point,)  # one map: its runs' median
+    (same,) = gap_tests(study, study)  # a study against itself: A12 one half
+    assert same.r_gp.a12.point == 0.5
+    out = tmp_path / "ite.md"
+    r = CliRunner().invoke(
+        main, ["ite-report", str(root / "study"), "--gap", str(root / "study"), "--out", str(out)]
+    )
+    assert r.exit_code == 0, r.stderr
+    text = out.read_text()
+    assert "IT&E / evolution" in text and "A12" in text and text == r.stdout
+    r = CliRunner().invoke(main, ["ite-report", str(root / "study"), "--json"])
+    assert r.exit_code == 0 and json.loads(r.stdout)["study"][0]["legs"] == [4]

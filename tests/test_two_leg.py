@@ -71,7 +71,7 @@ def two_leg_study(tmp_path_factory):
         scenarios=TWO_LEG,
         methods=("adapt", "miguel", "evolve", "ite"),
         top=1,
-        map=bmap,
+        maps=(bmap,),
         ite=IteParams(max_trials=2),
     )
     run_tiny_study(config, root / "study")

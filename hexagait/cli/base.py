@@ -172,15 +172,18 @@ def output_option(help: str, directory: bool = True) -> Callable[[Callable[..., 
 out_option = output_option("Output directory (default: under runs/).")
 
 
-def map_option(help: str, required: bool = False) -> Callable[[Callable[..., Any]], Any]:
+def map_option(
+    help: str, required: bool = False, multiple: bool = False
+) -> Callable[[Callable[..., Any]], Any]:
     """--map: a behaviour map (map.csv from `hexagait map`, or its directory), given to the
-    command as ``map_path``."""
+    command as ``map_path``; ``multiple``: repeatable, a tuple given as ``map_paths``."""
     return click.option(
         "--map",
-        "map_path",
+        "map_paths" if multiple else "map_path",
         type=click.Path(path_type=Path),
-        default=None,
+        default=() if multiple else None,
         required=required,
+        multiple=multiple,
         help=help,
     )
 

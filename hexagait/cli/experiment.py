@@ -50,8 +50,9 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     "adapt,miguel,evolve, and ite too when --map is given].",
 )
 @base.map_option(
-    "ite: the behaviour map (map.csv from `hexagait map`, or its directory) that every "
-    "ite run adapts from.",
+    "ite: a behaviour map (map.csv from `hexagait map`, or its directory); repeatable: "
+    "with R maps, ite run r of a scenario adapts from the (r mod R)-th.",
+    multiple=True,
 )
 @config_options(StudyConfig, ["seed", "replicates", "hybrid_entry"])
 @config_options(EvolutionConfig, _EVOLUTION, help_prefix="Evolution: ")
@@ -75,7 +76,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 def experiment(
     legs,
     methods,
-    map_path,
+    map_paths,
     damage,
     pool,
     resume,
@@ -86,7 +87,7 @@ def experiment(
     **settings,
 ) -> None:
     """Run the study: adapt and miguel `--runs` times per scenario, --replicates evolutions each,
-    and with --map `--runs` IT&E adaptations per scenario from that map.
+    and with --map `--runs` IT&E adaptations per scenario, spread over the maps given.
 
     With --damage, the severity study: at every point of every ladder adapt and miguel run
     --damage-runs times and --damage-evolutions evolutions run, under both policies (keep the
@@ -104,9 +105,9 @@ def experiment(
     else:
         scenarios = _scenarios(legs) if legs.strip() else ()
     if methods is None:
-        methods = "adapt,miguel,evolve" + (",ite" if map_path is not None else "")
+        methods = "adapt,miguel,evolve" + (",ite" if map_paths else "")
     chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
-    if map_path is not None and not set(chosen) & set(MAP_METHODS):
+    if map_paths and not set(chosen) & set(MAP_METHODS):
         _note("--map is not used: neither ite nor ite+rules is among --methods")
     config = config_from(
         StudyConfig,
@@ -122,7 +123,7 @@ def experiment(
         ],
         scenarios=scenarios,
         methods=chosen,
-        map=map_path,
+        maps=tuple(map_paths),
         evolution=config_from(EvolutionConfig, settings, _EVOLUTION),
         damage=tuple(damage),
         damage_evolution=config_from(DAMAGE_EVOLUTION, settings, _EVOLUTION, prefix="damage-"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -17,8 +18,33 @@ from hexagait.model.scenario import Scenario
 
 _D: dict[str, Any] = {"show_default": True}
 #: The options' order in --help.
-_MAP_OPTIONS = ("genome", "evaluations", "batch", "initial", "emitters", "iso_sigma", "line_sigma")
+_MAP_OPTIONS = (
+    "genome",
+    "archive",
+    "cells",
+    "evaluations",
+    "batch",
+    "initial",
+    "emitters",
+    "iso_sigma",
+    "line_sigma",
+)
 _ITE_OPTIONS = ("max_trials", "kappa", "rho", "noise", "stop_fraction")
+
+
+_map_option = base.map_option("map.csv from `hexagait map` (or its directory).", required=True)
+
+
+def _study_option(flag: str, name: str, help: str, multiple: bool = False):
+    """An option naming a study directory (that exists)."""
+    return click.option(
+        flag,
+        name,
+        type=click.Path(path_type=Path, exists=True, file_okay=False),
+        multiple=multiple,
+        default=() if multiple else None,
+        help=help,
+    )
 
 
 def need_extra() -> None:
@@ -144,7 +170,7 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 @base.leg_option
 @base.damage_option
 @base.policy_option
-@base.map_option("map.csv from `hexagait map` (or its directory).", required=True)
+@_map_option
 @click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
@@ -210,3 +236,173 @@ def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
             + ("" if pct is None else f" = {pct:.1f} % of the intact map best")
         )
     click.echo(f"output        {s['out']}")
+
+
+@base.main.command("rewalk")
+@_map_option
+@click.option(
+    "--legs",
+    default="0,4,2,0+3,0+5,0+1",
+    show_default=True,
+    metavar="L,L,...",
+    help="Scenarios: lost legs, comma-separated; '0+3' loses two legs at once.",
+)
+@click.option(
+    "--sample",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Walk this many elites, drawn by --seed, instead of all (a lower bound of the best).",
+)
+@click.option("--seed", type=int, default=0, help="Seed of the --sample draw.", **_D)
+@_study_option(
+    "--study",
+    "study_dir",
+    "A study directory: each scenario's best elite as a percentage of the median r_GP of the "
+    "study's evolution (Table 1's row) for that scenario.",
+)
+@base.executor_options
+@base.batch_size_option("Episodes", "scenario")
+@base.run_options
+@base.user_errors
+def rewalk_command(
+    map_path,
+    legs,
+    sample,
+    seed,
+    study_dir,
+    pool,
+    batch_size,
+    out,
+    as_json,
+    weights,
+    sim,
+) -> None:
+    """Walk a map's elites on the damaged robot: each scenario's best elite, the most that
+    IT&E over this map can reach. Writes rewalk.json into --out (default: the map's
+    directory, rewalk-<engine>)."""
+    need_extra()
+    from hexagait.infra import logs
+    from hexagait.methods.ite.map_file import read_map
+    from hexagait.methods.ite.rewalk import rewalk
+    from hexagait.sim.episode import environment
+
+    scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
+    bmap = read_map(map_path)
+    setup = base.setup_from(weights, sim)
+    medians = {}
+    if study_dir is not None:
+        from hexagait.study.files import load_study
+        from hexagait.study.ite_report import evolution_median
+
+        study = load_study(study_dir)
+        medians = {legs: evolution_median(legs, [study]) for legs in scenarios}
+    base_dir = map_path if map_path.is_dir() else map_path.parent
+    out = out or base_dir / f"rewalk-{setup.sim.engine}"
+    with pool.start(setup) as ex:
+        results = rewalk(
+            bmap, scenarios, setup, ex, sample=sample, seed=seed, batch_size=batch_size
+        )
+    rows = []
+    for r in results:
+        m = medians.get(r.legs, math.nan)
+        med = m if math.isfinite(m) else None
+        rows.append(
+            {
+                "legs": list(r.legs),
+                "tag": Scenario(r.legs).tag,
+                "walked": r.walked,
+                "failed": r.failed,
+                "best_r_gp": r.best_r_gp,
+                "best_row": r.best_row,
+                "best_cell": None if r.best_row is None else int(bmap.cell[r.best_row]),
+                "best_intact_r_gp": r.best_intact_r_gp,
+                "evolution_median": med,
+                "percent_of_evolution": None
+                if med is None or r.best_r_gp is None
+                else 100.0 * r.best_r_gp / med,
+            }
+        )
+    data = {
+        "scenarios": rows,
+        "config": {
+            "map": str(map_path),
+            "map_config": bmap.config,
+            "elites": len(bmap),
+            "sample": sample,
+            "seed": seed,
+            "study": None if study_dir is None else str(study_dir),
+        },
+        "setup": setup.as_dict(),
+        "environment": environment(setup.sim.engine),
+    }
+    logs.write_json(logs.ensure_dir(out) / "rewalk.json", data)
+    base.emit({"scenarios": rows, "out": str(out)}, as_json, lambda: _report_rewalk(rows, out))
+
+
+def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
+    head = ("scenario", "walked", "failed", "best r_GP", "intact", "evolution", "%")
+    widths = (10, 8, 8, 11, 9, 11, 7)
+    click.echo(
+        f"{head[0]:<10}" + "".join(f"{h:>{w}}" for h, w in zip(head[1:], widths[1:], strict=True))
+    )
+    for r in rows:
+        best = "-" if r["best_r_gp"] is None else f"{r['best_r_gp']:.1f}"
+        intact = "-" if r["best_intact_r_gp"] is None else f"{r['best_intact_r_gp']:.1f}"
+        med = "-" if r["evolution_median"] is None else f"{r['evolution_median']:.1f}"
+        pct = "-" if r["percent_of_evolution"] is None else f"{r['percent_of_evolution']:.1f}"
+        click.echo(
+            f"{r['tag']:<10}{r['walked']:>8}{r['failed']:>8}{best:>11}{intact:>9}{med:>11}{pct:>7}"
+        )
+    click.echo(f"output        {out}")
+
+
+@base.main.command("ite-report")
+@click.argument("study_dir", type=click.Path(path_type=Path, exists=True, file_okay=False))
+@_study_option(
+    "--evolution",
+    "evolution_dirs",
+    "Take each scenario's evolution median from the first of these studies that has one "
+    "(repeatable) [default: STUDY_DIR's own].",
+    multiple=True,
+)
+@_study_option(
+    "--gap",
+    "gap_dir",
+    "A study whose IT&E runs adapted from maps built on the engine they adapt on: its table "
+    "too, and STUDY_DIR's IT&E r_GP against it per scenario (A12, Holm p).",
+)
+@base.output_option("Write the Markdown tables to this file.", directory=False)
+@base.json_option
+@base.user_errors
+def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None:
+    """IT&E's rows of a study against the evolution's median: median r_GP [95 % CI], trials,
+    trials until the target (90 % of the evolution's median for one lost leg, 80 % for two),
+    maps, and how far the trials moved the GP from the map (docs/ite.md)."""
+    from hexagait.infra import logs
+    from hexagait.study.files import load_study
+    from hexagait.study.ite_report import (
+        as_data,
+        cells_markdown,
+        gap_markdown,
+        gap_tests,
+        ite_cells,
+    )
+
+    study = load_study(study_dir)
+    evolution = [load_study(d) for d in evolution_dirs] or [study]
+    cells = ite_cells(study, evolution)
+    if not cells:
+        raise ValueError(f"{study_dir}: the study has no ite runs")
+    text = cells_markdown(cells, f"IT&E in {study_dir}")
+    data: dict[str, Any] = {"study": [as_data(c) for c in cells]}
+    if gap_dir is not None:
+        gap = load_study(gap_dir)
+        gap_cells = ite_cells(gap, evolution)
+        tests = gap_tests(study, gap)
+        text += "\n" + cells_markdown(gap_cells, f"IT&E in {gap_dir}")
+        text += "\n" + gap_markdown(tests, str(study_dir), str(gap_dir))
+        data["gap_study"] = [as_data(c) for c in gap_cells]
+        data["gap"] = [as_data(t) for t in tests]
+    if out is not None:
+        logs.write_text(out, text)
+    base.emit(data, as_json, lambda: click.echo(text, nl=False))

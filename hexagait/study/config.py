@@ -78,9 +78,9 @@ class StudyConfig:
     )
     damage_evolutions: int = param(1, "Damage: evolutions per point and policy.", low=1)
     damage_evolution: EvolutionConfig = DAMAGE_EVOLUTION
-    #: ite: the behaviour map (map.csv of ``hexagait map``, or its directory) and M-BOA's
-    #: parameters; every ite run of the study adapts from this one map
-    map: Path | None = None
+    #: ite: the behaviour maps (map.csv of ``hexagait map``, or its directory) and M-BOA's
+    #: parameters; ite run r of a scenario adapts from map r mod len(maps)
+    maps: tuple[Path, ...] = ()
     ite: IteParams = field(default_factory=IteParams)
     #: ite+rules: how the rule method's gait enters M-BOA (``methods.ite.hybrid``)
     hybrid_entry: str = param(
@@ -103,8 +103,9 @@ class StudyConfig:
             raise ValueError(
                 f"methods: must be among {', '.join(METHODS)}, got {unknown or 'none'}"
             )
+        object.__setattr__(self, "maps", tuple(Path(m) for m in self.maps))
         for method in self.map_methods:
-            if self.map is None:
+            if not self.maps:
                 raise ValueError(f"methods: {method} needs a `map` (a map.csv from `hexagait map`)")
         check_ranges(self)
         if not 1 <= self.top:
@@ -139,11 +140,11 @@ class StudyConfig:
         d["scenarios"] = [list(s) for s in self.scenarios]
         if "ite+rules" not in self.methods:  # a study without the hybrid keeps its manifest
             d.pop("hybrid_entry")
-        if self.map_methods:
-            d["map"] = str(self.map)
+        maps = [str(m) for m in d.pop("maps")]
+        if self.map_methods:  # one map: the manifest as before several were possible
+            d["map"] = maps[0] if len(maps) == 1 else maps
         else:  # a study without ite keeps its manifest as before
-            for key in ("map", "ite"):
-                d.pop(key)
+            d.pop("ite")
         if self.replicates == 1:  # a study of one evolution keeps its manifest as before
             d.pop("replicates")
         if self.damage_adapt_runs is None:  # as before the option existed

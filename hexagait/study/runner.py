@@ -3,8 +3,8 @@
 For each scenario (the amputated legs: 0, 4 and 2 by default) ``runs`` seeded runs of the
 coordination-rule method (``adapt``) and of the competitor (``miguel``), and one evolution
 (``evolve``) whose ``top`` best individuals enter the comparison, and optionally ``runs``
-seeded adaptations by Intelligent Trial and Error (``ite``) from one shared behaviour map
-(``StudyConfig.map``). Every seed derives from one
+seeded adaptations by Intelligent Trial and Error (``ite``) from shared behaviour maps
+(``StudyConfig.maps``: run r on map r mod their number). Every seed derives from one
 root seed (``config.run_seed``), so the whole study is reproducible; the results do not
 depend on the executor or on the number of workers. ``files`` owns the directory's format.
 
@@ -48,7 +48,7 @@ from hexagait.study.config import (
     run_seed,
     seed_method,
 )
-from hexagait.study.tasks import Task, TaskOutput, run_tasks
+from hexagait.study.tasks import Task, TaskOutput, map_index, run_tasks
 
 Progress = Callable[[str, int, int], None]
 Note = Callable[[str], None]
@@ -68,7 +68,7 @@ class StudyRun:
     #: Every finished run's row by file stem: just run, or kept from its record by resume.
     _rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
     #: ``identity`` by method kind ('ite' or the others): config and setup never change.
-    _identities: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
+    _identities: dict[tuple[str, int], dict[str, Any]] = field(default_factory=dict, repr=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -78,28 +78,30 @@ class StudyRun:
             "miguel": self.config.miguel,
             "ite": self.config.ite,
             "hybrid_entry": self.config.hybrid_entry,
-            "map": self.behaviour_map if self.config.map_methods else None,
+            "maps": self.behaviour_maps if self.config.map_methods else None,
         }
 
     @cached_property
-    def map_file(self) -> Path:
-        """The ite runs' map.csv (``StudyConfig.map`` names it or its directory)."""
-        if self.config.map is None:
+    def map_files(self) -> tuple[Path, ...]:
+        """The ite runs' map.csv files (``StudyConfig.maps`` names each or its directory)."""
+        if not self.config.maps:
             raise ValueError("methods: ite needs a `map` (a map.csv from `hexagait map`)")
-        path = Path(self.config.map)
-        return path / MAP_CSV if path.is_dir() else path
+        return tuple(p / MAP_CSV if p.is_dir() else p for p in map(Path, self.config.maps))
 
     @cached_property
-    def behaviour_map(self) -> BehaviourMap:
-        return read_map(self.map_file)
+    def behaviour_maps(self) -> tuple[BehaviourMap, ...]:
+        return tuple(read_map(p) for p in self.map_files)
 
     @cached_property
-    def map_digest(self) -> str:
-        """SHA-256 of map.csv's bytes: the map's identity (its path is not)."""
-        try:
-            return hashlib.sha256(self.map_file.read_bytes()).hexdigest()
-        except OSError as e:
-            raise ValueError(f"{self.map_file}: cannot read the map ({e.strerror})") from None
+    def map_digests(self) -> tuple[str, ...]:
+        """SHA-256 of each map.csv's bytes: a map's identity (its path is not)."""
+        out = []
+        for path in self.map_files:
+            try:
+                out.append(hashlib.sha256(path.read_bytes()).hexdigest())
+            except OSError as e:
+                raise ValueError(f"{path}: cannot read the map ({e.strerror})") from None
+        return tuple(out)
 
     def tasks(self) -> list[Task]:
         """The online methods' runs and the reference gaits, in a fixed order."""
@@ -156,32 +158,39 @@ class StudyRun:
             method = record["row"]["method"]
             if method in MAP_METHODS and method not in self.config.methods:
                 continue  # not this study's: its map need not be given to resume the others
-            refuse_other_settings(path, record["identity"], self.identity(method))
+            run = int(record["row"].get("run", 0))
+            refuse_other_settings(path, record["identity"], self.identity(method, run))
             self._records[path.stem] = record
             self._rows[path.stem] = record["row"]
 
-    def identity(self, method: str = "adapt") -> dict[str, Any]:
-        """What makes a finished run of ``method`` reusable: everything but the study's size.
+    def identity(self, method: str = "adapt", run: int = 0) -> dict[str, Any]:
+        """What makes finished run ``run`` of ``method`` reusable: everything but the study's
+        size.
 
         adapt, miguel and evolve share one identity (as before ite joined, so older study
         directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
-        the digest of its map; the hybrid's adds the rule method's parameters and its entry."""
-        kind = method if method in MAP_METHODS else "online"
+        the digest of its map (run r's is map r mod the number of maps); the hybrid's adds the
+        rule method's parameters and its entry."""
+        kind = (method, self.map_index(run)) if method in MAP_METHODS else ("online", 0)
         if kind not in self._identities:
             self._identities[kind] = self._identity(kind)
         return self._identities[kind]
 
-    def _identity(self, kind: str) -> dict[str, Any]:
+    def map_index(self, run: int) -> int:
+        """The map that ite run ``run`` adapts from (``tasks._ite`` takes the same one)."""
+        return map_index(run, len(self.config.maps))
+
+    def _identity(self, kind: tuple[str, int]) -> dict[str, Any]:
         c = self.config
-        if kind in MAP_METHODS:
+        if kind[0] in MAP_METHODS:
             data = {
                 "format": files.FORMAT,
                 "seed": c.seed,
                 "ite": c.ite.as_dict(),
-                "map": {"sha256": self.map_digest},
+                "map": {"sha256": self.map_digests[kind[1]]},
                 "setup": self.setup.as_dict(),
             }
-            if kind == "ite+rules":
+            if kind[0] == "ite+rules":
                 data |= {"adapt": c.adapt.as_dict(), "entry": c.hybrid_entry}
         else:
             data = {
@@ -206,7 +215,7 @@ class StudyRun:
         row = files.as_stored(out.row)
         record = {
             "seed": task.seed,
-            "identity": self.identity(task.method),
+            "identity": self.identity(task.method, task.run),
             "row": row,
             "summary": out.summary,
         }
@@ -317,7 +326,7 @@ def run_study(
 def _start(study: StudyRun, resume: bool, note: Note | None) -> None:
     out = study.out
     if study.config.map_methods:  # a missing or damaged map stops before any run
-        _ = study.map_digest, study.behaviour_map
+        _ = study.map_digests, study.behaviour_maps
     started = any((out / "runs").glob("*.json")) or any(out.glob("evolve/*/checkpoint.json"))
     if started and not resume:
         refuse_overwrite(out, "study")
@@ -448,7 +457,11 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
         "evolutions": evolutions,
     }
     if study.config.map_methods:  # a study without ite keeps its manifest as before
-        manifest["map"] = {"path": str(study.map_file), "sha256": study.map_digest}
+        maps = [
+            {"path": str(p), "sha256": d}
+            for p, d in zip(study.map_files, study.map_digests, strict=True)
+        ]
+        manifest["map"] = maps[0] if len(maps) == 1 else maps  # one map: as before
     manifest |= {
         "summary": summary,
         "timings_s": study.timings,

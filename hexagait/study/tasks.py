@@ -131,17 +131,24 @@ def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRe
     return result, summary
 
 
+def map_index(run: int, maps: int) -> int:
+    """The map of ite run ``run`` among ``maps`` maps: run r adapts from map r mod maps, so the
+    runs spread evenly over the maps (the first run of each scenario on the first map)."""
+    return run % maps
+
+
 def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    """M-BOA over the study's map (``params["map"]``, a ``BehaviourMap``) on the damaged robot;
-    at a damage point with the damage acting, and under drop the damaged leg lifted as a
-    lost one (its joint damage still acting, as for the other methods).
+    """M-BOA over the study's maps (``params["maps"]``, ``BehaviourMap``s; run r on map r mod
+    their number, ``map_index``) on the damaged robot; at a damage point with the damage
+    acting, and under drop the damaged leg lifted as a lost one (its joint damage still
+    acting, as for the other methods).
 
     The run's result is its best trial's own episode (the simulation is deterministic, so
     walking that gait again would give the same episode): its r_GP, speed, reward terms and
     scored path. When every trial failed, the last trial's episode stands for the run."""
     evaluate, episodes = _trials(setup, params, task)
     ite, history = run_ite(
-        params["map"],
+        task_map(params, task)[1],
         task.scenario.lost,
         task.seed,
         setup,
@@ -150,7 +157,7 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
         task.injury,
         task.policy or "keep",
     )
-    return _map_run(params["map"], task, ite, history, episodes)
+    return _map_run(params, task, ite, history, episodes)
 
 
 def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
@@ -159,7 +166,7 @@ def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[Run
     when no trial beat it."""
     evaluate, episodes = _trials(setup, params, task)
     ite, history, rules = run_hybrid(
-        params["map"],
+        task_map(params, task)[1],
         task.scenario.lost,
         task.seed,
         setup,
@@ -175,13 +182,19 @@ def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[Run
     if (best["map_row"] is None) if best is not None else last == -1:
         # the rule gait is the answer (or every trial failed and the last was the rule gait's)
         rhythm = GaitRhythm(tuple(ite["rules"]["phases"]), ite["rules"]["swing"], "rules")
-        return _summarised(task, rules, rhythm, ite, history)
-    return _map_run(params["map"], task, ite, history, episodes)
+        return _summarised(task, rules, rhythm, ite, history, params)
+    return _map_run(params, task, ite, history, episodes)
+
+
+def task_map(params: Mapping[str, Any], task: Task) -> tuple[int, Any]:
+    """A run's map among the study's (``map_index``): its index and the map."""
+    k = map_index(task.run, len(params["maps"]))
+    return k, params["maps"][k]
 
 
 def _trials(setup: Setup, params: Mapping[str, Any], task: Task):
     """The trials' evaluator on the task's damaged robot, and the episodes it walked."""
-    bmap = params["map"]
+    bmap = task_map(params, task)[1]
     episodes: dict[int, RunResult] = {}
     lost, injury = task.scenario.lost, task.injury
 
@@ -193,7 +206,7 @@ def _trials(setup: Setup, params: Mapping[str, Any], task: Task):
 
 
 def _map_run(
-    bmap: Any,
+    params: Mapping[str, Any],
     task: Task,
     ite: dict[str, Any],
     history: list[dict[str, Any]],
@@ -202,7 +215,8 @@ def _map_run(
     """A run's result from its best map elite's episode (the last trial's if all failed)."""
     best = ite["best"]
     j = best["map_row"] if best is not None else history[-1]["map_row"]
-    return _summarised(task, episodes[j], bmap.gaits[j].rhythm, ite, history)
+    bmap = task_map(params, task)[1]
+    return _summarised(task, episodes[j], bmap.gaits[j].rhythm, ite, history, params)
 
 
 def _summarised(
@@ -211,6 +225,7 @@ def _summarised(
     rhythm: GaitRhythm,
     ite: dict[str, Any],
     history: list[dict[str, Any]],
+    params: Mapping[str, Any],
 ) -> tuple[RunResult, dict]:
     amp = task.scenario.damage_vector
     ref = rhythm.phases[task.scenario.reference_leg]  # 0 unless leg 3 is lost: the map's phi3
@@ -220,6 +235,7 @@ def _summarised(
         "phases": [None if amp[i] else aligned[i] for i in range(len(amp))],
         "swing": float(rhythm.swing),
         "cycles": SCORE_CYCLES,
+        "map_index": task_map(params, task)[0],
         "history": history,
     }
     return result, summary
