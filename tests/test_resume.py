@@ -123,3 +123,12 @@ def test_the_run_loop_steps_until_done_checkpointing_after_each_step(tmp_path):
     with make_executor("inline") as ex:
         assert run_resumable(again, ex, resume=True) == summary
     assert again.saved == [3]
+
+
+def test_differences_name_a_key_with_a_line_break_on_one_line():
+    """A damaged checkpoint's key may hold a control character; the refusal stays one line."""
+    from hexagait.infra.resume import differences
+
+    names = differences({"a\rb": 1, "c": {"d\n": 1}}, {"c": {"d\n": 2}})
+    assert names == ["'a\\rb'", "c.'d\\n'"]
+    assert all(name.isprintable() for name in names)

@@ -47,7 +47,9 @@ def differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     if isinstance(saved, dict) and isinstance(current, dict):
         out: list[str] = []
         for k in sorted(set(saved) | set(current), key=str):
-            name = f"{prefix}.{k}" if prefix else str(k)
+            # a key read from a damaged file may hold a line break: keep the error one line
+            key = str(k) if str(k).isprintable() else repr(str(k))
+            name = f"{prefix}.{key}" if prefix else key
             if k not in saved or k not in current:
                 out.append(name)
             else:
