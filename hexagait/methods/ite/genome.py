@@ -159,10 +159,6 @@ class MapEvaluation:
     steps: int  # physics steps, settling included
 
 
-def evaluate_gait(gait: Gait, amputated: Sequence[int], setup: Setup) -> MapEvaluation:
-    return measured(score_gait(gait, amputated, setup), setup)
-
-
 def measured(res: RunResult, setup: Setup) -> MapEvaluation:
     """What a map (or a trial) keeps of a scored episode: r_GP, status, duty factors, speed."""
     rec = res.recording
