@@ -316,3 +316,15 @@ def test_bench_judges_the_environment_on_mujoco_by_the_per_step_loop():
     assert data["per_step_loop_steps_per_s"] > 0
     for key in ("gym_overhead", "gym_overhead_batched"):
         assert data[key] > 0 and data[f"{key}_fastest"] > 0 and len(data[f"{key}_range"]) == 2
+
+
+def test_bench_times_its_loops_by_the_chosen_clock():
+    """--clock cpu times every loop by this process's CPU time; an unknown clock is refused
+    naming the parameter."""
+    from hexagait.gym.timing import tripod_steps
+    from hexagait.study.bench import run_bench
+
+    data = run_bench(Setup(), cycles=5, repeats=1, loops={"gym": tripod_steps}, clock="cpu")
+    assert data["clock"] == "cpu" and data["gym_overhead"] > 0 and data["overhead"] > 0
+    with pytest.raises(ValueError, match="clock"):
+        run_bench(Setup(), cycles=1, repeats=1, clock="sundial")

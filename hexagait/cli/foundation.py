@@ -188,7 +188,7 @@ def bench(
         loops["gym"] = tripod_steps
     config = config_from(BenchConfig, settings)
     setup = base.setup_from("calibrated", sim)
-    data = run_bench(setup, repeats=config.repeats, loops=loops)
+    data = run_bench(setup, repeats=config.repeats, loops=loops, clock=config.clock)
     try:
         data["episode_paths"] = run_episode_bench(setup, config.episodes, config.repeats, threads)
     except ValueError as e:  # no MuJoCo extra: the loop overhead alone
@@ -207,7 +207,7 @@ def bench(
                 click.echo(f"  {name:<20}{rate:9.1f} /s  {ratio:6.2f} x PyBullet")
         else:
             click.echo(f"episode paths skipped: {data['episode_paths_skipped']}")
-        click.echo(f"engine         {data['engine']}")
+        click.echo(f"engine         {data['engine']}  (loops timed by {data['clock']} clock)")
         click.echo(f"bare physics   {data['physics_steps_per_s']:8.0f} steps/s")
         click.echo(f"scoring loop   {data['loop_steps_per_s']:8.0f} steps/s")
         lo, hi = data["overhead_range"]

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import gymnasium
 import numpy as np
@@ -14,19 +15,20 @@ from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import Setup
 
 
-def tripod_steps(setup: Setup, cycles: int) -> float:
-    """Seconds to make the environment, reset it, play ``cycles`` MCs of the tripod's targets
-    step by step and score the episode (as the scoring loop resets, walks and scores)."""
+def tripod_steps(setup: Setup, cycles: int, now: Callable[[], float] = time.perf_counter) -> float:
+    """Seconds (of the clock ``now``) to make the environment, reset it, play ``cycles`` MCs of
+    the tripod's targets step by step and score the episode (as the scoring loop resets, walks
+    and scores)."""
     targets = fixed_rhythm(
         TRIPOD, cycles * ITERATIONS_PER_MC, np.zeros(6, bool), setup.mapping
     ).targets
-    t = time.perf_counter()
+    t = now()
     env = gymnasium.make(HEXAPOD_ID, setup=setup, max_cycles=cycles)
     env.reset(seed=0)
     info: dict = {}
     for action in targets:
         info = env.step(action)[4]
-    elapsed = time.perf_counter() - t
+    elapsed = now() - t
     if not info.get("r_gp", float("nan")) == info.get("r_gp"):
         raise RuntimeError(f"benchmark walk through the environment failed: {info.get('status')}")
     return elapsed

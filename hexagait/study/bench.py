@@ -34,6 +34,10 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
 from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import Setup, batched, play, score, simulation
 
+#: The clocks of the loop timings: all the loops run in this process, on one thread.
+CLOCKS = ("wall", "cpu")
+_CLOCK: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+
 
 @dataclass(frozen=True)
 class BenchConfig:
@@ -43,27 +47,37 @@ class BenchConfig:
         5, "Timings of each path (interleaved; the medians are reported).", low=1, high=100
     )
     episodes: int = param(16, "Episodes per timing of the episode paths.", low=1, high=10000)
+    clock: str = param(
+        "wall",
+        "How the loop timings (bare physics, the scoring loops, the gym walk) are taken: wall "
+        "(time.perf_counter) or cpu (time.process_time: this process's CPU time, which other "
+        "jobs on a shared machine disturb far less). The episode paths always use wall time: "
+        "the batched path runs threads.",
+        choices=CLOCKS,
+    )
 
     def __post_init__(self) -> None:
         check_ranges(self)
 
 
-def _bare(setup: Setup, steps: int) -> float:
+def _bare(setup: Setup, steps: int, now: Callable[[], float] = time.perf_counter) -> float:
     sim = simulation(setup)
     tr = fixed_rhythm(TRIPOD, 1, np.zeros(6, bool), setup.mapping)
     sim.reset(tr.targets[0])
-    t = time.perf_counter()
+    t = now()
     sim.bare_steps(steps)
-    return time.perf_counter() - t
+    return now() - t
 
 
-def _loop(setup: Setup, cycles: int, per_step: bool = False) -> float:
+def _loop(
+    setup: Setup, cycles: int, per_step: bool = False, now: Callable[[], float] = time.perf_counter
+) -> float:
     """Seconds of the scoring loop (``score_rhythm``'s walk of the intact tripod, fully
     sensed); ``per_step`` walks it through ``advance`` even on an engine that batches."""
-    t = time.perf_counter()
+    t = now()
     tr = fixed_rhythm(TRIPOD, cycles * ITERATIONS_PER_MC, np.zeros(6, bool), setup.mapping)
     result = score(tr, play(tr, setup, True, per_step=per_step), setup)
-    elapsed = time.perf_counter() - t
+    elapsed = now() - t
     if result.r_gp is None:
         raise RuntimeError(f"benchmark walk failed: {result.status}")
     return elapsed
@@ -84,37 +98,42 @@ def run_bench(
     setup: Setup | None = None,
     cycles: int = 5,
     repeats: int = 5,
-    loops: Mapping[str, Callable[[Setup, int], float]] | None = None,
+    loops: Mapping[str, Callable[[Setup, int, Callable[[], float]], float]] | None = None,
+    clock: str = "wall",
 ) -> dict[str, Any]:
     """``loops`` maps a name to a function that walks the intact tripod for ``cycles`` MCs
     in its own way and returns its seconds; each is reported as ``<name>_overhead``, its
     median ratio over the engine's per-step loop (timed in the same repeats; on an engine
     that does not batch, the scoring loop itself), ``<name>_overhead_range`` and
-    ``<name>_overhead_fastest``, the ratio of the two loops' fastest repeats. On an engine
+    ``<name>_overhead_fastest``, the ratio of the two loops' fastest repeats (each walk gets
+    the ``clock``'s function, ``CLOCKS``, to time itself with). On an engine
     that batches, ``<name>_overhead_batched`` (and its range and fastest) is the same over
     the batched scoring loop, and ``per_step_loop_steps_per_s`` the per-step loop's rate."""
     setup = setup or Setup()
     cfg = setup.sim
     settle = cfg.settle_iterations
     steps = (settle + cycles * ITERATIONS_PER_MC) * cfg.steps_per_iteration
+    if clock not in _CLOCK:
+        raise ValueError(f"clock: {clock!r} is not one of {', '.join(CLOCKS)}")
+    now = _CLOCK[clock]
     loops = dict(loops or {})
     # the yardstick of a loop stepped from Python: timed apart only where the scoring loop
     # is not itself per step
     separate = bool(loops) and batched(setup)
-    _loop(setup, cycles)  # warm-up: imports, first world, caches
+    _loop(setup, cycles, now=now)  # warm-up: imports, first world, caches
     if separate:
-        _loop(setup, cycles, per_step=True)
+        _loop(setup, cycles, per_step=True, now=now)
     for walk in loops.values():
-        walk(setup, cycles)
+        walk(setup, cycles, now)
     bare, loop, per_step = [], [], []
     extra: dict[str, list[float]] = {name: [] for name in loops}
     for _ in range(repeats):
-        bare.append(_bare(setup, steps))
-        loop.append(_loop(setup, cycles))
+        bare.append(_bare(setup, steps, now))
+        loop.append(_loop(setup, cycles, now=now))
         if separate:
-            per_step.append(_loop(setup, cycles, per_step=True))
+            per_step.append(_loop(setup, cycles, per_step=True, now=now))
         for name, walk in loops.items():
-            extra[name].append(walk(setup, cycles))
+            extra[name].append(walk(setup, cycles, now))
     ratios = np.array(loop) / np.array(bare)
     added: dict[str, Any] = {}
     if separate:
@@ -127,6 +146,7 @@ def run_bench(
                 added[f"{name}_overhead_batched{key}"] = value
     return {
         "engine": cfg.engine,
+        "clock": clock,
         "physics_steps": steps,
         "repeats": repeats,
         "physics_steps_per_s": steps / float(np.median(bare)),
