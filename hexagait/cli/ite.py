@@ -272,10 +272,7 @@ def rewalk_command(
     study_dir,
     pool,
     batch_size,
-    out,
-    as_json,
-    weights,
-    sim,
+    target,
 ) -> None:
     """Walk a map's elites on the damaged robot: each scenario's best elite, the most that
     IT&E over this map can reach. Writes rewalk.json into --out (default: the map's
@@ -288,7 +285,7 @@ def rewalk_command(
 
     scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
     bmap = read_map(map_path)
-    setup = base.setup_from(weights, sim)
+    setup = target.setup()
     medians = {}
     if study_dir is not None:
         from hexagait.study.files import load_study
@@ -297,7 +294,7 @@ def rewalk_command(
         study = load_study(study_dir)
         medians = {legs: evolution_median(legs, [study]) for legs in scenarios}
     base_dir = map_path if map_path.is_dir() else map_path.parent
-    out = out or base_dir / f"rewalk-{setup.sim.engine}"
+    out = target.out_or(base_dir / f"rewalk-{setup.sim.engine}")
     with pool.start(setup) as ex:
         results = rewalk(
             bmap, scenarios, setup, ex, sample=sample, seed=seed, batch_size=batch_size
@@ -336,7 +333,9 @@ def rewalk_command(
         "environment": environment(setup.sim.engine),
     }
     logs.write_json(logs.ensure_dir(out) / "rewalk.json", data)
-    base.emit({"scenarios": rows, "out": str(out)}, as_json, lambda: _report_rewalk(rows, out))
+    base.emit(
+        {"scenarios": rows, "out": str(out)}, target.as_json, lambda: _report_rewalk(rows, out)
+    )
 
 
 def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
