@@ -35,8 +35,8 @@ from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import Setup, batched, play, score, simulation
 
 #: The clocks of the loop timings: all the loops run in this process, on one thread.
-CLOCKS = ("wall", "cpu")
 _CLOCK: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+CLOCKS = tuple(_CLOCK)
 
 
 @dataclass(frozen=True)
