@@ -39,7 +39,7 @@ study: install
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
 
 # IT&E at the anchors' scale (issue 22, docs/ite.md "The IT&E study"): five CVT maps built on
-# MuJoCo (seeds 0-4, 3000 episodes each: about 2000 elites) and one on PyBullet (seed 0: the
+# MuJoCo (seeds 0-4, 3500 episodes each: over 2000 elites) and one on PyBullet (seed 0: the
 # engine gap); then on
 # PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method
 # (the rules + IT&E hybrid too), IT&E's 30 runs per scenario spread over the five maps; IT&E from each engine's seed-0 map
@@ -48,7 +48,7 @@ study: install
 # `rm -rf runs/ite-study` starts afresh.
 ITE_DIR  := runs/ite-study
 ITE_MAP  := $(BIN)/hexagait map --genome rhythm --archive cvt --cells 4000 --initial 1000 \
-  --evaluations 3000 --workers 2 --resume
+  --evaluations 3500 --workers 2 --resume
 ITE_LEGS := 0,4,2,0+3,0+5,0+1
 ITE_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/mujoco-seed$(s))
 ITE_FIGS := docs/figures/ite-study

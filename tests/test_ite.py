@@ -112,12 +112,31 @@ def test_prior_mean_is_the_map_and_an_observation_pulls_its_neighbourhood():
 
     s2, m2 = tell(s1, 20, 0.3)
     assert m2.best_observed == 0.3 and m2.trial == 2
-    kernel = ConstantKernel(1.0, "fixed") * Matern(0.4, "fixed", nu=2.5)
+    kernel = ConstantKernel(1.0, "fixed") * Matern(s.length, "fixed", nu=2.5)
     gp = GaussianProcessRegressor(kernel, alpha=0.001, optimizer=None)
     gp.fit(d[[10, 20]], np.array([0.1, 0.3]) - prior[[10, 20]])
     m, sd = gp.predict(d, return_std=True)
     mu2, sigma2 = posterior(s2)
     assert np.allclose(mu2, prior + m, atol=1e-12) and np.allclose(sigma2, sd, atol=1e-10)
+
+
+def test_the_length_scale_is_rho_in_units_of_the_maps_spread():
+    from hexagait.methods.ite.mboa import descriptor_spread, kernel_length
+
+    cube = np.random.default_rng(7).uniform(0.0, 1.0, (200_000, 6))
+    assert descriptor_spread(cube) == pytest.approx(1.0, abs=0.01)  # Cully's maps: rho as is
+    d, prior = _line_map()
+    packed = 0.3 + 0.25 * d  # the same map shrunk into a quarter of each axis
+    assert descriptor_spread(packed) == pytest.approx(0.25 * descriptor_spread(d), rel=1e-12)
+    assert kernel_length(packed, IteParams()) == pytest.approx(0.4 * descriptor_spread(packed))
+    assert kernel_length(packed, IteParams(length_scale="cube")) == 0.4
+    # the GP sees a shrunk map as the original: the same posterior after the same trial
+    a, _ = tell(initial_state(d, prior), 10, 0.1)
+    b, _ = tell(initial_state(packed, prior), 10, 0.1)
+    assert np.allclose(posterior(a)[0], posterior(b)[0], atol=1e-12)
+    assert initial_state(np.full((1, 6), 0.5), np.ones(1)).length == 0.4  # no spread: as is
+    with pytest.raises(ValueError, match="length_scale: must be one of map, cube"):
+        IteParams(length_scale="unit")
 
 
 def test_ask_takes_the_highest_ucb_and_breaks_exact_ties_by_seed():

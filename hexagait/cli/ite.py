@@ -29,7 +29,7 @@ _MAP_OPTIONS = (
     "iso_sigma",
     "line_sigma",
 )
-_ITE_OPTIONS = ("max_trials", "kappa", "rho", "noise", "stop_fraction")
+_ITE_OPTIONS = ("max_trials", "kappa", "rho", "length_scale", "noise", "stop_fraction")
 
 
 _map_option = base.map_option("map.csv from `hexagait map` (or its directory).", required=True)

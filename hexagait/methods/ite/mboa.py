@@ -41,6 +41,8 @@ from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import SCORE_CYCLES, Setup, environment
 
 TRIALS_CSV = "trials.csv"
+#: IteParams.length_scale's choices: rho relative to the map's spread, or absolute
+LENGTH_SCALES = ("map", "cube")
 SIDECAR = "ite.json"
 
 
@@ -49,7 +51,20 @@ class IteParams:
     """M-BOA's parameters; defaults from Cully et al. 2015 (Methods) unless noted."""
 
     kappa: float = param(0.05, "UCB exploration weight (on normalised r_GP).", low=0)
-    rho: float = param(0.4, "Matern 5/2 length-scale in descriptor space.", low=0, low_open=True)
+    rho: float = param(
+        0.4,
+        "Matern 5/2 length-scale in descriptor space (with --length-scale map: in units of "
+        "the map's spread).",
+        low=0,
+        low_open=True,
+    )
+    #: ours (docs/deviations.md): Cully's rho = 0.4 was set for maps that span the unit cube
+    length_scale: str = param(
+        "map",
+        "How rho is read: 'map' scales it by the map's spread (the elites' RMS pairwise "
+        "descriptor distance over the unit cube's), 'cube' takes it as it is.",
+        choices=LENGTH_SCALES,
+    )
     variance: float = param(1.0, "Kernel variance k(x, x).", low=0, low_open=True)
     #: limbo's default, as Cully's code
     noise: float = param(0.001, "GP observation noise variance.", low=0)
@@ -79,6 +94,8 @@ class IteState:
 
     params: IteParams
     descriptors: np.ndarray = field(repr=False)  # (N, 6)
+    #: the kernel's length-scale in descriptor units (``kernel_length``; fixed at the start)
+    length: float
     prior: np.ndarray = field(repr=False)  # (N,) normalised prior mean
     tried: tuple[int, ...] = ()
     observed: tuple[float, ...] = ()  # normalised performance of each trial
@@ -110,7 +127,28 @@ def initial_state(
     if descriptors.ndim != 2 or len(descriptors) != len(prior) or not len(prior):
         raise ValueError("the map needs one descriptor row per prior value, and at least one")
     rng_state = np.random.default_rng(np.random.SeedSequence(seed)).bit_generator.state
-    return IteState(params or IteParams(), descriptors, prior, rng_state=rng_state)
+    params = params or IteParams()
+    length = kernel_length(descriptors, params)
+    return IteState(params, descriptors, length, prior, rng_state=rng_state)
+
+
+def descriptor_spread(descriptors: np.ndarray) -> float:
+    """The root-mean-square distance between two elites drawn independently from the map,
+    sqrt(2 sum_i Var(d_i)), over that of two points uniform in the unit cube, sqrt(dim/6):
+    1 for a map that spreads like the cube Cully's rho was set for, less for one packed into
+    a part of it."""
+    d = np.asarray(descriptors, dtype=float)
+    return float(math.sqrt(2.0 * d.var(axis=0).sum()) / math.sqrt(d.shape[1] / 6.0))
+
+
+def kernel_length(descriptors: np.ndarray, params: IteParams) -> float:
+    """The Matern kernel's length-scale over ``descriptors``: ``rho`` times the map's spread
+    (``length_scale`` 'map') or ``rho`` itself ('cube', and a map with no spread: one elite,
+    or elites that all share a descriptor)."""
+    spread = descriptor_spread(descriptors)
+    if params.length_scale == "cube" or not spread > 0:
+        return params.rho
+    return params.rho * spread
 
 
 def posterior(state: IteState) -> tuple[np.ndarray, np.ndarray]:
@@ -126,9 +164,9 @@ def posterior(state: IteState) -> tuple[np.ndarray, np.ndarray]:
             np.array(state.off_map_observed) - np.array(state.off_map_prior),
         ]
     )
-    kxx = matern52(x, x, p.rho, p.variance) + p.noise * np.eye(len(x))
+    kxx = matern52(x, x, state.length, p.variance) + p.noise * np.eye(len(x))
     chol = np.linalg.cholesky(kxx)
-    ks = matern52(state.descriptors, x, p.rho, p.variance)  # (N, t)
+    ks = matern52(state.descriptors, x, state.length, p.variance)  # (N, t)
     alpha = np.linalg.solve(chol.T, np.linalg.solve(chol, resid))
     mu = state.prior + ks @ alpha
     v = np.linalg.solve(chol, ks.T)  # (t, N)
@@ -413,6 +451,7 @@ def run_ite(
         else 100.0 * speed / intact_speed,
         "best": best,
         "map_best_r_gp": scale,
+        "kernel_length": state.length,
         "max_predicted": best_predicted(state) * scale if state.all_observed else None,
         "posterior_shift": posterior_shift(state),
         "history_r_gp": [h["r_gp"] for h in history],
