@@ -53,7 +53,7 @@ class IteParams:
     kappa: float = param(0.05, "UCB exploration weight (on normalised r_GP).", low=0)
     rho: float = param(
         0.4,
-        "Matern 5/2 length-scale in descriptor space (with --length-scale map: in units of "
+        "Matern 5/2 length-scale in descriptor space (with length_scale map: in units of "
         "the map's spread).",
         low=0,
         low_open=True,
