@@ -16,12 +16,15 @@ from click.testing import CliRunner
 
 from hexagait.cli import main
 from hexagait.methods.scoring import score_rhythm
+from hexagait.model.actuator import uniform_servos
+from hexagait.model.damage import Damage
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
 from hexagait.model.robot import Morphology
+from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.config import SimConfig, apply_sim_options
 from hexagait.sim.episode import Setup, simulation
-from hexagait.sim.mjcf import REPO_MJCF, to_mjcf
+from hexagait.sim.mjcf import REPO_MJCF, RowReader, cf_torque, contacts, native_servo, to_mjcf
 
 MUJOCO = Setup(sim=SimConfig(engine="mujoco"))
 needs_mujoco = pytest.mark.skipif(
@@ -265,3 +268,57 @@ def test_mujoco_rk4_at_the_default_step_is_within_one_percent_of_a_fine_step():
         coarse_r = score_rhythm(gait, (), 5, MUJOCO, full=False).r_gp
         fine_r = score_rhythm(gait, (), 5, fine, full=False).r_gp
         assert abs(coarse_r - fine_r) / fine_r < 0.01
+
+
+@needs_mujoco
+def test_row_reader_is_the_array_readers_bit_for_bit():
+    """mjcf.RowReader, the plain-float reading of one sensor row (a Gymnasium step's), is held
+    to the array functions the chunks use: the same floats, bit for bit, on every servo state
+    (driven, weakened, unpowered, held by a lock) and every contact count."""
+    n_sensors = len(simulation(MUJOCO).data.sensordata)
+    rng = np.random.default_rng(4)
+    for spec in ([], ["weak:0=0.4"], ["free:1.cf", "slow:3=0.5"], ["locked:2.cf=0.3"]):
+        damage = Damage.parse(spec)
+        native = native_servo(uniform_servos(Morphology().servo, damage), damage.locked())
+        reader = RowReader.of(native)
+        rows = rng.normal(0, 3, (200, n_sensors))
+        found = slice(18, 42, 4)
+        rows[:, found] = rng.integers(0, 3, (200, 6))  # contact counts: none, one, two
+        rows[:, 42] = rows[:, found].sum(axis=1) + rng.integers(0, 2, 200)  # body or not
+        for scale in (1.0, 1.0 / 3):
+            tau = cf_torque(rows, native, scale)
+            feet, where, body = contacts(rows)
+            for k, row in enumerate(rows.tolist()):
+                assert np.array(reader.cf_torque(row, scale)).tobytes() == tau[k].tobytes()
+                f, w, b = reader.contacts(row)
+                assert f == feet[k].tolist() and b == bool(body[k])
+                assert np.array(w).tobytes() == where[k].tobytes()  # NaN where no contact
+
+
+@needs_mujoco
+@pytest.mark.parametrize("steps", [1, 2])
+@pytest.mark.parametrize("full", [True, False])
+def test_one_row_per_advance_records_what_chunks_record(steps, full):
+    """advance one row at a time (the row reader) and in MC chunks (the array reader) record
+    the same episode bit for bit, damaged mid-walk with every joint damage kind."""
+    cfg = SimConfig(engine="mujoco")
+    setup = Setup(sim=SimConfig(engine="mujoco", physics_dt=cfg.control_dt / steps))
+    assert setup.sim.steps_per_iteration == steps
+    rows = fixed_rhythm(TRIPOD, 2 * ITERATIONS_PER_MC, np.zeros(6, bool), setup.mapping).targets
+    damage = Damage.parse(["weak:0=0.4", "free:1.cf", "locked:2.cf=0.3", "slow:3=0.5"])
+    sim = simulation(setup)
+    recordings = []
+    for one_by_one in (False, True):
+        sim.reset(rows[0], full)
+        for part in (rows[:100], rows[100:]):
+            for chunk in part if one_by_one else [part]:
+                sim.advance(chunk)
+            sim.set_damage(damage)
+        recordings.append(sim.recording())
+    chunks, single = recordings
+    lean_only = ("position", "quaternion", "cf_torque", "targets")
+    full_only = ("contacts", "body_contact", "joint_positions", "foot_contact_xy")
+    for name in lean_only + (full_only if full else ()):
+        assert getattr(chunks, name).tobytes() == getattr(single, name).tobytes(), name
+    assert full or all(getattr(single, name) is None for name in full_only)
+    assert chunks.status == single.status == "ok"

@@ -167,13 +167,20 @@ def start_world(mj: Any, model: Any, data: Any, start: np.ndarray) -> None:
     mj.mj_forward(model, data)
 
 
-def control_rows(targets: np.ndarray, servo: NativeServo) -> np.ndarray:
+def control_rows(
+    targets: np.ndarray, servo: NativeServo, out: np.ndarray | None = None
+) -> np.ndarray:
     """The 36 actuators' controls for joint target rows (…, 18): the targets twice (loop and
-    dead band), held joints pinned at their angles."""
-    ctrl = np.array(targets, dtype=float)
+    dead band), held joints pinned at their angles; written into ``out`` (shape (…, 36): a
+    preallocated buffer, or ``MjData.ctrl`` itself) when given, else into a new array."""
+    if out is None:
+        out = np.empty((*np.shape(targets)[:-1], 2 * N_SERVO_JOINTS))
+    out[..., :N_SERVO_JOINTS] = targets
+    out[..., N_SERVO_JOINTS:] = targets
     for joint, angle in servo.hold.items():
-        ctrl[..., joint] = angle
-    return np.concatenate([ctrl, ctrl], axis=-1)
+        out[..., joint] = angle
+        out[..., N_SERVO_JOINTS + joint] = angle
+    return out
 
 
 def cf_torque(summed: np.ndarray, servo: NativeServo, scale: float = 1.0) -> np.ndarray:
@@ -192,6 +199,54 @@ def contacts(sensed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     where = np.where(touching[..., None], feet[..., 1:3], np.nan)
     body = sensed[..., ALL_CONTACTS] > feet[..., 0].sum(axis=-1)
     return touching, where, body
+
+
+#: Where each foot's contact count (then its x and y) sits in a sensor row, and the offsets
+#: of a CF joint's dead-band force and speed from its loop force (the layout above).
+_FOOT_FOUND = tuple(range(FOOT_CONTACTS.start, FOOT_CONTACTS.stop, 4))
+_BAND = CF_BAND.start - CF_LOOP.start
+_SPEED = CF_SPEED.start - CF_LOOP.start
+
+
+@dataclass(frozen=True)
+class RowReader:
+    """``cf_torque`` and ``contacts`` of ONE sensor row given as plain floats (one
+    ``MjData.sensordata.tolist()``), the same tests in the same arithmetic: a Gymnasium step
+    plays one iteration, where NumPy's fixed cost per call would be most of the reading's
+    time (docs/gym.md, Overhead). Built once per servo state (``of``); tests hold it to the
+    array functions bit for bit."""
+
+    #: per CF joint (leg order): its loop sensor's index, its damping, whether a servo drives it
+    cf: tuple[tuple[int, float, bool], ...]
+
+    @classmethod
+    def of(cls, servo: NativeServo) -> RowReader:
+        loops = range(CF_LOOP.start, CF_LOOP.stop)
+        damping, enabled = servo.cf_damping.tolist(), servo.cf_enabled.tolist()
+        return cls(tuple(zip(loops, damping, enabled, strict=True)))
+
+    def cf_torque(self, summed: list[float], scale: float = 1.0) -> list[float]:
+        """``cf_torque`` of one (summed) sensor row."""
+        s = summed
+        return [
+            (s[j] + s[j + _BAND] - c * s[j + _SPEED]) * scale if on else 0.0 for j, c, on in self.cf
+        ]
+
+    @staticmethod
+    def contacts(sensed: list[float]) -> tuple[list[bool], list[list[float]], bool]:
+        """``contacts`` of one sensor row: the feet touching, where (NaN without contact),
+        and whether any other link touches."""
+        touching, where, found = [], [], 0.0
+        for i in _FOOT_FOUND:
+            n = sensed[i]
+            found += n
+            if n > 0:
+                touching.append(True)
+                where.append(sensed[i + 1 : i + 3])
+            else:
+                touching.append(False)
+                where.append([math.nan, math.nan])
+        return touching, where, sensed[ALL_CONTACTS] > found
 
 
 def _f(v: float) -> str:

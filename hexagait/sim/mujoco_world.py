@@ -9,7 +9,9 @@ The servo is MuJoCo's own (``mjcf.native_servo``: the position loop and its dead
 ``general`` actuators whose control is the target angle, the back-EMF as joint damping), so the
 loop only writes the targets into ``ctrl`` once per control iteration and steps; the recorded
 CF torque and the contacts are read from the model's sensors (``mjcf.cf_torque``,
-``mjcf.contacts``), with no Python per physics step beyond one array add. Recording, the
+``mjcf.contacts``), with no Python per physics step beyond one array add. The loop's buffers
+are built once per object; an ``advance`` of one row (a Gymnasium step) is read in plain floats
+(``mjcf.RowReader``), where the array calls' fixed cost would be most of its time. Recording, the
 tip-over and blow-up checks and ``cf_torque_tail`` are the engine base's
 (``hexagait.sim.engine``), fed with the same raw readings as PyBullet's; MuJoCo's quaternions are
 w-first and are stored as PyBullet's (x, y, z, w).
@@ -28,10 +30,13 @@ from types import ModuleType
 import numpy as np
 
 from hexagait.model.damage import Damage
+from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.sim.engine import Engine
 from hexagait.sim.engines import ENGINES
 from hexagait.sim.mjcf import (
     QPOS_JOINTS,
+    NativeServo,
+    RowReader,
     apply_native_servo,
     cf_torque,
     contacts,
@@ -67,7 +72,12 @@ class MujocoSimulation(Engine):
         mj = self._mj = load_mujoco()
         self.model = mj.MjModel.from_xml_string(to_mjcf(self.morphology, self.config))
         self.data = mj.MjData(self.model)
-        self.native = servo_model(self.model, self.servos, self.damage)
+        self._set_servo(servo_model(self.model, self.servos, self.damage))
+        # the hot loop's buffers, built once (``_chunk_buffers``): a Gymnasium step is one
+        # ``_drive`` call; sized for the settle and an MC, the usual chunks
+        self._chunk_buffers(max(self.config.settle_iterations, ITERATIONS_PER_MC))
+        self._steps = self.config.steps_per_iteration  # the config is the object's, fixed
+        self._substeps = self.config.engine_substeps
 
     # The model and data are freed with the object: nothing to close.
 
@@ -82,7 +92,12 @@ class MujocoSimulation(Engine):
         (``mjcf.native_servo``). A locked joint is held by a stiff actuator (mjcf.LOCK_STIFFNESS,
         LOCK_DAMPING, at most LOCK_TORQUE) instead of PyBullet's constraint motor; a 1 N m load
         moves it by 0.005 rad. Everything is recomputed from ``damage`` alone."""
-        self.native = servo_model(self.model, self.servos, damage)
+        self._set_servo(servo_model(self.model, self.servos, damage))
+
+    def _set_servo(self, native: NativeServo) -> None:
+        """The servo state the loop controls and reads through (built once per damage)."""
+        self.native = native
+        self._reader = RowReader.of(native)
 
     def _orientation(self) -> list[float]:
         w, x, y, z = self.data.qpos[3:7]  # MuJoCo is w-first; the recording is (x, y, z, w)
@@ -116,21 +131,29 @@ class MujocoSimulation(Engine):
 
     def _drive(self, rows: np.ndarray, buf: dict[str, list]) -> None:
         """The hot loop: per control iteration one ctrl write and the physics steps (the
-        servos are the model's actuators), and a copy of the state and the sensors; the
-        readings are computed from the copies for the whole chunk afterwards, with the
-        same arithmetic per row (so the same numbers as row by row). ``rows`` are the
-        servos' targets, shape (k, 18)."""
+        servos are the model's actuators), then the readings. ``rows`` are the servos'
+        targets, shape (k, 18). One row (a Gymnasium step, a closed-loop controller's
+        iteration) is read in plain floats (``_drive_row``); longer chunks copy the state and
+        the sensors per iteration and compute the chunk's readings with array calls
+        afterwards, the same arithmetic per row (so the same numbers as row by row)."""
+        k = len(rows)
+        if k == 1:
+            self._drive_row(rows[0], buf)
+            return
         m, d = self.model, self.data
         step = self._mj.mj_step
-        steps = self.config.steps_per_iteration
-        substeps = self.config.engine_substeps
+        steps, substeps = self._steps, self._substeps
         native = self.native
-        ctrl_rows = control_rows(rows, native)
-        k = len(ctrl_rows)
+        if k > len(self._states):  # the buffers grow to the longest chunk, once
+            self._chunk_buffers(k)
+        ctrl_rows = control_rows(rows, native, self._ctrl_rows[:k])
         qpos, ctrl, sensed = d.qpos, d.ctrl, d.sensordata
-        states = np.empty((k, len(qpos)))
-        last = np.empty((k, len(sensed)))  # the sensors after the iteration's last step
-        summed = last if steps == 1 else np.zeros((k, len(sensed)))
+        states = self._states[:k]
+        last = self._last[:k]  # the sensors after the iteration's last step
+        summed = last
+        if steps > 1:
+            summed = self._summed[:k]
+            summed.fill(0.0)
         for i in range(k):
             ctrl[:] = ctrl_rows[i]
             if steps == 1:
@@ -150,3 +173,42 @@ class MujocoSimulation(Engine):
             buf["contact"].extend(feet.tolist())
             buf["body"].extend(body.tolist())
             buf["foot_xy"].extend(foot_xy.tolist())
+
+    def _drive_row(self, row: np.ndarray, buf: dict[str, list]) -> None:
+        """``_drive`` of one row: the controls written into ``MjData.ctrl`` itself, the
+        state and the sensors read with one ``tolist`` each, the readings in plain floats
+        (``mjcf.RowReader``, held to the array code by tests)."""
+        m, d = self.model, self.data
+        step = self._mj.mj_step
+        steps, substeps = self._steps, self._substeps
+        control_rows(row, self.native, d.ctrl)
+        if steps == 1:
+            step(m, d, substeps)
+            summed = sensed = d.sensordata.tolist()
+        else:
+            acc = self._summed[0]
+            acc.fill(0.0)
+            for _ in range(steps):
+                step(m, d, substeps)
+                acc += d.sensordata
+            summed, sensed = acc.tolist(), d.sensordata.tolist()
+        q = d.qpos.tolist()
+        reader = self._reader
+        buf["tau"].append(reader.cf_torque(summed, 1.0 / steps))
+        buf["pos"].append(q[0:3])
+        buf["orn"].append([q[4], q[5], q[6], q[3]])  # w-first to (x, y, z, w)
+        if self._full:
+            feet, foot_xy, body = reader.contacts(sensed)
+            buf["q"].append(q[QPOS_JOINTS:])
+            buf["contact"].append(feet)
+            buf["body"].append(body)
+            buf["foot_xy"].append(foot_xy)
+
+    def _chunk_buffers(self, k: int) -> None:
+        """The chunk path's buffers for chunks of up to ``k`` rows (kept: no allocation per
+        ``advance`` call once the longest chunk has been seen)."""
+        d = self.data
+        self._ctrl_rows = np.empty((k, len(d.ctrl)))
+        self._states = np.empty((k, len(d.qpos)))
+        self._last = np.empty((k, len(d.sensordata)))
+        self._summed = np.empty((k, len(d.sensordata)))
