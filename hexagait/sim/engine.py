@@ -188,17 +188,18 @@ class Engine(ABC):
         if self.status != "ok":
             return self.status
         rows = np.asarray(targets, dtype=float).reshape(-1, N_JOINTS)
-        done = 0
-        while done < len(rows):
-            chunk = rows[done : done + check_every]
-            first = self.n
-            self._drive(chunk, self._buf)
-            status, at = check_failure(self._buf["pos"], self._buf["orn"], first, self.config)
+        buf, total, done = self._buf, len(rows), 0
+        while done < total:
+            # one chunk (a Gymnasium step is a chunk of one row) is played unsliced
+            chunk = rows if total <= check_every else rows[done : done + check_every]
+            first = len(buf["tau"])
+            self._drive(chunk, buf)
+            status, at = check_failure(buf["pos"], buf["orn"], first, self.config)
             done += len(chunk)
             if status != "ok":
                 self.status, self.failed_at = status, at
                 break
-        self._targets.append(rows[:done])
+        self._targets.append(rows if done == total else rows[:done])
         return self.status
 
     def cf_torque_tail(self, m: int = 1) -> np.ndarray:

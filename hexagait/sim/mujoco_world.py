@@ -78,6 +78,9 @@ class MujocoSimulation(Engine):
         self._chunk_buffers(max(self.config.settle_iterations, ITERATIONS_PER_MC))
         self._steps = self.config.steps_per_iteration  # the config is the object's, fixed
         self._substeps = self.config.engine_substeps
+        self._scale = 1.0 / self._steps
+        # views of the data's arrays (MuJoCo keeps them where they are for the data's life)
+        self._ctrl, self._qpos, self._sensed = self.data.ctrl, self.data.qpos, self.data.sensordata
 
     # The model and data are freed with the object: nothing to close.
 
@@ -178,27 +181,27 @@ class MujocoSimulation(Engine):
         """``_drive`` of one row: the controls written into ``MjData.ctrl`` itself, the
         state and the sensors read with one ``tolist`` each, the readings in plain floats
         (``mjcf.RowReader``, held to the array code by tests)."""
-        m, d = self.model, self.data
+        m, d, sensed = self.model, self.data, self._sensed
         step = self._mj.mj_step
         steps, substeps = self._steps, self._substeps
-        control_rows(row, self.native, d.ctrl)
+        control_rows(row, self.native, self._ctrl)
         if steps == 1:
             step(m, d, substeps)
-            summed = sensed = d.sensordata.tolist()
+            summed = last = sensed.tolist()
         else:
             acc = self._summed[0]
             acc.fill(0.0)
             for _ in range(steps):
                 step(m, d, substeps)
-                acc += d.sensordata
-            summed, sensed = acc.tolist(), d.sensordata.tolist()
-        q = d.qpos.tolist()
+                acc += sensed
+            summed, last = acc.tolist(), sensed.tolist()
+        q = self._qpos.tolist()
         reader = self._reader
-        buf["tau"].append(reader.cf_torque(summed, 1.0 / steps))
+        buf["tau"].append(reader.cf_torque(summed, self._scale))
         buf["pos"].append(q[0:3])
         buf["orn"].append([q[4], q[5], q[6], q[3]])  # w-first to (x, y, z, w)
         if self._full:
-            feet, foot_xy, body = reader.contacts(sensed)
+            feet, foot_xy, body = reader.contacts(last)
             buf["q"].append(q[QPOS_JOINTS:])
             buf["contact"].append(feet)
             buf["body"].append(body)
