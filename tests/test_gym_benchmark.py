@@ -177,3 +177,42 @@ def test_ite_agent_walks_map_elites_through_the_env():
     # told never to stop early, M-BOA spends the whole budget on distinct elites
     actions = agent_actions(IteAgent(bmap, stop_fraction=10.0), budget=3, damage="lost:0")
     assert len({tuple(a) for a in actions}) == 3
+
+
+def test_the_ite_row_takes_a_cvt_map_and_the_record_names_it(tmp_path):
+    """``hexagait benchmark --reference ite --map`` reads a CVT map as a grid one (M-BOA reads
+    the elites' duty factors), and benchmark.json records the map the row adapted from."""
+    import json
+
+    from hexagait.methods.ite.map_file import MAP_COLUMNS, write_map
+    from hexagait.model.rhythm import RIPPLE
+
+    rows = [
+        [cell, *g.phases, g.swing, *[1.0] * 12, *[duty] * 6, r_gp, speed]
+        for cell, g, duty, r_gp, speed in (
+            (3, TRIPOD, 0.5, 2400.0, 0.14),
+            (7, RIPPLE, 0.67, 1500.0, 0.08),
+        )
+    ]
+    columns = {
+        c: np.array(v, dtype=float) for c, v in zip(MAP_COLUMNS, np.array(rows).T, strict=True)
+    }
+    sidecar = {
+        "config": {
+            "map": {"genome": "rhythm", "archive": "cvt", "cells": 8, "evaluations": 40},
+            "setup": {"sim": {"engine": "pybullet"}},
+        }
+    }
+    write_map(tmp_path / "map", columns, sidecar, centroids=np.full((8, 6), 0.6))
+    out = tmp_path / "b"
+    args = ["benchmark", "--reference", "ite", "--map", str(tmp_path / "map")]
+    res = CliRunner().invoke(
+        main, [*args, "--damage", "lost:5", "--runs", "1", "--budget", "2", "--out", str(out)]
+    )
+    assert res.exit_code == 0, res.output
+    (score,) = read_scores(out / "scores.csv")
+    assert score.method == "ite" and 1 <= score.trials <= 2
+    record = json.loads((out / "benchmark.json").read_text())["config"]["agents"]["ite"]
+    assert record["map"] == str(tmp_path / "map")
+    assert (record["elites"], record["archive"], record["evaluations"]) == (2, "cvt", 40)
+    assert record["engine"] == "pybullet"

@@ -141,6 +141,22 @@ class IteAgent:
 
     bmap: BehaviourMap
     stop_fraction: float | None = None
+    #: the map file it was read from (``make_ite``), for the record
+    source: str | None = None
+
+    def describe(self) -> dict[str, Any]:
+        """What a run's record says of this agent: its map (file, elites, archive, the
+        MAP-Elites episodes and the engine it was built on, from the map's sidecar)."""
+        built = self.bmap.config
+        settings = built.get("map", {})
+        return {
+            "map": self.source,
+            "elites": len(self.bmap.gaits),
+            "archive": settings.get("archive"),
+            "evaluations": settings.get("evaluations"),
+            "engine": built.get("setup", {}).get("sim", {}).get("engine"),
+            "stop_fraction": self.stop_fraction,
+        }
 
     def __call__(self, env: gymnasium.Env, seed: int) -> None:
         _, info = env.reset(seed=seed)
@@ -169,5 +185,6 @@ class IteAgent:
 
 
 def make_ite(map_path: str | Path, stop_fraction: float | None = None) -> IteAgent:
-    """The IT&E agent over the map in ``map_path`` (map.csv or its directory)."""
-    return IteAgent(read_map(Path(map_path)), stop_fraction)
+    """The IT&E agent over the map in ``map_path`` (map.csv or its directory; a grid or a
+    CVT map alike, M-BOA reads the elites' duty factors)."""
+    return IteAgent(read_map(Path(map_path)), stop_fraction, str(map_path))

@@ -322,6 +322,13 @@ def reference_agent(name: str, map_path: Path | None = None) -> Agent:
     return found[name]
 
 
+def described(agent: Agent | None) -> dict[str, Any]:
+    """What an agent says of itself for the record (its ``describe()``; IT&E: its map), or
+    nothing."""
+    describe = getattr(agent, "describe", None)
+    return dict(describe()) if callable(describe) else {}
+
+
 def run_benchmark(
     methods: Sequence[tuple[str, Agent | None]],
     out: Path,
@@ -366,6 +373,8 @@ def run_benchmark(
         "budget": budget,
         "seed": seed,
         "track": track,
+        # agents that describe themselves (IT&E: its map), by row
+        "agents": {name: described(agent) for name, agent in methods if described(agent)},
     }
     sidecar = {
         "config": config,
