@@ -216,3 +216,4 @@ def test_the_ite_row_takes_a_cvt_map_and_the_record_names_it(tmp_path):
     assert record["map"] == str(tmp_path / "map")
     assert (record["elites"], record["archive"], record["evaluations"]) == (2, "cvt", 40)
     assert record["engine"] == "pybullet"
+    assert record["params"]["stop_fraction"] == 0.9 and "max_trials" not in record["params"]

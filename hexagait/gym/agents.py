@@ -18,7 +18,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -155,8 +155,16 @@ class IteAgent:
             "archive": settings.get("archive"),
             "evaluations": settings.get("evaluations"),
             "engine": built.get("setup", {}).get("sim", {}).get("engine"),
-            "stop_fraction": self.stop_fraction,
+            # M-BOA's settings but the cap, which is the benchmark's budget
+            "params": {k: v for k, v in asdict(self.params(1)).items() if k != "max_trials"},
         }
+
+    def params(self, budget: int) -> IteParams:
+        """M-BOA's parameters for a run of ``budget`` trials."""
+        params = IteParams(max_trials=int(budget))
+        if self.stop_fraction is not None:
+            params = replace(params, stop_fraction=self.stop_fraction)
+        return params
 
     def __call__(self, env: gymnasium.Env, seed: int) -> None:
         _, info = env.reset(seed=seed)
@@ -178,10 +186,7 @@ class IteAgent:
                 i["status"],
             )
 
-        params = IteParams(max_trials=int(budget))
-        if self.stop_fraction is not None:
-            params = replace(params, stop_fraction=self.stop_fraction)
-        run_ite(self.bmap, lost, seed, unwrapped.setup, params, evaluate)
+        run_ite(self.bmap, lost, seed, unwrapped.setup, self.params(budget), evaluate)
 
 
 def make_ite(map_path: str | Path, stop_fraction: float | None = None) -> IteAgent:
