@@ -299,8 +299,9 @@ def test_row_reader_is_the_array_readers_bit_for_bit():
 @pytest.mark.parametrize("steps", [1, 2])
 @pytest.mark.parametrize("full", [True, False])
 def test_one_row_per_advance_records_what_chunks_record(steps, full):
-    """advance one row at a time (the row reader) and in MC chunks (the array reader) record
-    the same episode bit for bit, damaged mid-walk with every joint damage kind."""
+    """advance one row at a time (the row reader), in MC chunks and in a chunk longer than the
+    buffers built at the start (the array reader) record the same episode bit for bit,
+    damaged mid-walk with every joint damage kind."""
     cfg = SimConfig(engine="mujoco")
     setup = Setup(sim=SimConfig(engine="mujoco", physics_dt=cfg.control_dt / steps))
     assert setup.sim.steps_per_iteration == steps
@@ -308,17 +309,20 @@ def test_one_row_per_advance_records_what_chunks_record(steps, full):
     damage = Damage.parse(["weak:0=0.4", "free:1.cf", "locked:2.cf=0.3", "slow:3=0.5"])
     sim = simulation(setup)
     recordings = []
-    for one_by_one in (False, True):
+    # MC chunks; one row per call; one chunk longer than the buffers built at the start
+    for split in (ITERATIONS_PER_MC, 1, len(rows)):
         sim.reset(rows[0], full)
         for part in (rows[:100], rows[100:]):
-            for chunk in part if one_by_one else [part]:
-                sim.advance(chunk)
+            for chunk in [part] if split > 1 else part:
+                sim.advance(chunk, check_every=split)
             sim.set_damage(damage)
         recordings.append(sim.recording())
-    chunks, single = recordings
+    chunks, *others = recordings
     lean_only = ("position", "quaternion", "cf_torque", "targets")
     full_only = ("contacts", "body_contact", "joint_positions", "foot_contact_xy")
-    for name in lean_only + (full_only if full else ()):
-        assert getattr(chunks, name).tobytes() == getattr(single, name).tobytes(), name
-    assert full or all(getattr(single, name) is None for name in full_only)
-    assert chunks.status == single.status == "ok"
+    for other in others:
+        for name in lean_only + (full_only if full else ()):
+            assert getattr(chunks, name).tobytes() == getattr(other, name).tobytes(), name
+        assert full or all(getattr(other, name) is None for name in full_only)
+    assert len(sim._states) >= len(rows) - 100  # the long chunk grew the buffers
+    assert all(r.status == "ok" for r in recordings)
