@@ -18,7 +18,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -141,6 +141,30 @@ class IteAgent:
 
     bmap: BehaviourMap
     stop_fraction: float | None = None
+    #: the map file it was read from (``make_ite``), for the record
+    source: str | None = None
+
+    def describe(self) -> dict[str, Any]:
+        """What a run's record says of this agent: its map (file, elites, archive, the
+        MAP-Elites episodes and the engine it was built on, from the map's sidecar)."""
+        built = self.bmap.config
+        settings = built.get("map", {})
+        return {
+            "map": self.source,
+            "elites": len(self.bmap.gaits),
+            "archive": settings.get("archive"),
+            "evaluations": settings.get("evaluations"),
+            "engine": built.get("setup", {}).get("sim", {}).get("engine"),
+            # M-BOA's settings but the cap, which is the benchmark's budget
+            "params": {k: v for k, v in asdict(self.params(1)).items() if k != "max_trials"},
+        }
+
+    def params(self, budget: int) -> IteParams:
+        """M-BOA's parameters for a run of ``budget`` trials."""
+        params = IteParams(max_trials=int(budget))
+        if self.stop_fraction is not None:
+            params = replace(params, stop_fraction=self.stop_fraction)
+        return params
 
     def __call__(self, env: gymnasium.Env, seed: int) -> None:
         _, info = env.reset(seed=seed)
@@ -162,12 +186,10 @@ class IteAgent:
                 i["status"],
             )
 
-        params = IteParams(max_trials=int(budget))
-        if self.stop_fraction is not None:
-            params = replace(params, stop_fraction=self.stop_fraction)
-        run_ite(self.bmap, lost, seed, unwrapped.setup, params, evaluate)
+        run_ite(self.bmap, lost, seed, unwrapped.setup, self.params(budget), evaluate)
 
 
 def make_ite(map_path: str | Path, stop_fraction: float | None = None) -> IteAgent:
-    """The IT&E agent over the map in ``map_path`` (map.csv or its directory)."""
-    return IteAgent(read_map(Path(map_path)), stop_fraction)
+    """The IT&E agent over the map in ``map_path`` (map.csv or its directory; a grid or a
+    CVT map alike, M-BOA reads the elites' duty factors)."""
+    return IteAgent(read_map(Path(map_path)), stop_fraction, str(map_path))
