@@ -142,6 +142,25 @@ def test_within_a_budget_each_run_keeps_its_best_gait_so_far(hybrid_study):
     assert all(t.p_holm >= t.comparison.p and t.n_x == 2 for t in pairs)
 
 
+def test_ite_report_adds_the_hybrids_budget_table(hybrid_study):
+    import json
+
+    from click.testing import CliRunner
+
+    from hexagait.cli import main
+
+    out, _ = hybrid_study
+    result = CliRunner().invoke(main, ["ite-report", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "### Rules + IT&E against each alone within 1, 3, 5 trials" in result.output
+    assert "| 4 | 5 |" in result.output  # leg 4 at the 5-trial budget
+    data = json.loads(CliRunner().invoke(main, ["ite-report", str(out), "--json"]).output)
+    assert [(h["hybrid"], h["alone"]) for h in data["hybrid"]][:2] == [
+        ("ite+rules@1", "adapt"),
+        ("ite+rules@1", "ite@1"),
+    ]
+
+
 def test_the_entry_is_in_the_hybrids_identity(hybrid_study, tmp_path):
     import shutil
     from dataclasses import replace

@@ -376,9 +376,11 @@ def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:
 def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None:
     """IT&E's rows of a study against the evolution's median: median r_GP [95 % CI], trials,
     trials until the target (90 % of the evolution's median for one lost leg, 80 % for two),
-    maps, and how far the trials moved the GP from the map (docs/ite.md)."""
+    maps, and how far the trials moved the GP from the map (docs/ite.md). With rules + IT&E
+    runs, also the hybrid against the rule method and IT&E alone within 1, 3 and 5 trials."""
     from hexagait.infra import logs
-    from hexagait.study.files import load_study
+    from hexagait.study.budgets import BUDGETS, budget_pairs, budget_table
+    from hexagait.study.files import HYBRID, load_study
     from hexagait.study.ite_report import (
         as_data,
         cells_markdown,
@@ -402,6 +404,23 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
         text += "\n" + gap_markdown(tests, str(study_dir), str(gap_dir))
         data["gap_study"] = [as_data(c) for c in gap_cells]
         data["gap"] = [as_data(t) for t in tests]
+    if any(study.select(legs, HYBRID) for legs in study.scenarios()):
+        text += (
+            f"\n### Rules + IT&E against each alone within {', '.join(map(str, BUDGETS))} "
+            f"trials ({study_dir}; medians reached; Holm over these comparisons)\n\n"
+        )
+        text += budget_table(study_dir)
+        data["hybrid"] = [
+            {
+                "legs": t.legs,
+                "hybrid": t.x,
+                "alone": t.y,
+                "a12": [t.comparison.a12.point, t.comparison.a12.low, t.comparison.a12.high],
+                "p_holm": t.p_holm,
+                "verdict": t.verdict,
+            }
+            for t in budget_pairs(study_dir)
+        ]
     if out is not None:
         logs.write_text(out, text)
     base.emit(data, as_json, lambda: click.echo(text, nl=False))
