@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study damage-study robustness fidelity alpha-sweep clean
+.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity alpha-sweep clean
 
 install: $(STAMP)
 
@@ -69,6 +69,23 @@ ite-study: install
 	$(BIN)/hexagait ite-report $(ITE_DIR)/gap-mujoco --evolution $(ITE_DIR)/study \
 	  --gap $(ITE_DIR)/gap-pybullet --out $(ITE_FIGS)/ite-gap.md
 	$(BIN)/hexagait plot $(ITE_DIR)/study --out $(ITE_FIGS)
+
+# The engine gap with replicates (docs/ite.md "The engine gap"); run it after `make ite-study`
+# (it needs that run's maps and study): four more
+# PyBullet maps (seeds 1-4; about 8 minutes each on 2 cores), then IT&E once per map on the
+# six scenarios from the five MuJoCo maps and from the five PyBullet maps, both adapting on
+# PyBullet (--runs 5: run r on map r, one run per map, since the runs on one map are one
+# result), and the two compared per scenario (A12, Mann-Whitney U, Holm).
+ITE_PB_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/pybullet-seed$(s))
+ite-gap: install
+	for s in 1 2 3 4; do \
+	  $(ITE_MAP) --engine pybullet --seed $$s --out $(ITE_DIR)/maps/pybullet-seed$$s || exit 1; done
+	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 5 $(ITE_MAPS) \
+	  --out $(ITE_DIR)/gap5-mujoco --resume
+	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 5 $(ITE_PB_MAPS) \
+	  --out $(ITE_DIR)/gap5-pybullet --resume
+	$(BIN)/hexagait ite-report $(ITE_DIR)/gap5-mujoco --evolution $(ITE_DIR)/study \
+	  --gap $(ITE_DIR)/gap5-pybullet --out $(ITE_FIGS)/ite-gap5.md
 
 # The severity study of graded leg damage (docs/damage.md): weakened, shortened and CF-locked
 # legs 0, 4 and 2, each at its ladder's points, every method under both policies (keep, drop)
