@@ -409,7 +409,8 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
             f"\n### Rules + IT&E against each alone within {', '.join(map(str, BUDGETS))} "
             f"trials ({study_dir}; medians reached; Holm over these comparisons)\n\n"
         )
-        text += budget_table(study_dir)
+        pairs = budget_pairs(study)
+        text += budget_table(study, pairs)
         data["hybrid"] = [
             {
                 "legs": t.legs,
@@ -419,7 +420,7 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
                 "p_holm": t.p_holm,
                 "verdict": t.verdict,
             }
-            for t in budget_pairs(study_dir)
+            for t in pairs
         ]
     if out is not None:
         logs.write_text(out, text)

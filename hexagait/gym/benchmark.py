@@ -374,7 +374,7 @@ def run_benchmark(
         "seed": seed,
         "track": track,
         # agents that describe themselves (IT&E: its map), by row
-        "agents": {name: described(agent) for name, agent in methods if described(agent)},
+        "agents": {name: d for name, agent in methods if (d := described(agent))},
     }
     sidecar = {
         "config": config,

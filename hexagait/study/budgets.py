@@ -66,10 +66,12 @@ def reached(study: LoadedStudy, legs: tuple[int, ...], method: str, budget: int)
     return np.array(out, dtype=float)
 
 
-def budget_pairs(root: Path, budgets: Sequence[int] = BUDGETS) -> list[PairTest]:
+def budget_pairs(study: LoadedStudy | Path, budgets: Sequence[int] = BUDGETS) -> list[PairTest]:
     """The hybrid against each method alone, per scenario with hybrid runs and per budget:
-    ``PairTest`` with ``x`` 'ite+rules@k' and ``y`` 'adapt' or 'ite@k', Holm over all."""
-    study = load_study(root)
+    ``PairTest`` with ``x`` 'ite+rules@k' and ``y`` 'adapt' or 'ite@k', Holm over all.
+    ``study``: a loaded study or its directory."""
+    if not isinstance(study, LoadedStudy):
+        study = load_study(study)
     scenarios = [s for s in study.scenarios() if study.select(s, HYBRID)]
     cells = []
     for legs in scenarios:
@@ -90,11 +92,13 @@ def budget_pairs(root: Path, budgets: Sequence[int] = BUDGETS) -> list[PairTest]
     ]
 
 
-def budget_table(root: Path, budgets: Sequence[int] = BUDGETS) -> str:
+def budget_table(
+    study: LoadedStudy, pairs: Sequence[PairTest], budgets: Sequence[int] = BUDGETS
+) -> str:
     """A Markdown table: per scenario and budget, the medians reached by the hybrid, the rule
-    method and IT&E, and the hybrid's A12 [95 % CI] and Holm p against each."""
-    pairs = {(t.legs, t.x, t.y): t for t in budget_pairs(root, budgets)}
-    study = load_study(root)
+    method and IT&E, and the hybrid's A12 [95 % CI] and Holm p against each (``pairs``, the
+    study's ``budget_pairs`` at the same ``budgets``)."""
+    by_cell = {(t.legs, t.x, t.y): t for t in pairs}
     lines = [
         "| legs | trials | rules + IT&E | rules | IT&E | A12 vs rules [95 % CI], Holm p "
         "| A12 vs IT&E [95 % CI], Holm p |",
@@ -109,7 +113,9 @@ def budget_table(root: Path, budgets: Sequence[int] = BUDGETS) -> str:
             ]
             cells = []
             for other in ALONE:
-                t = pairs.get((tag, f"{HYBRID}@{k}", other if other == "adapt" else f"{other}@{k}"))
+                t = by_cell.get(
+                    (tag, f"{HYBRID}@{k}", other if other == "adapt" else f"{other}@{k}")
+                )
                 if t is None:
                     cells.append("–")
                     continue
