@@ -20,6 +20,7 @@ from hexagait.methods.adapt import (
     swing_rate,
     validate,
 )
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, TRIPOD, P, ominus
 from hexagait.model.rules import relations
 from hexagait.sim.config import SimConfig
@@ -157,18 +158,18 @@ def test_amputation_instant_is_uniform_within_mc_3():
 
 def test_validation():
     with pytest.raises(ValueError, match="at least one"):
-        validate([], PARAMS)
+        validate(Condition(), PARAMS)
     with pytest.raises(ValueError, match="^max_cycles: "):
-        validate([0], AdaptParams(max_cycles=6))
+        validate(Condition.of([0]), AdaptParams(max_cycles=6))
     with pytest.raises(ValueError):
-        validate([0, 4], PARAMS)
+        validate(Condition.of([0, 4]), PARAMS)
 
 
 def test_the_method_reads_no_sensor():
     """Changing the ground changes the walk but not a single number of the rhythm."""
     params = AdaptParams(max_cycles=9)
-    a, _ = run_adapt([4], 5, Setup(), params)
-    b, _ = run_adapt([4], 5, Setup(sim=SimConfig(ground_friction=0.5)), params)
+    a, _ = run_adapt(Condition.of([4]), 5, Setup(), params)
+    b, _ = run_adapt(Condition.of([4]), 5, Setup(sim=SimConfig(ground_friction=0.5)), params)
     for field in ("phases", "swing", "s_sw"):
         assert np.array_equal(getattr(a.trajectory, field), getattr(b.trajectory, field))
     assert not np.array_equal(a.recording.position, b.recording.position)

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage, DamageError, parse_injury, parse_ladder
 
 
@@ -141,12 +142,12 @@ def test_adapt_keeps_or_drops_a_damaged_leg():
     from hexagait.methods.adapt import run_adapt
 
     weak = Damage.parse(["weak:4=0.3"])
-    _, keep = run_adapt((), 1, damage=weak, policy="keep")
-    _, drop = run_adapt((), 1, damage=weak, policy="drop")
+    _, keep = run_adapt(Condition(weak, "keep"), 1)
+    _, drop = run_adapt(Condition(weak, "drop"), 1)
     assert keep["amputated"] == [] and drop["amputated"] == [4]
     assert keep["damage"] == drop["damage"] == "weak:4=0.3"
-    lost, _ = run_adapt((), 1, damage=Damage.parse(["lost:4"]))
-    leg, _ = run_adapt((4,), 1)
+    lost, _ = run_adapt(Condition(Damage.parse(["lost:4"])), 1)
+    leg, _ = run_adapt(Condition.of((4,)), 1)
     assert lost.r_gp == leg.r_gp  # lost:J is --leg J
 
 
@@ -172,19 +173,19 @@ def test_adapt_runs_at_the_identity_point_of_a_severity_ladder():
     """weak:J=1 is a ladder's first point: the method is told of nothing and walks on."""
     from hexagait.methods.adapt import run_adapt
 
-    _, data = run_adapt((), 1, damage=Damage.parse(["weak:4=1"]), policy="drop")
+    _, data = run_adapt(Condition(Damage.parse(["weak:4=1"]), "drop"), 1)
     assert data["amputated"] == [] and data["damage"] == "weak:4=1"
 
 
 def test_the_told_legs_are_the_amputated_and_the_lost_sorted_once():
     """The one rule for the legs a controller is told are gone (score, miguel, adapt, evolve
-    and the study all use it): amputated and lost legs, sorted, each once; under drop the
-    damaged legs too."""
-    from hexagait.model.damage import told_amputated
-
+    and the study all use it, ``Condition.told``): amputated and lost legs, sorted, each once;
+    under drop the damaged legs too."""
     lost = Damage.parse(["lost:1+weak:4=0.5"])
-    assert told_amputated((4, 0, 0), lost) == (0, 1, 4)
-    assert told_amputated((0,), lost, "drop") == (0, 1, 4)
-    assert told_amputated((2,), None) == (2,)
+    assert Condition.of((0, 0), lost).told() == (0, 1)
+    assert Condition.of((0,), Damage.parse(["weak:3=0.5"]), "drop").told() == (0, 3)
+    with pytest.raises(ValueError, match="only 3 functional legs left"):
+        Condition.of((0,), lost, "drop")  # checked walkable when made
+    assert Condition.of((2,)).told() == (2,)
     with pytest.raises(ValueError, match="leg 7 does not exist"):
-        told_amputated((7,), None)
+        Condition.of((7,))

@@ -11,6 +11,7 @@ from hexagait.methods.ite import mboa
 from hexagait.methods.ite.hybrid import ENTRIES, run_hybrid
 from hexagait.methods.ite.map_file import read_map
 from hexagait.methods.ite.mboa import IteParams
+from hexagait.model.condition import Condition
 from hexagait.study import METHODS, read_record, read_results
 from hexagait.study.files import record_file
 
@@ -74,7 +75,9 @@ def test_the_rule_gait_is_in_the_gp_at_its_measured_behaviour(entry, tiny_map):
 
     bmap = read_map(tiny_map)
     params = IteParams(max_trials=2)
-    s, history, episode = run_hybrid(bmap, (4,), 7, None, params, AdaptParams(max_cycles=9), entry)
+    s, history, episode = run_hybrid(
+        bmap, Condition.of((4,)), 7, None, params, AdaptParams(max_cycles=9), entry
+    )
     rules = s["rules"]
     assert rules["entry"] == entry and episode.r_gp == rules["r_gp"]
     if entry != "trial":  # the adapt run's own r_GP, zero trials

@@ -40,6 +40,7 @@ from hexagait.methods.ite.mboa import (  # noqa: E402
     tell,
 )
 from hexagait.methods.scoring import score_rhythm  # noqa: E402
+from hexagait.model.condition import Condition  # noqa: E402
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
 
 
@@ -66,7 +67,7 @@ def test_genome_decoding_and_unit_scales_change_nothing():
     assert g.rhythm.phases[3] == 0.0 and g.stride == (1.0,) * 6 and g.lift == (1.0,) * 6
     g = decode(np.zeros(genome_dim("rhythm+amplitudes")), "rhythm+amplitudes")
     assert g.rhythm.swing == pytest.approx(math.pi / 3) and g.stride == (0.25,) * 6
-    assert score_gait(Gait(TRIPOD), (0,)).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
+    assert score_gait(Gait(TRIPOD), Condition.of((0,))).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
 
 
 # -- the GP -----------------------------------------------------------------------------------
@@ -171,7 +172,7 @@ def test_stops_when_the_best_trial_reaches_90_percent_of_the_best_prediction():
         calls.append(j)
         return Outcome(float(truth[j]), speed=0.1)
 
-    summary, history = run_ite(bmap, (0,), 0, params=IteParams(), evaluate=evaluate)
+    summary, history = run_ite(bmap, Condition.of((0,)), 0, params=IteParams(), evaluate=evaluate)
     assert summary["stop"] == "target" and summary["trials"] == len(history) == len(calls)
     assert len(set(calls)) == len(calls)  # never the same elite twice
     last = history[-1]
@@ -183,7 +184,11 @@ def test_stops_when_the_best_trial_reaches_90_percent_of_the_best_prediction():
 
     # a robot on which everything fails: the cap ends it
     summary, history = run_ite(
-        bmap, (0,), 0, params=IteParams(max_trials=4), evaluate=lambda j: Outcome(None, None, "x")
+        bmap,
+        Condition.of((0,)),
+        0,
+        params=IteParams(max_trials=4),
+        evaluate=lambda j: Outcome(None, None, "x"),
     )
     assert summary["stop"] == "cap" and summary["trials"] == 4 and summary["r_gp"] is None
 
@@ -294,7 +299,7 @@ def test_ite_is_deterministic_for_a_seed(reference, tmp_path):
     # the best trial scores the same when its gait is walked alone
     bmap = read_map(ref)
     j = s["best"]["map_row"]
-    assert score_gait(bmap.gaits[j], (4,)).r_gp == s["r_gp"]
+    assert score_gait(bmap.gaits[j], Condition.of((4,))).r_gp == s["r_gp"]
 
 
 def test_ite_user_errors(reference, tmp_path):
@@ -491,7 +496,7 @@ def test_rewalk_finds_each_scenarios_best_elite(reference, tmp_path):
     sampled = elite_sample(bmap, 3, 2)
     assert len(sampled) == 3 == rows[0]["walked"] and len(set(sampled)) == 3
     for row, legs in zip(rows, ((4,), (0, 3)), strict=True):
-        walked = {int(j): score_gait(bmap.gaits[j], legs).r_gp for j in sampled}
+        walked = {int(j): score_gait(bmap.gaits[j], Condition.of(legs)).r_gp for j in sampled}
         ok = {j: v for j, v in walked.items() if v is not None}
         assert row["best_r_gp"] == max(ok.values())
         assert row["best_row"] == max(ok, key=ok.get)

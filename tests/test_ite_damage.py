@@ -14,6 +14,7 @@ from hexagait.cli import main
 from hexagait.methods.ite.genome import score_gait
 from hexagait.methods.ite.map_file import read_map
 from hexagait.methods.ite.mboa import IteParams
+from hexagait.model.condition import Condition
 from hexagait.model.damage import KINDS, Damage
 from hexagait.sim.episode import Setup
 from hexagait.study import StudyRun, files, read_results
@@ -49,14 +50,17 @@ def test_ite_takes_every_damage_under_both_policies(kind, policy, tiny_map, tmp_
     s = json.loads(r.stdout)
     lost = keep_lost if policy == "keep" else drop_lost
     assert s["amputated"] == list(lost)
-    assert s["damage"] == spec and s["policy"] == policy
+    if kind == "lost":  # a damage that only loses a leg is that amputation
+        assert "damage" not in s and "policy" not in s
+    else:
+        assert s["damage"] == spec and s["policy"] == policy
     # the trial is the elite walked on the damaged robot, the policy's legs lifted
     (trial,) = s["history_r_gp"]
     j = s["best"]["map_row"] if s["best"] else 0
-    damage = Damage.parse([spec])
-    assert score_gait(read_map(tiny_map).gaits[j], lost, Setup(), damage).r_gp == trial
+    condition = Condition(Damage.parse([spec]), policy)
+    assert score_gait(read_map(tiny_map).gaits[j], condition, Setup()).r_gp == trial
     saved = json.loads((out / "ite.json").read_text())["config"]
-    assert saved["damage"] == spec and saved["policy"] == policy
+    assert kind == "lost" or (saved["damage"] == spec and saved["policy"] == policy)
 
 
 def test_ite_damage_changes_the_trial_and_the_default_out_names_the_point(

@@ -10,6 +10,7 @@ from click.testing import CliRunner
 
 from hexagait.cli import main
 from hexagait.methods.adapt import AdaptParams, run_adapt
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.limp import (
     GIVE_UP,
@@ -19,7 +20,6 @@ from hexagait.model.limp import (
     posture_targets,
     solve_posture,
     stance_foot,
-    told_lost,
     tripod_share,
 )
 from hexagait.model.primitives import JointMapping
@@ -82,13 +82,13 @@ def test_limp_is_keep_at_full_capability_and_drop_where_the_leg_is_given_up():
     the others cannot stand in for is told lost exactly as under drop."""
     for spec in ("slow:4=1", "weak:2=1", "locked:3.bc=0.1"):
         d = Damage.parse([spec])
-        assert told_lost((), d, "limp") == told_lost((), d, "keep") == ()
+        assert Condition(d, "limp").told() == Condition(d, "keep").told() == ()
     for spec in ("weak:4=0.2", "locked:5.cf=0.3", "lost:3"):
         d = Damage.parse([spec])
-        assert told_lost((), d, "limp") == told_lost((), d, "drop")
-    assert told_lost((0,), Damage.parse(["weak:4=0.5"]), "limp") == (0,)
+        assert Condition(d, "limp").told() == Condition(d, "drop").told()
+    assert Condition.of((0,), Damage.parse(["weak:4=0.5"]), "limp").told() == (0,)
     with pytest.raises(ValueError, match="policy: must be one of keep, drop, limp"):
-        told_lost((), None, "hop")
+        Condition(policy="hop")
 
 
 def test_posture_changes_only_the_walked_on_legs_cf_and_ft():
@@ -105,8 +105,9 @@ def test_posture_changes_only_the_walked_on_legs_cf_and_ft():
     ["lost:4", "weak:4=0.4", "slow:0=0.5", "locked:2.cf=0.3", "free:4.cf", "short:2=0.75"],
 )
 def test_limp_runs_on_every_damage_kind(spec):
-    result, data = run_adapt((), 1, params=SHORT, damage=Damage.parse([spec]), policy="limp")
-    assert data["policy"] == "limp" and data["damage"] == spec
+    result, data = run_adapt(Condition(Damage.parse([spec]), "limp"), 1, params=SHORT)
+    # a damage that only loses a leg is the amputation (docs/deviations.md), recorded as one
+    assert data["policy"] == "limp" and data["damage"] == ("intact" if spec == "lost:4" else spec)
     assert result.status == "ok" and math.isfinite(result.r_gp)
 
 
@@ -126,9 +127,9 @@ def test_limp_improves_on_keep_where_the_posture_makes_up_for_the_damage():
     """A tibia shortened to three quarters: walked on in its old posture the body tilts onto
     it; with the posture re-solved the foot reaches the ground as the intact foot did."""
     d = Damage.parse(["short:4=0.75"])
-    keep, _ = run_adapt((), 2, params=SHORT, damage=d, policy="keep")
-    limp, _ = run_adapt((), 2, params=SHORT, damage=d, policy="limp")
-    intact, _ = run_adapt((), 2, params=SHORT, damage=Damage.parse(["short:4=1"]))
+    keep, _ = run_adapt(Condition(d, "keep"), 2, params=SHORT)
+    limp, _ = run_adapt(Condition(d, "limp"), 2, params=SHORT)
+    intact, _ = run_adapt(Condition(Damage.parse(["short:4=1"])), 2, params=SHORT)
     assert limp.r_gp > keep.r_gp
     assert abs(limp.r_gp - intact.r_gp) < abs(keep.r_gp - intact.r_gp)
 

@@ -35,6 +35,7 @@ from hexagait.methods.miguel import (
     step,
     uniform_phase,
 )
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.legs import N_LEGS
 from hexagait.model.primitives import JointMapping
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, RBF_WINDOW, TRIPOD, GaitRhythm, P
@@ -47,7 +48,7 @@ PARAMS = MiguelParams()
 
 @functools.cache
 def _run(amputated: tuple[int, ...], seed: int, cycles: int):
-    return run_miguel(amputated, seed, cycles)
+    return run_miguel(Condition.of(amputated), seed, cycles)
 
 
 # -- oscillator ---------------------------------------------------------------------------------
@@ -262,9 +263,9 @@ def test_reference_moves_to_leg_2_when_leg_3_is_amputated():
 
 # -- episodes -----------------------------------------------------------------------------------
 def test_same_seed_gives_identical_runs_and_another_seed_does_not():
-    a, da = run_miguel((4,), seed=7, cycles=5)
-    b, db = run_miguel((4,), seed=7, cycles=5)
-    c, _ = run_miguel((4,), seed=8, cycles=5)
+    a, da = run_miguel(Condition.of((4,)), seed=7, cycles=5)
+    b, db = run_miguel(Condition.of((4,)), seed=7, cycles=5)
+    c, _ = run_miguel(Condition.of((4,)), seed=8, cycles=5)
     assert json.dumps(da) == json.dumps(db)
     assert np.array_equal(a.recording.position, b.recording.position)
     for name, values in a.extra_columns.items():
@@ -307,7 +308,7 @@ def test_alpha_adapts_after_amputation():
 
 def test_a_run_that_tips_over_is_reported_not_scored():
     touchy = Setup(sim=SimConfig(tip_over_cos=0.999999))  # any tilt at all counts as tipped
-    result, data = run_miguel((), 0, 5, touchy)
+    result, data = run_miguel(NO_DAMAGE, 0, 5, touchy)
     assert result.status == data["status"] == "tipped_over"
     assert data["r_gp"] is None and data["speed_m_per_mc"] is None
     assert result.n < 5 * ITERATIONS_PER_MC
@@ -355,7 +356,7 @@ def test_cli_bad_input_gets_one_line(args, needle, tmp_path):
 
 
 def test_both_hind_legs_lost_gives_finite_phases_for_every_functional_leg():
-    _, data = run_miguel((2, 3), seed=0, cycles=5)
+    _, data = run_miguel(Condition.of((2, 3)), seed=0, cycles=5)
     assert data["phase_reference_leg"] == 5 and data["phases"][5] == 0.0
     assert data["phases"][2] is None and data["phases"][3] is None
     assert all(math.isfinite(data["phases"][leg]) for leg in (0, 1, 4, 5))
@@ -365,7 +366,7 @@ def test_both_hind_legs_lost_gives_finite_phases_for_every_functional_leg():
 def _final_alpha_is_non_negative(seeds: range, cycles: int) -> None:
     for leg in (0, 4, 2):
         for seed in seeds:
-            _, data = run_miguel((leg,), seed, cycles)
+            _, data = run_miguel(Condition.of((leg,)), seed, cycles)
             alphas = [a for i, a in enumerate(data["alpha"]) if i != leg]
             assert all(a is not None and 0.0 <= a <= 1.0 for a in alphas), (leg, seed, alphas)
             assert data["alpha"][leg] is None
@@ -441,7 +442,7 @@ def test_primitives_drive_with_identical_free_oscillators_is_a_fixed_rhythm():
 
 
 def test_primitives_drive_walks_and_is_refused_with_a_bad_name():
-    _, data = run_miguel((4,), 0, 5, params=MiguelParams(drive="primitives"))
+    _, data = run_miguel(Condition.of((4,)), 0, 5, params=MiguelParams(drive="primitives"))
     assert data["status"] == "ok" and data["r_gp"] is not None
     with pytest.raises(ValueError, match="^drive: "):
         MiguelParams(drive="legs")
@@ -464,7 +465,7 @@ def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path
             if c["fixed_alpha"] is not None:  # held: every functional leg has that weight
                 assert all(a == c["fixed_alpha"] for a in r["alpha"] if a is not None)
     # each run is exactly the single run with the same options
-    _, single = run_miguel((4,), 2, 5, params=MiguelParams(fixed_alpha=0.03))
+    _, single = run_miguel(Condition.of((4,)), 2, 5, params=MiguelParams(fixed_alpha=0.03))
     assert data["conditions"][1]["runs"][1]["r_gp"] == single["r_gp"]
     assert (out / "alpha-0.03" / "seed2" / "log.json").is_file()
     assert (out / "learned-original" / "seed1" / "log.csv").is_file()

@@ -17,6 +17,7 @@ from click.testing import CliRunner
 from hexagait.cli import main
 from hexagait.methods.scoring import score_rhythm
 from hexagait.model.actuator import uniform_servos
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
@@ -240,11 +241,11 @@ def test_every_method_runs_unchanged_on_mujoco():
     from hexagait.methods.miguel import run_miguel
 
     params = AdaptParams(max_cycles=9)
-    pb, _ = run_adapt([4], 5, Setup(), params)
-    mj, _ = run_adapt([4], 5, MUJOCO, params)
+    pb, _ = run_adapt(Condition.of([4]), 5, Setup(), params)
+    mj, _ = run_adapt(Condition.of([4]), 5, MUJOCO, params)
     assert np.array_equal(pb.trajectory.targets, mj.trajectory.targets)
     assert mj.status == "ok" and mj.r_gp is not None
-    competitor, data = run_miguel([4], 3, 5, MUJOCO)
+    competitor, data = run_miguel(Condition.of([4]), 3, 5, MUJOCO)
     assert competitor.status == "ok" and competitor.recording.n == 5 * ITERATIONS_PER_MC
     assert data["r_gp"] is not None
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from hexagait.methods.scoring import score_rhythms
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
@@ -131,8 +132,8 @@ def test_adapts_open_loop_walk_is_one_rollout_the_per_step_recording(monkeypatch
     from hexagait.sim import episode
 
     setup = Setup(sim=SimConfig(engine="mujoco"))
-    batched, summary = adapt.run_adapt((4,), 3, setup)
+    batched, summary = adapt.run_adapt(Condition.of((4,)), 3, setup)
     monkeypatch.setattr(episode, "batched", lambda _setup: False)
-    per_step, summary_steps = adapt.run_adapt((4,), 3, setup)
+    per_step, summary_steps = adapt.run_adapt(Condition.of((4,)), 3, setup)
     assert_same(batched.recording, per_step.recording)
     assert batched.r_gp == per_step.r_gp and summary == summary_steps

@@ -46,23 +46,19 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
     """
     from hexagait.methods.adapt import run_adapt, validate
     from hexagait.model.legs import reference_leg
-    from hexagait.model.limp import told_lost
 
     params = config_from(AdaptParams, settings, ["max_cycles", "settle_tolerance"])
-    injury = base.damage_from(damage)
-    told = told_lost(legs, injury, policy)
-    validate(told, params, injury is not None and bool(injury.injuries))
-    amputated = base.walkable_legs(legs)
+    condition = base.condition_from(legs, damage, policy)
+    told = validate(condition, params)
     setup = target.setup(gui)
-    scenario = Scenario(told) if injury is None else Scenario.damaged(injury, policy)
-    tag = scenario.file_tag
+    tag = Scenario.of_condition(condition).file_tag
     out = target.out_or(Path("runs") / "adapt" / f"{tag}-seed{seed}")
     logs.ensure_dir(out)
-    result, data = run_adapt(amputated, seed, setup, params, injury, policy)
+    result, data = run_adapt(condition, seed, setup, params)
     config = {
         "command": "adapt",
         "amputated": list(told),
-        "damage": injury.spec if injury else "intact",
+        "damage": condition.spec,
         "policy": policy,
         "seed": seed,
         "params": params.as_dict(),
@@ -80,9 +76,7 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
         click.echo(f"amputation  at MC phase {data['amputation_phase']:.3f} of MC 3")
         click.echo(f"swing       {data['swing']:.3f}  ({data['swing'] / 3.141592653589793:.3f} pi)")
         click.echo(f"phases      {base.fmt_phases(data['phases'])}")
-        click.echo(
-            f"  (leg {reference_leg(amputated)} at 0) {base.fmt_phases(data['phases_aligned'])}"
-        )
+        click.echo(f"  (leg {reference_leg(told)} at 0) {base.fmt_phases(data['phases_aligned'])}")
         click.echo(f"violations  {data['violation_fraction'] * 100:.1f} % of the final 5 MCs")
         click.echo(f"log         {paths['csv']}")
         for f in data.get("figures", []):

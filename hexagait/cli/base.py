@@ -376,6 +376,14 @@ def damage_from(specs: tuple[str, ...]):
     return Damage.parse(specs) if specs else None
 
 
+def condition_from(legs: tuple[int, ...], specs: tuple[str, ...], policy: str = "keep"):
+    """The command line's --leg, --damage and --policy as one ``Condition`` (each --leg J
+    folded into the damage as lost:J; checked walkable)."""
+    from hexagait.model.condition import Condition
+
+    return Condition.of(legs, damage_from(specs), policy)
+
+
 def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:
     """The Setup a command runs with: reward weights, ``--sim`` settings and ``--gui``."""
     from hexagait.sim.config import apply_sim_options

@@ -49,13 +49,11 @@ def evolve(
 
     config = config_from(EvolutionConfig, evolution)
     setup = target.setup()
-    injury = base.damage_from(damage)
-    if legs or injury is not None:
-        from hexagait.model.damage import told_amputated
-
-        scenarios = [base.walkable_legs(told_amputated(legs, injury, policy))]
-        scenario = Scenario(scenarios[0]) if injury is None else Scenario.damaged(injury, policy)
-        tag = scenario.file_tag
+    condition = base.condition_from(legs, damage, policy)
+    injury = condition.injury
+    if condition.damage.injuries:
+        scenarios = [condition.told()]
+        tag = Scenario.of_condition(condition).file_tag
         root = target.out_or(Path("runs") / "evolve" / f"{tag}-seed{seed}")
         dirs = [root]
     else:

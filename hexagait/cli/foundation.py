@@ -10,7 +10,6 @@ import click
 from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options
 from hexagait.infra import logs
-from hexagait.model.damage import told_amputated
 from hexagait.model.scenario import Scenario
 from hexagait.study.bench import BenchConfig
 
@@ -79,8 +78,8 @@ def score(gait, phases, swing, legs, damage, cycles, seed, target, gui) -> None:
     """Score one fixed gait rhythm with the reward function."""
     from hexagait.methods.scoring import rhythm_from_options, score_rhythm, summary
 
-    injury = base.damage_from(damage)
-    amputated = base.walkable_legs(told_amputated(legs, injury))
+    condition = base.condition_from(legs, damage)
+    amputated, injury = condition.told(), condition.injury
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
     setup = target.setup(gui)
     out = target.out_or(
@@ -91,7 +90,7 @@ def score(gait, phases, swing, legs, damage, cycles, seed, target, gui) -> None:
     data = {
         **summary(result, amputated, cycles, seed, setup.morphology),
         "gait": gait or "custom",
-        "damage": injury.spec if injury else "intact",
+        "damage": condition.spec,
     }
     config = {
         "command": "score",

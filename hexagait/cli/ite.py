@@ -186,21 +186,22 @@ def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> Non
     """
     need_extra()
     from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.mboa import run_ite, told_legs, write_ite
+    from hexagait.methods.ite.mboa import run_ite, write_ite
 
-    injury = base.damage_from(damage)
-    if not legs and injury is None:
+    condition = base.condition_from(legs, damage, policy)
+    if not condition.damage.injuries:
         raise ValueError("--leg J or --damage is required (the leg that is lost or damaged)")
-    amputated = told_legs(base.walkable_legs(legs), injury, policy)
+    amputated, injury = condition.told(), condition.injury
     params = config_from(IteParams, settings, _ITE_OPTIONS)
     bmap = read_map(map_path)
     setup = target.setup()
-    scenario = Scenario(amputated) if injury is None else Scenario.damaged(injury, policy)
-    out = target.out_or(Path("runs") / "ite" / f"{scenario.file_tag}-seed{seed}")
-    summary, history = run_ite(bmap, amputated, seed, setup, params, None, injury, policy)
+    out = target.out_or(
+        Path("runs") / "ite" / f"{Scenario.of_condition(condition).file_tag}-seed{seed}"
+    )
+    summary, history = run_ite(bmap, condition, seed, setup, params)
     config = {
         "amputated": list(amputated),
-        **({} if injury is None else {"damage": injury.spec, "policy": policy}),
+        **({} if injury is None else {"damage": condition.damage.spec, "policy": policy}),
         "seed": seed,
         "ite": params.as_dict(),
         "map": str(map_path),

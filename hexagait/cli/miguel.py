@@ -11,7 +11,6 @@ from hexagait.cli import base
 from hexagait.cli.options import config_options
 from hexagait.infra import logs
 from hexagait.methods.miguel import DEFAULT_CYCLES, MiguelParams
-from hexagait.model.damage import told_amputated
 from hexagait.model.scenario import Scenario
 
 
@@ -86,8 +85,8 @@ def miguel(
     from hexagait.sim.episode import check_cycles
     from hexagait.study.alpha_sweep import parse_alphas, parse_seeds
 
-    injury = base.damage_from(damage)
-    amputated = base.walkable_legs(told_amputated(legs, injury))
+    condition = base.condition_from(legs, damage)
+    amputated = condition.told()
     check_cycles(cycles)
     alphas = parse_alphas(fixed_alpha) if fixed_alpha is not None else ()
     sweep = seeds is not None or len(alphas) > 1
@@ -95,7 +94,7 @@ def miguel(
     if sweep:
         if seed is not None:
             raise ValueError("--seed is for one run; a sweep takes --seeds")
-        if injury is not None:
+        if condition.injury is not None:
             raise ValueError("--damage is for one run, not for a sweep")
         _sweep(
             amputated,
@@ -120,16 +119,17 @@ def miguel(
         learner=learners[0] if learners else "rescaled",
         drive=drive,
     )
-    _single(amputated, seed, cycles, params, setup, target.out, target.as_json, injury)
+    _single(condition, seed, cycles, params, setup, target.out, target.as_json)
 
 
-def _single(amputated, seed, cycles, params, setup, out, as_json, damage=None) -> None:
+def _single(condition, seed, cycles, params, setup, out, as_json) -> None:
     from hexagait.methods.miguel import config, run_miguel
 
-    tag = Scenario(amputated).file_tag if damage is None else damage.file_tag
+    amputated = condition.told()
+    tag = Scenario(amputated).file_tag if condition.injury is None else condition.damage.file_tag
     out = out or Path("runs") / "miguel" / f"{tag}-seed{seed}"
     logs.ensure_dir(out)
-    result, data = run_miguel(amputated, seed, cycles, setup, params, damage)
+    result, data = run_miguel(condition, seed, cycles, setup, params)
     cfg = config(params, amputated, seed, cycles)
     cfg["damage"] = data["damage"]
 

@@ -29,6 +29,7 @@ from hexagait.methods.evolution.optimiser import EvolutionConfig, ask, initial_s
 from hexagait.methods.evolution.optimiser import rhythm_of as evolved_rhythm
 from hexagait.methods.ite.map_file import BehaviourMap, read_map
 from hexagait.methods.ite.mboa import IteParams, run_ite
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS, free_legs, reference_leg
 from hexagait.model.rhythm import SWING_MAX, SWING_MIN, TRIPOD, P
@@ -38,10 +39,10 @@ CMA_POPSIZE = 6
 CMA_SIGMA = 0.15
 
 
-def told_lost(info: dict[str, Any]) -> tuple[int, ...]:
-    """The lost legs reset's info names."""
+def told(info: dict[str, Any]) -> Condition:
+    """The condition reset's info names (the agent is told the damage, and keeps its legs)."""
     spec = str(info.get("damage", "intact"))
-    return () if spec == "intact" else Damage.parse([spec]).lost
+    return Condition(Damage() if spec == "intact" else Damage.parse([spec]))
 
 
 def _done(out: tuple) -> bool:
@@ -80,7 +81,7 @@ def cmaes(env: gymnasium.Env, seed: int) -> None:
     import cma
 
     _, info = env.reset(seed=seed)
-    lost = told_lost(info)
+    lost = told(info).told()
     free, ref = free_legs(lost), reference_leg(lost)
     tripod = np.mod(np.array(TRIPOD.phases) - TRIPOD.phases[ref], P)
     # the tripod's swing, π, is the upper end of the range: start just inside the fold
@@ -111,7 +112,7 @@ def evolution(env: gymnasium.Env, seed: int) -> None:
     """The thesis's evolution (Algs. 1-2, its fixed swing P/3) with 8 individuals shrinking
     to 4: about four generations in 24 trials."""
     _, info = env.reset(seed=seed)
-    lost = told_lost(info)
+    lost = told(info).told()
     config = EvolutionConfig(generations=1000, population=8, min_population=4)
     state = initial_state(config, lost, seed)
     while True:
@@ -168,7 +169,7 @@ class IteAgent:
 
     def __call__(self, env: gymnasium.Env, seed: int) -> None:
         _, info = env.reset(seed=seed)
-        lost = told_lost(info)
+        condition = told(info)
         unwrapped: Any = env.unwrapped
         budget: Any = getattr(env, "budget", None) or unwrapped.max_trials
         amplitudes = bool(unwrapped.amplitudes)
@@ -186,7 +187,7 @@ class IteAgent:
                 i["status"],
             )
 
-        run_ite(self.bmap, lost, seed, unwrapped.setup, self.params(budget), evaluate)
+        run_ite(self.bmap, condition, seed, unwrapped.setup, self.params(budget), evaluate)
 
 
 def make_ite(map_path: str | Path, stop_fraction: float | None = None) -> IteAgent:

@@ -205,7 +205,7 @@ def reference_runs(
                 task = Task(method, d.lost, run, s)
             else:
                 s = run_seed(seed, method, (), run, d.site)
-                task = Task(method, (), run, s, damage=d.spec, policy="keep")
+                task = Task(method, (), run, s, damage=d, policy="keep")
             row = run_task(setup, params, task).row or {}
             r = row.get("r_gp")
             out.append(RunScore(method, d.spec, run, s, math.nan if r is None else float(r), 0))

@@ -30,6 +30,7 @@ import numpy as np
 from hexagait.gym.base import HexapodBase, count
 from hexagait.methods.ite.genome import SCALE_MAX, SCALE_MIN, Gait, score_gait
 from hexagait.methods.scoring import reward_terms_json
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
@@ -107,7 +108,7 @@ class HexapodRhythmEnv(HexapodBase):
         gait = gait_of(action, self.amplitudes)
         damage = self._damage if self._trial >= self._at else Damage()
         self.claim(self.world(damage))  # the trial resets the process's engine instance
-        result = score_gait(gait, (), self.setup, damage)
+        result = score_gait(gait, Condition(damage), self.setup)
         self._trial += 1
         r_gp = result.r_gp
         failed = r_gp is None

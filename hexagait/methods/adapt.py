@@ -35,9 +35,10 @@ import numpy as np
 
 from hexagait.infra.params import check_ranges, param
 from hexagait.methods.scoring import summary
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS, SIDE, damage_vector
-from hexagait.model.limp import LIMP, leg_limps, posture_targets, told_lost
+from hexagait.model.limp import LIMP, leg_limps, posture_targets
 from hexagait.model.primitives import JointMapping, PrimitiveState
 from hexagait.model.rhythm import (
     DT,
@@ -56,7 +57,6 @@ from hexagait.model.rhythm import (
 )
 from hexagait.model.rules import (
     Relations,
-    check_walkable,
     danger,
     in_violation,
     over_safe,
@@ -369,13 +369,11 @@ def log_columns(run: RhythmRun) -> dict[str, np.ndarray]:
     return cols
 
 
-def validate(
-    amputated: Iterable[int], params: AdaptParams, damaged: bool = False
-) -> tuple[int, ...]:
-    """The amputated set the controller is told of; ``damaged``: some other damage strikes
-    instead (the method then may have no lost leg to adapt to)."""
-    amp = check_walkable(amputated)
-    if not amp and not damaged:
+def validate(condition: Condition, params: AdaptParams) -> tuple[int, ...]:
+    """The legs the controller is told lost (``Condition.told``); with no lost leg some other
+    damage must strike (the method then walks on, told of nothing to adapt to)."""
+    amp = condition.told()
+    if not amp and not condition.injured:
         raise ValueError("adapt needs at least one amputated leg (`amputated` J) or a `damage`")
     minimum = params.warmup_cycles + 1 + params.settle_cycles
     if params.max_cycles < minimum:
@@ -387,28 +385,25 @@ def validate(
 
 
 def run_adapt(
-    amputated: Iterable[int],
+    condition: Condition,
     seed: int,
     setup: Setup | None = None,
     params: AdaptParams | None = None,
-    damage: Damage | None = None,
-    policy: str = "keep",
 ) -> tuple[RunResult, dict[str, Any]]:
     """The thesis protocol (5.5): tripod, amputation at a random instant of MC 3, adapt, score.
 
-    The amputation instant is the only random draw; it comes from ``seed``. ``damage``
-    strikes at the same instant (a shortened leg, which needs another robot, from the start);
-    the method is told only of the lost legs, under ``policy`` 'drop' of the damaged ones, and
-    under 'limp' of the damage itself (``model.limp``): from that instant the legs it walks
-    on take their posture, and the ones it gives up are adapted to as lost.
+    The amputation instant is the only random draw; it comes from ``seed``. The condition's
+    damage strikes at the same instant (a shortened leg, which needs another robot, from the
+    start); the method is told only of the lost legs, under policy 'drop' of the damaged ones,
+    and under 'limp' of the damage itself (``model.limp``): from that instant the legs it
+    walks on take their posture, and the ones it gives up are adapted to as lost.
     """
     params = params or AdaptParams()
+    damage = condition.injury
+    policy = condition.policy
     design = setup or Setup()
     setup = damaged_setup(design, damage)
-    # any damage, an identity one included (the first point of a severity ladder), lets the
-    # method run without a lost leg: it then walks on, told of nothing
-    injured = damage is not None and bool(damage.injuries)
-    amp = validate(told_lost(amputated, damage, policy), params, injured)
+    amp = validate(condition, params)
     rng = np.random.default_rng(seed)
     at = amputation_iteration(rng, params)
     rhythm = simulate_rhythm(amp, at, params)
@@ -432,7 +427,7 @@ def run_adapt(
         "violation_fraction": float(rhythm.violation[tail].any(axis=1).mean()),
         "conflict_overlap": conflict_overlap(rhythm.s_sw[tail], rel),
         "support_fraction": float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
-        "damage": (damage or Damage()).spec,
+        "damage": condition.spec,
         "policy": policy,
         "damage_from_start": bool(damage is not None and damage.changes_geometry),
     }

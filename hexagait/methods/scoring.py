@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.damage import Damage, told_amputated
-from hexagait.model.legs import damage_vector
+from hexagait.model.damage import Damage
+from hexagait.model.legs import damage_vector, parse_legs
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
 from hexagait.model.robot import Morphology
 from hexagait.model.rules import check_walkable
@@ -47,7 +47,8 @@ def score_rhythm(
     ``amputated``, its shortened legs change the robot, its joint damage the servos."""
     check_cycles(cycles)
     setup = damaged_setup(setup or Setup(), damage)
-    amp = damage_vector(check_walkable(told_amputated(amputated, damage)))
+    amp = damage_vector(check_walkable({*parse_legs(amputated), *(damage.lost if damage else ())}))
+
     tr = fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, amp, setup.mapping)
     return score(tr, play(tr, setup, full, damage), setup)
 

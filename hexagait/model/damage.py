@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexagait.model.legs import JOINTS, LEGS, N_LEGS, parse_legs
+from hexagait.model.legs import JOINTS, LEGS, N_LEGS
 
 KINDS = ("lost", "weak", "slow", "locked", "free", "short")
 #: What a method told of damage does with a damaged leg: walk on with it, or give it up.
@@ -145,7 +145,12 @@ class Damage:
     @classmethod
     def parse(cls, specs: Iterable[str]) -> Damage:
         """Several specs (each may also hold several joined with '+'), checked together."""
-        items = [parse_injury(s) for spec in specs for s in str(spec).split("+") if s.strip()]
+        return cls.of(parse_injury(s) for spec in specs for s in str(spec).split("+") if s.strip())
+
+    @classmethod
+    def of(cls, injuries: Iterable[Injury]) -> Damage:
+        """Injuries checked together (no two on one slot, nothing on a lost leg), sorted."""
+        items = list(injuries)
         seen: dict[tuple[int, str | None, str], Injury] = {}
         for item in items:
             slot = (item.leg, item.joint, "joint" if item.joint else item.kind)
@@ -259,17 +264,3 @@ def parse_ladder(spec: str) -> tuple[Damage, ...]:
             raise _fail(text, "empty severity in the ladder")
         out.append(Damage.parse([f"{head}={value.strip()}"]))
     return tuple(out)
-
-
-def told_amputated(
-    amputated: Iterable[int], damage: Damage | None, policy: str = "keep"
-) -> tuple[int, ...]:
-    """The legs the controller treats as lost: the amputated ones and, under ``policy``
-    'drop', every damaged leg too (it is lifted to the amputation pose and given up).
-    Sorted and without duplicates; a label that is not a leg raises ValueError."""
-    if policy not in POLICIES:
-        raise ValueError(f"policy: must be one of {', '.join(POLICIES)}, got {policy!r}")
-    legs = set(parse_legs(amputated)) | set(damage.lost if damage else ())
-    if policy == "drop" and damage is not None:
-        legs |= set(damage.damaged_legs)
-    return tuple(sorted(legs))

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexagait.model.damage import POLICIES, Damage, Injury, told_amputated
+from hexagait.model.damage import POLICIES, Damage, Injury
 from hexagait.model.legs import N_LEGS
 from hexagait.model.primitives import JointMapping
 from hexagait.model.rhythm import TRIPOD
@@ -180,18 +180,6 @@ def given_up(damage: Damage | None) -> tuple[int, ...]:
     if damage is None:
         return ()
     return tuple(limp.leg for limp in _nominal(damage) if limp.given_up)
-
-
-def told_lost(
-    amputated: Iterable[int], damage: Damage | None, policy: str = "keep"
-) -> tuple[int, ...]:
-    """The legs the rule method treats as lost under any of its policies: keep's and drop's
-    (``told_amputated``) and, under limp, the amputated legs and the ones limp gives up."""
-    if policy not in RULE_POLICIES:
-        raise ValueError(f"policy: must be one of {', '.join(RULE_POLICIES)}, got {policy!r}")
-    if policy != LIMP:
-        return told_amputated(amputated, damage, policy)
-    return tuple(sorted(set(told_amputated(amputated, damage, "keep")) | set(given_up(damage))))
 
 
 def posture_targets(

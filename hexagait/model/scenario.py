@@ -7,10 +7,11 @@ The reference leg and the free legs come from :mod:`hexagait.model.legs`.
 
 A damage point of the severity study (``Scenario.damaged``) is a scenario too: its damage
 (the canonical spec, :mod:`hexagait.model.damage`) and the policy the method follows (keep,
-drop or limp). Its ``lost`` legs are those the controller treats as lost (``limp.told_lost``:
+drop or limp). Its ``lost`` legs are those the controller treats as lost (``Condition.told``:
 under drop the damaged leg too, under limp a leg limp gives up), so phases, the reference leg
 and the free legs follow as for an amputation; its ``file_tag`` is 'weak4=0.6-keep',
-'locked2.cf=0.3-drop'.
+'locked2.cf=0.3-drop'. A scenario and a method's :class:`~hexagait.model.condition.Condition`
+convert both ways (``Scenario.of_condition``, ``Scenario.condition``).
 """
 
 from __future__ import annotations
@@ -20,9 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import LEG_NAMES, damage_vector, free_legs, parse_legs, reference_leg
-from hexagait.model.limp import RULE_POLICIES, told_lost
+from hexagait.model.limp import RULE_POLICIES
 
 INTACT = "intact"
 #: The thesis's scenarios in its order (5.5; Table 1, Figs. 7-21): losing the front-left (0),
@@ -44,10 +46,10 @@ FAILURE_CLASSES: dict[str, tuple[int, ...]] = {
 @dataclass(frozen=True)
 class Scenario:
     """The amputated legs, sorted and without duplicates (``Scenario.of``); for a damage
-    point also its damage spec and policy (``Scenario.damaged``), else both empty."""
+    point also its damage and policy (``Scenario.damaged``), else None and ''."""
 
     lost: tuple[int, ...] = ()
-    damage: str = ""  # the canonical damage spec ('weak:4=0.6'); '' for an amputation
+    damage: Damage | None = None  # a damage point's damage; None for an amputation
     policy: str = ""  # keep, drop or limp with a damage; ''
 
     @classmethod
@@ -57,12 +59,21 @@ class Scenario:
     @classmethod
     def damaged(cls, damage: Damage, policy: str) -> Scenario:
         """A damage point: the robot with ``damage``, its method following ``policy``."""
-        return cls(told_lost((), damage, policy), damage.spec, policy)
+        return cls(Condition(damage, policy).told(), damage, policy)
+
+    @classmethod
+    def of_condition(cls, condition: Condition) -> Scenario:
+        """A method's condition as a scenario: an amputation's legs, or a damage point."""
+        if condition.is_amputation:
+            return cls(condition.told())
+        return cls(condition.told(), condition.damage, condition.policy)
 
     @property
-    def injury(self) -> Damage | None:
-        """The parsed damage of a damage point (None for an amputation scenario)."""
-        return Damage.parse([self.damage]) if self.damage else None
+    def condition(self) -> Condition:
+        """The condition a method runs under in this scenario (told the damage)."""
+        if self.damage is None:
+            return Condition.of(self.lost)
+        return Condition(self.damage, self.policy)
 
     @classmethod
     def from_tag(cls, text: str) -> Scenario:
@@ -105,17 +116,17 @@ class Scenario:
     def file_tag(self) -> str:
         """How file and directory names carry it: 'leg0', 'leg0+3', 'intact'; a damage
         point 'weak4=0.6-keep' (no colon: file names stay portable)."""
-        if self.damage:
-            return f"{Damage.parse([self.damage]).file_tag}-{self.policy}"
+        if self.damage is not None:
+            return f"{self.damage.file_tag}-{self.policy}"
         return "leg" + self.tag if self.lost else INTACT
 
     @property
     def title(self) -> str:
         """'leg 0 (front-left) lost', 'legs 0+3 (front-left, hind-right) lost'; a damage
         point 'weak:4=0.6, leg kept'."""
-        if self.damage:
+        if self.damage is not None:
             how = {"keep": "kept", "drop": "dropped", "limp": "limped on"}[self.policy]
-            return f"{self.damage}, leg {how}"
+            return f"{self.damage.spec}, leg {how}"
         if not self.lost:
             return "intact robot"
         names = ", ".join(LEG_NAMES[leg] for leg in self.lost)
@@ -125,7 +136,7 @@ class Scenario:
     @property
     def failure_class(self) -> str:
         """The name of the failure class it is ('S2'; ``FAILURE_CLASSES``), else ''."""
-        if self.damage:
+        if self.damage is not None:
             return ""
         return next((k for k, legs in FAILURE_CLASSES.items() if legs == self.lost), "")
 
@@ -134,11 +145,6 @@ class Scenario:
         """Table 1's first column: 'front-left (0)', or 'intact' (a damage point's: the legs
         its policy gives up)."""
         return ", ".join(f"{LEG_NAMES[leg]} ({leg})" for leg in self.lost) or INTACT
-
-    @property
-    def damage_label(self) -> str:
-        """Table 1's damage column: 'weak:4=0.6, drop'; '' for an amputation scenario."""
-        return f"{self.damage}, {self.policy}" if self.damage else ""
 
     @property
     def reference_leg(self) -> int:

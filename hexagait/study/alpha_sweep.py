@@ -18,6 +18,7 @@ from hexagait.methods.miguel import (
     config,
     run_miguel,
 )
+from hexagait.model.condition import Condition
 from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import (
     Setup,
@@ -94,7 +95,7 @@ def _sweep_run(
     rows = []
     for cond, seed in batch:
         p = replace(params, fixed_alpha=cond.fixed_alpha, learner=cond.learner)
-        result, data = run_miguel(amputated, seed, cycles, setup, p)
+        result, data = run_miguel(Condition.of(amputated), seed, cycles, setup, p)
         if out is not None:
             write_run(
                 Path(out) / cond.label / f"seed{seed}",

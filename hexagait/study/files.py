@@ -92,7 +92,7 @@ def record_file(root: Path, name: str) -> Path:
 def evolution_dir(root: Path, scenario: Scenario, index: int = 0) -> Path:
     """An evolution's directory; a damage point's evolutions are numbered ('-evo00'), an
     amputation scenario's first is unnumbered ('leg0') and its replicates are not ('leg0-evo01')."""
-    numbered = scenario.damage or index > 0
+    numbered = scenario.damage is not None or index > 0
     name = scenario.file_tag + (f"-evo{index:02d}" if numbered else "")
     return Path(root) / "evolve" / name
 
@@ -209,7 +209,8 @@ class Run:
 
     @property
     def scenario(self) -> Scenario:
-        return Scenario(self.legs, self.damage, self.policy)
+        damage = Damage.parse([self.damage]) if self.damage else None
+        return Scenario(self.legs, damage, self.policy)
 
 
 def _number(text: str | None, where: str, column: str) -> float:
@@ -465,7 +466,7 @@ def load_study(path: Path) -> LoadedStudy:
             study.paths[run.path] = cols
     for ind in sorted(study.root.glob("evolve/*/individuals.csv")):
         scenario = Scenario.from_file_tag(ind.parent.name)
-        if scenario is not None and not scenario.damage:
+        if scenario is not None and scenario.damage is None:
             study.individuals[scenario.lost] = _read_checked(
                 ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
             )

@@ -124,7 +124,7 @@ class StudyRun:
                                 (),
                                 r,
                                 run_seed(c.seed, seed_method(method), (), r, damage.site),
-                                damage=damage.spec,
+                                damage=damage,
                                 policy=policy,
                             )
                             for r in range(c.runs_at_damage(method))
@@ -429,7 +429,7 @@ def _run_evolutions(
                     seed,
                     phases,
                     ev_config.swing,
-                    damage=damage.spec,
+                    damage=damage,
                     policy=scenario.policy,
                     trials=evaluations,
                     replicate=e,

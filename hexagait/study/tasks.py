@@ -26,6 +26,7 @@ from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, run_hybrid
 from hexagait.methods.ite.mboa import run_ite
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
 from hexagait.model.scenario import Scenario
@@ -45,22 +46,22 @@ class Task:
     phases: tuple[float, ...] = ()  # rescore: the individual's six swing starts
     swing: float = 0.0
     gait: str = ""  # reference: the gait's name
-    damage: str = ""  # a damage point: its canonical spec ('weak:4=0.6'); '' for amputation
-    policy: str = ""  # with a damage: keep or drop
+    damage: Damage | None = None  # a damage point's damage; None for an amputation
+    policy: str = ""  # with a damage: keep, drop or limp
     trials: int = 0  # rescore: the evaluations its evolution spent on the damaged robot
     replicate: int = 0  # rescore: the index of its evolution (files.RESULT_COLUMNS' replicate)
 
     @property
-    def injury(self) -> Damage | None:
-        return Damage.parse([self.damage]) if self.damage else None
-
-    @property
     def scenario(self) -> Scenario:
         """The amputation scenario, or the damage point (its ``lost``: the legs told lost)."""
-        injury = self.injury
-        if injury is None:
+        if self.damage is None:
             return Scenario(self.legs)
-        return Scenario.damaged(injury, self.policy)
+        return Scenario.damaged(self.damage, self.policy)
+
+    @property
+    def condition(self) -> Condition:
+        """The condition the task's method runs under (``Scenario.condition``)."""
+        return self.scenario.condition
 
     @property
     def method(self) -> str:
@@ -90,12 +91,7 @@ Runner = Callable[[Setup, Mapping[str, Any], Task], tuple[RunResult, dict[str, A
 
 
 def _adapt(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
-    if task.injury is None:
-        result, summary = run_adapt(task.legs, task.seed, setup, params["adapt"])
-    else:
-        result, summary = run_adapt(
-            task.legs, task.seed, setup, params["adapt"], task.injury, task.policy
-        )
+    result, summary = run_adapt(task.condition, task.seed, setup, params["adapt"])
     return result, {**summary, "trials": 0}
 
 
@@ -104,10 +100,9 @@ def _miguel(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRes
     feedback copes), or (drop) the damaged leg is given up as a lost one: its controller
     removed, the leg lifted (its joint damage still acts, as for adapt's drop)."""
     cycles, miguel = params["miguel_cycles"], params["miguel"]
-    if task.injury is None:
-        result, summary = run_miguel(task.legs, task.seed, cycles, setup, miguel)
+    result, summary = run_miguel(task.condition, task.seed, cycles, setup, miguel)
+    if task.damage is None:
         return result, {**summary, "trials": 0}
-    result, summary = run_miguel(task.scenario.lost, task.seed, cycles, setup, miguel, task.injury)
     summary["policy"] = task.policy
     return result, {**summary, "trials": 0}
 
@@ -116,10 +111,7 @@ def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRe
     """An evolved individual walked again (its reward must equal the evolution's); at a
     damage point on the damaged robot, with the legs its policy gives up lifted."""
     rhythm = GaitRhythm(task.phases, task.swing, "evolved")
-    if task.injury is None:
-        result = score_rhythm(rhythm, task.legs, setup=setup)
-    else:
-        result = score_rhythm(rhythm, task.scenario.lost, setup=setup, damage=task.injury)
+    result = score_rhythm(rhythm, task.scenario.lost, setup=setup, damage=task.damage)
     amp = task.scenario.damage_vector
     summary = {
         "phases": [None if amp[i] else task.phases[i] for i in range(len(amp))],
@@ -148,14 +140,7 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
     scored path. When every trial failed, the last trial's episode stands for the run."""
     evaluate, episodes = _trials(setup, params, task)
     ite, history = run_ite(
-        task_map(params, task)[1],
-        task.scenario.lost,
-        task.seed,
-        setup,
-        params["ite"],
-        evaluate,
-        task.injury,
-        task.policy or "keep",
+        task_map(params, task)[1], task.condition, task.seed, setup, params["ite"], evaluate
     )
     return _map_run(params, task, ite, history, episodes)
 
@@ -167,15 +152,13 @@ def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[Run
     evaluate, episodes = _trials(setup, params, task)
     ite, history, rules = run_hybrid(
         task_map(params, task)[1],
-        task.scenario.lost,
+        task.condition,
         task.seed,
         setup,
         params["ite"],
         params["adapt"],
         params.get("hybrid_entry", DEFAULT_ENTRY),
         evaluate=evaluate,
-        damage=task.injury,
-        policy=task.policy or "keep",
     )
     best = ite["best"]
     last = history[-1]["map_row"] if history else -1
@@ -196,10 +179,10 @@ def _trials(setup: Setup, params: Mapping[str, Any], task: Task):
     """The trials' evaluator on the task's damaged robot, and the episodes it walked."""
     bmap = task_map(params, task)[1]
     episodes: dict[int, RunResult] = {}
-    lost, injury = task.scenario.lost, task.injury
+    condition = task.condition
 
     def evaluate(j: int) -> MapEvaluation:
-        episodes[j] = score_gait(bmap.gaits[j], lost, setup, injury)
+        episodes[j] = score_gait(bmap.gaits[j], condition, setup)
         return measured(episodes[j], setup)
 
     return evaluate, episodes
@@ -274,7 +257,7 @@ def result_row(task: Task, result: RunResult, summary: Mapping[str, Any]) -> dic
         "cycles": int(summary["cycles"]),
         "speed": result.speed,
         "path": f"paths/{task.name}.csv",
-        "damage": task.damage,
+        "damage": "" if task.damage is None else task.damage.spec,
         "policy": task.policy,
         "trials": int(summary["trials"]),
         "replicate": task.replicate if task.kind == "rescore" else None,

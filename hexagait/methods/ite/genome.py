@@ -20,10 +20,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hexagait.model.damage import Damage, told_amputated
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.legs import N_LEGS, damage_vector, free_legs, reference_leg
 from hexagait.model.rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
-from hexagait.model.rules import check_walkable
 from hexagait.model.trajectory import Trajectory, fixed_rhythm
 from hexagait.sim.episode import (
     SCORE_CYCLES,
@@ -77,28 +76,24 @@ def scaled(tr: Trajectory, gait: Gait, mapping) -> Trajectory:
 
 
 def score_gait(
-    gait: Gait,
-    amputated: Sequence[int] = (),
-    setup: Setup | None = None,
-    damage: Damage | None = None,
+    gait: Gait, condition: Condition = NO_DAMAGE, setup: Setup | None = None
 ) -> RunResult:
     """Walk the gait for 5 MCs with full sensing and score it (``score_rhythm`` when every
-    scale is 1, to the bit). ``damage`` acts from the start, as in ``score_rhythm``: its lost
-    legs join ``amputated``, its shortened legs change the robot, its joint damage the servos."""
-    return score_gaits([gait], amputated, setup, damage)[0]
+    scale is 1, to the bit). The condition's damage acts from the start, as in
+    ``score_rhythm``: the legs it treats as lost (``Condition.told``) are lifted, its
+    shortened legs change the robot, its joint damage the servos."""
+    return score_gaits([gait], condition, setup)[0]
 
 
 def score_gaits(
-    gaits: Sequence[Gait],
-    amputated: Sequence[int] = (),
-    setup: Setup | None = None,
-    damage: Damage | None = None,
+    gaits: Sequence[Gait], condition: Condition = NO_DAMAGE, setup: Setup | None = None
 ) -> list[RunResult]:
     """``score_gait`` of many gaits in one batch (``episode.play_batch``: batched rollouts
     on an engine that batches, the same recordings)."""
     setup = setup or Setup()
+    damage = condition.injury
     walked = damaged_setup(setup, damage)
-    amp = damage_vector(check_walkable(told_amputated(amputated, damage)))
+    amp = damage_vector(condition.told())
     trajectories = [
         scaled(
             fixed_rhythm(g.rhythm, SCORE_CYCLES * ITERATIONS_PER_MC, amp, walked.mapping),
@@ -175,7 +170,7 @@ def evaluate_batch(
     """Score each unit-cube genome of ``batch`` on the intact robot (top level: picklable),
     the batch in one call."""
     gaits = [decode(x, genome) for x in batch]
-    return [measured(res, setup) for res in score_gaits(gaits, (), setup)]
+    return [measured(res, setup) for res in score_gaits(gaits, NO_DAMAGE, setup)]
 
 
 def evaluate_gaits(
@@ -183,4 +178,4 @@ def evaluate_gaits(
 ) -> list[MapEvaluation]:
     """Score each gait of ``batch`` with ``amputated`` lost (top level: picklable), e.g. every
     elite of a map on the damaged robot, the best ITE could find in that map."""
-    return [measured(res, setup) for res in score_gaits(batch, amputated, setup)]
+    return [measured(res, setup) for res in score_gaits(batch, Condition.of(amputated), setup)]

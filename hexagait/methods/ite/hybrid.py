@@ -23,14 +23,14 @@ measurement, docs/ite.md).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 from hexagait.methods.adapt import AdaptParams, run_adapt
 from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gait
 from hexagait.methods.ite.map_file import BehaviourMap
-from hexagait.methods.ite.mboa import IteParams, Known, run_ite, told_legs
-from hexagait.model.damage import Damage
+from hexagait.methods.ite.mboa import IteParams, Known, run_ite
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import GaitRhythm
 from hexagait.sim.episode import RunResult, Setup
 
@@ -47,37 +47,32 @@ def rule_gait(data: dict[str, Any]) -> Gait:
 
 def run_hybrid(
     bmap: BehaviourMap,
-    amputated: Sequence[int],
+    condition: Condition,
     seed: int = 0,
     setup: Setup | None = None,
     params: IteParams | None = None,
     adapt: AdaptParams | None = None,
     entry: str = DEFAULT_ENTRY,
     evaluate: Callable[[int], Any] | None = None,
-    damage: Damage | None = None,
-    policy: str = "keep",
 ) -> tuple[dict[str, Any], list[dict[str, Any]], RunResult]:
-    """The rule method (seeded by ``seed``, as its own runs), then M-BOA over ``bmap`` told
-    its gait as ``entry``; returns (summary, history) as ``run_ite`` and the rule gait's
-    episode (the adapt run's, or its trial's). ``evaluate`` as ``run_ite``'s."""
+    """The rule method (seeded by ``seed``, as its own runs) under ``condition``, then M-BOA
+    over ``bmap`` told its gait as ``entry``; returns (summary, history) as ``run_ite`` and the
+    rule gait's episode (the adapt run's, or its trial's). ``evaluate`` as ``run_ite``'s."""
     if entry not in ENTRIES:
         raise ValueError(f"entry: must be one of {', '.join(ENTRIES)}, got {entry!r}")
     setup = setup or Setup()
-    lost = told_legs(amputated, damage, policy)
-    episode, data = run_adapt(lost, seed, setup, adapt, damage, policy)
+    episode, data = run_adapt(condition, seed, setup, adapt)
     gait = rule_gait(data)
     if entry == "trial":
-        episode = score_gait(gait, lost, setup, damage)
+        episode = score_gait(gait, condition, setup)
     outcome: MapEvaluation = measured(episode, setup)
     summary, history = run_ite(
         bmap,
-        lost,
+        condition,
         seed,
         setup,
         params,
         evaluate,
-        damage,
-        policy,
         known=(Known(gait, outcome, trial=entry == "trial", stops=entry != "guide"),),
     )
     summary["rules"] = {

@@ -35,9 +35,9 @@ from hexagait.infra.params import check_ranges, param
 from hexagait.infra.resume import STATUS_CODES
 from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gait
 from hexagait.methods.ite.map_file import BehaviourMap
-from hexagait.model.damage import Damage, told_amputated
+from hexagait.model.condition import Condition
+from hexagait.model.damage import POLICIES
 from hexagait.model.legs import N_LEGS
-from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import SCORE_CYCLES, Setup, environment
 
 TRIALS_CSV = "trials.csv"
@@ -329,27 +329,16 @@ class Outcome:
 
 
 def damaged_evaluator(
-    bmap: BehaviourMap,
-    amputated: Sequence[int],
-    setup: Setup,
-    damage: Damage | None = None,
-    policy: str = "keep",
+    bmap: BehaviourMap, condition: Condition, setup: Setup
 ) -> Callable[[int], MapEvaluation]:
-    """Trial = elite ``j``'s gait walked for one 5-MC episode with ``amputated`` lost and
-    ``damage`` acting from the start; under ``policy`` drop the damaged legs are lifted as
-    lost ones (their joint damage still acting), as for every method (docs/damage.md)."""
-    lost = told_legs(amputated, damage, policy)
+    """Trial = elite ``j``'s gait walked for one 5-MC episode under ``condition``: its damage
+    acting from the start, the legs it treats as lost lifted (under drop the damaged legs too,
+    their joint damage still acting), as for every method (docs/damage.md)."""
 
     def evaluate(j: int) -> MapEvaluation:
-        return measured(score_gait(bmap.gaits[j], lost, setup, damage), setup)
+        return measured(score_gait(bmap.gaits[j], condition, setup), setup)
 
     return evaluate
-
-
-def told_legs(amputated: Sequence[int], damage: Damage | None, policy: str) -> tuple[int, ...]:
-    """The legs the trials walk without: the amputated ones and the damage's lost legs, and
-    under drop its damaged legs too (``damage.told_amputated``); checked walkable."""
-    return check_walkable(told_amputated(amputated, damage, policy))
 
 
 @dataclass(frozen=True)
@@ -367,26 +356,26 @@ class Known:
 
 def run_ite(
     bmap: BehaviourMap,
-    amputated: Sequence[int],
+    condition: Condition,
     seed: int = 0,
     setup: Setup | None = None,
     params: IteParams | None = None,
     evaluate: Callable[[int], Any] | None = None,
-    damage: Damage | None = None,
-    policy: str = "keep",
     known: Sequence[Known] = (),
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Adapt to the loss of ``amputated`` (and to ``damage``, under ``policy`` keep or drop)
-    with M-BOA over ``bmap``; ``known`` gaits are observed first (``observe``).
+    """Adapt to ``condition`` (lost legs, and any damage under policy keep or drop) with
+    M-BOA over ``bmap``; ``known`` gaits are observed first (``observe``).
 
     Returns (summary, history): the summary as ``hexagait ite`` prints it in JSON, the history
     one dict per trial (the rows of trials.csv; a known gait walked as a trial is a row with
     ``map_row`` -1). ``evaluate(j)`` walks map elite j on the damaged robot and returns an
     object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
-    amputated = told_legs(amputated, damage, policy)
+    if condition.policy not in POLICIES:
+        raise ValueError(f"policy: must be one of {', '.join(POLICIES)}, got {condition.policy!r}")
+    amputated = condition.told()
     setup = setup or Setup()
     params = params or IteParams()
-    evaluate = evaluate or damaged_evaluator(bmap, amputated, setup, damage, policy)
+    evaluate = evaluate or damaged_evaluator(bmap, condition, setup)
     scale = float(np.max(bmap.r_gp))
     if not scale > 0:
         raise ValueError("the map's best r_GP must be positive to normalise performance")
@@ -436,7 +425,11 @@ def run_ite(
     summary = {
         "amputated": list(amputated),
         # a damage's keys only with one: an amputation's summary is as it was before them
-        **({} if damage is None else {"damage": damage.spec, "policy": policy}),
+        **(
+            {}
+            if condition.injury is None
+            else {"damage": condition.damage.spec, "policy": condition.policy}
+        ),
         "seed": seed,
         "trials": state.trials,
         "stop": reason,

@@ -39,10 +39,9 @@ from hexagait.methods.miguel.rhythm import (
     rhythm_per_mc,
     uniform_phase,
 )
-from hexagait.model.damage import Damage, told_amputated
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.legs import N_LEGS, damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, P
-from hexagait.model.rules import check_walkable
 from hexagait.model.trajectory import Trajectory, mc_phases
 from hexagait.sim.episode import (
     RunResult,
@@ -83,27 +82,28 @@ class _Log:
 
 
 def run_miguel(
-    amputated: Iterable[int] = (),
+    condition: Condition = NO_DAMAGE,
     seed: int = 0,
     cycles: int = DEFAULT_CYCLES,
     setup: Setup | None = None,
     params: MiguelParams | None = None,
-    damage: Damage | None = None,
 ) -> tuple[RunResult, dict[str, Any]]:
     """Walk ``cycles`` MCs with the competitor, legs already amputated; score the last five.
 
     Returns the scored run and its summary: the fields of ``score`` (phases and swing
     are the derived rhythm of the final five MCs), the per-leg final alpha, the per-leg swing
-    durations, the stepping period and the forward speed over the scored window. ``damage``
-    acts from the start, as amputation does: its lost legs' controllers are removed, its
+    durations, the stepping period and the forward speed over the scored window. The
+    condition's damage acts from the start, as amputation does: the controllers of the legs
+    it treats as lost (``Condition.told``: under drop the damaged legs too) are removed, its
     other injuries are for the load feedback to cope with.
     """
     from hexagait.methods.scoring import summary as common_summary
 
     check_cycles(cycles)
+    damage = condition.injury
     setup = damaged_setup(setup or Setup(), damage)
     params = params or MiguelParams()
-    legs = check_walkable(told_amputated(amputated, damage))
+    legs = condition.told()
     amp = damage_vector(legs)
     functional = ~amp
     n = cycles * ITERATIONS_PER_MC
@@ -175,7 +175,7 @@ def run_miguel(
     data = {
         **common_summary(result, legs, cycles, seed, setup.morphology),
         **_method_summary(result, rhythm, state, amp),
-        "damage": (damage or Damage()).spec,
+        "damage": condition.spec,
     }
     return result, data
 
