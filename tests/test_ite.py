@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import kill_9_when
+from conftest import end_command, kill_9_when, start_command, wait_for
 
 pytest.importorskip("ribs")
 pytest.importorskip("sklearn")
@@ -264,6 +266,32 @@ def test_kill_9_and_resume_gives_the_uninterrupted_map(reference, tmp_path):
     # other settings are refused
     r = CliRunner().invoke(main, ["map", *TINY, "--seed", "1", "--out", str(out), "--resume"])
     assert r.exit_code == 2 and "seed" in r.stderr
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_during_map_exits_128_plus_it_and_resumes_to_the_same_map(
+    sig, reference, tmp_path
+):
+    """map stops as every long command does: 143 on SIGTERM, 130 on SIGINT, one line naming
+    the signal and --resume, the checkpoint intact."""
+    ref, _ = reference
+    out = tmp_path / "signalled"
+    proc = start_command(["map", *TINY, "--workers", "1", "--out", str(out)])
+    try:
+        assert wait_for(lambda: _evaluated(out) >= 10, 180, proc)
+        os.kill(proc.pid, sig)
+        assert proc.wait(timeout=60) == 128 + sig
+        last = proc.stderr.read().decode().strip().splitlines()[-1]  # type: ignore[union-attr]
+        assert last == (
+            f"hexagait: interrupted by {sig.name}; continue with the same options and --resume"
+        )
+    finally:
+        end_command(proc)
+    assert 10 <= _evaluated(out) < 30
+    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert _files(out) == _files(ref)
 
 
 def _kill_9_and_resume(args: list[str], out: Path, stop_at: int, total: int) -> None:

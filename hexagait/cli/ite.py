@@ -96,13 +96,8 @@ def map_command(
     ex = pool.start(setup)
     show = not target.as_json and sys.stderr.isatty()
     t0 = time.perf_counter()
-    try:
+    with ex:  # an interrupt (SIGINT 130, SIGTERM 143) or error stops the workers on the way out
         summary = _run_map(run, ex, batch_size, show)
-    except KeyboardInterrupt:
-        ex.shutdown(wait=False, cancel_futures=True)
-        click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
-        sys.exit(130)
-    ex.shutdown()
     seconds = time.perf_counter() - t0
     if not no_plot and summary["elites"]:
         _plot_map(out)
