@@ -99,26 +99,35 @@ def study_figures(*legs: int) -> list[str]:
 
 
 def only_runner(monkeypatch, kind: str, check=None) -> list:
-    """Patch the study's runners so that only ``kind`` runs (``check(task)`` first, if given)
-    and every other raises ("resume ran a finished run again"); returns the tasks it ran."""
-    from hexagait.study import tasks
-
+    """Patch the study's runners (``study.methods.METHODS``) so that only task kind ``kind``
+    runs (``check(task)`` first, if given) and every other raises ("resume ran a finished run
+    again"); returns the tasks it ran."""
     ran: list = []
-    runner = tasks.RUNNERS[kind]
 
-    def only(setup, params, task):
-        if check is not None:
-            check(task)
-        ran.append(task)
-        return runner(setup, params, task)
+    def only(runner):
+        def run(setup, params, task):
+            if check is not None:
+                check(task)
+            ran.append(task)
+            return runner(setup, params, task)
+
+        return run
 
     def no_run(*args):
         raise AssertionError("resume ran a finished run again")
 
-    for name in list(tasks.RUNNERS):
-        monkeypatch.setitem(tasks.RUNNERS, name, no_run)
-    monkeypatch.setitem(tasks.RUNNERS, kind, only)
+    patch_runners(monkeypatch, lambda e: only(e.load()) if e.task_kind == kind else no_run)
     return ran
+
+
+def patch_runners(monkeypatch, runner) -> None:
+    """Replace every method's runner in the registry by ``runner(entry)``."""
+    import dataclasses
+
+    from hexagait.study.methods import METHODS
+
+    for name, e in list(METHODS.items()):
+        monkeypatch.setitem(METHODS, name, dataclasses.replace(e, runner=runner(e)))
 
 
 # -- interrupted commands --------------------------------------------------------------------

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import only_runner, run_tiny_study, tiny_study_config
+from conftest import only_runner, patch_runners, run_tiny_study, tiny_study_config
 
 from hexagait.cli import main
 from hexagait.methods.adapt import AdaptParams
@@ -21,7 +21,6 @@ from hexagait.study import (
     files,
     read_results,
     run_seed,
-    tasks,
 )
 from hexagait.study.tasks import Task, run_task
 
@@ -184,8 +183,7 @@ def test_old_records_without_the_columns_load_and_resume_runs_nothing(
     def no_run(*args):
         raise AssertionError("resume ran a finished run again")
 
-    for kind in list(tasks.RUNNERS):
-        monkeypatch.setitem(tasks.RUNNERS, kind, no_run)
+    patch_runners(monkeypatch, lambda e: no_run)
     run_tiny_study(config, out, resume=True)
     assert (out / "results.csv").read_text().splitlines()[1:] == before
     # an old results.csv without the two columns reads as the thesis's rows

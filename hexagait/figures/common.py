@@ -19,30 +19,17 @@ from hexagait.infra.logs import atomic_open
 from hexagait.model.rhythm import P
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import REPLICATE_BESTS, LoadedStudy, NoData
+from hexagait.study.methods import METHODS
 
 #: One colour per leg, used in every figure.
 LEG_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 #: Legs from top to bottom in gait diagrams: left side front to hind, then right side.
 DIAGRAM_ORDER = (0, 4, 2, 1, 5, 3)
 
-#: Methods' labels and colours in every figure (the thesis's colours: Miguel orange, the
-#: proposed method green, the evolution blue); other methods are grey.
-METHOD_LABELS = {
-    "adapt": "proposed (rules)",
-    "miguel": "Miguel",
-    "evolve": "evolution",
-    REPLICATE_BESTS: "evolutions' bests",
-    "ite": "IT&E",
-    "ite+rules": "rules + IT&E",
-}
-METHOD_COLOURS = {
-    "miguel": "#ff7f0e",
-    "adapt": "#2ca02c",
-    "evolve": "#1f77b4",
-    REPLICATE_BESTS: "#6baed6",
-    "ite": "#9467bd",
-    "ite+rules": "#e377c2",
-}
+#: Methods' labels and colours in every figure come from their registry entries
+#: (``study.methods.METHODS``: the thesis's colours, Miguel orange, the proposed method green,
+#: the evolution blue); the evolutions' bests row is the evolution's, lighter; others grey.
+REPLICATE_LABEL, REPLICATE_COLOUR = "evolutions' bests", "#6baed6"
 OTHER_COLOUR = "0.4"
 
 #: The thesis's figure numbers of each scenario's (measured map, expected map, gaits).
@@ -58,11 +45,15 @@ PHASE_TICKS = ([0, P / 3, 2 * P / 3, P], ["0", "2π/3", "4π/3", "2π"])
 
 
 def method_label(method: str) -> str:
-    return METHOD_LABELS.get(method, method)
+    if method == REPLICATE_BESTS:
+        return REPLICATE_LABEL
+    return METHODS[method].label if method in METHODS else method
 
 
 def method_colour(method: str) -> str:
-    return METHOD_COLOURS.get(method, OTHER_COLOUR)
+    if method == REPLICATE_BESTS:
+        return REPLICATE_COLOUR
+    return METHODS[method].colour if method in METHODS else OTHER_COLOUR
 
 
 def check_format(fmt: str) -> str:

@@ -27,11 +27,10 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, P
 from hexagait.model.scenario import Scenario
 from hexagait.study.evidence import PairTest, median_interval
 from hexagait.study.files import LoadedStudy, NoData
+from hexagait.study.methods import METHODS
 
 #: The reference gaits' colours in Fig. 6.
 GAIT_COLOURS = dict(zip(REFERENCE_GAITS, ("#1f77b4", "#ff7f0e", "#2ca02c"), strict=True))
-#: The online methods, whose runs Fig. 8 fits with normals.
-ONLINE_METHODS = ("miguel", "adapt")
 
 
 # -- Fig. 6: reward of the reference gaits ---------------------------------------------------
@@ -250,7 +249,7 @@ def histograms_figure(study: LoadedStudy) -> Figure:
         values = {m: r for m, (r, _) in scored_rewards(study, legs).items()}
         title = Scenario(legs).title
         draw_histograms(left, values, f"{title}: all methods")
-        online = {m: v for m, v in values.items() if m in ONLINE_METHODS}
+        online = {m: v for m, v in values.items() if m in METHODS and METHODS[m].online}
         draw_normal_fits(right, online, f"{title}: Miguel and proposed, normal fits")
     fig.suptitle("Fig. 8 — histograms of r_GP (fits: mean and population std of the runs)")
     return fig

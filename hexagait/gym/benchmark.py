@@ -37,6 +37,7 @@ from hexagait.infra import logs
 from hexagait.model.damage import Damage
 from hexagait.sim.episode import Setup, environment
 from hexagait.study.config import StudyConfig, run_seed
+from hexagait.study.methods import names
 from hexagait.study.protocol import (
     BUDGET,
     SPLITS,
@@ -51,8 +52,9 @@ from hexagait.study.tasks import Task, run_task
 TRACKS = dict(zip(TRACK_NAMES, (RHYTHM_ID, HEXAPOD_ID), strict=True))
 #: MCs per episode on the joint track.
 JOINT_CYCLES = 10
-#: Reference rows run by the study's runners rather than as agents.
-RUNNER_METHODS = ("adapt", "miguel")
+#: Reference rows run by the study's runners rather than as agents: the online methods
+#: (``study.methods.METHODS``).
+RUNNER_METHODS = names(lambda e: e.online)
 SCORE_COLUMNS = ("method", "damage", "run", "seed", "r_gp", "trials")
 
 Agent = Callable[[gymnasium.Env, int], Any]
@@ -297,7 +299,6 @@ def table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 
 #: The reference rows by name: the study's runners, and agents of ``hexagait.gym.agents``.
 REFERENCES = ("adapt", "miguel", "evolve", "ite", "cmaes", "tripod", "random")
-DEFAULT_REFERENCES = ("adapt", "miguel", "evolve", "ite", "cmaes")
 SCORES = "scores.csv"
 TABLE = "table.md"
 SIDECAR = "benchmark.json"

@@ -24,19 +24,20 @@ from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, ENTRIES
 from hexagait.methods.ite.mboa import IteParams
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
-from hexagait.model.damage import POLICIES, Damage, parse_ladder
-from hexagait.model.limp import RULE_POLICIES
+from hexagait.model.damage import Damage, parse_ladder
 from hexagait.model.rules import check_walkable
 from hexagait.model.scenario import THESIS_SCENARIOS
 from hexagait.sim.episode import check_cycles
+from hexagait.study.methods import METHODS as REGISTRY
+from hexagait.study.methods import entry, names
 
-#: The study's methods. The order fixes every run's seed (``run_seed``): append, never insert.
-METHODS = ("adapt", "miguel", "evolve", "ite", "ite+rules")
+#: The study's methods (``study.methods.METHODS``, whose order fixes every run's seed).
+METHODS = names()
 #: The methods that adapt from the study's behaviour map (``map``): IT&E and the hybrid of
 #: the rules and IT&E (``methods.ite.hybrid``).
-MAP_METHODS = ("ite", "ite+rules")
+MAP_METHODS = names(lambda e: e.needs_map)
 #: The methods a study runs when none are named: the thesis's three (ite needs a map).
-THESIS_METHODS = ("adapt", "miguel", "evolve")
+THESIS_METHODS = names(lambda e: e.thesis)
 #: The evolution at every damage point and policy of a severity study: a smaller one than
 #: the thesis's (docs/damage.md).
 DAMAGE_EVOLUTION = EvolutionConfig(generations=12, population=40, min_population=10)
@@ -98,10 +99,10 @@ class StudyConfig:
             if not s:
                 raise ValueError("scenarios: every scenario needs an amputated leg")
             check_walkable(s)
-        unknown = [m for m in self.methods if m not in METHODS]
+        unknown = [m for m in self.methods if m not in REGISTRY]
         if unknown or not self.methods:
             raise ValueError(
-                f"methods: must be among {', '.join(METHODS)}, got {unknown or 'none'}"
+                f"methods: must be among {', '.join(REGISTRY)}, got {unknown or 'none'}"
             )
         object.__setattr__(self, "maps", tuple(Path(m) for m in self.maps))
         for method in self.map_methods:
@@ -116,7 +117,7 @@ class StudyConfig:
     @property
     def map_methods(self) -> tuple[str, ...]:
         """The study's methods that adapt from its map (``MAP_METHODS``)."""
-        return tuple(m for m in self.methods if m in MAP_METHODS)
+        return tuple(m for m in self.methods if entry(m).needs_map)
 
     def runs_at_damage(self, method: str) -> int:
         """Runs of ``method`` per damage point and policy."""
@@ -155,21 +156,23 @@ class StudyConfig:
         return d
 
 
-#: The methods whose runs are the study's tasks directly (the evolution's are its re-walks).
-ONLINE_METHODS = ("adapt", "miguel", "ite", "ite+rules")
+def task_methods() -> tuple[str, ...]:
+    """The methods whose runs are the study's tasks directly (an evolution's are its
+    re-walks), in seed order."""
+    return names(lambda e: not e.evolution)
 
 
 def seed_method(method: str) -> str:
-    """The method whose seed stream a method's runs take: the hybrid's run r starts from the
-    rule method's run r (the same seed, so the same amputation instant and rule gait: paired
-    with adapt's row), every other method its own."""
-    return "adapt" if method == "ite+rules" else method
+    """The method whose seed stream a method's runs take (``MethodEntry.seed_stream``): the
+    hybrid's run r starts from the rule method's run r (the same seed, so the same amputation
+    instant and rule gait: paired with adapt's row), every other method its own."""
+    return entry(method).stream
 
 
 def policies(method: str) -> tuple[str, ...]:
-    """The policies ``method`` runs under at a damage point: limp is the rule method's alone
-    (the competitor and the evolution keep their two)."""
-    return RULE_POLICIES if method == "adapt" else POLICIES
+    """The policies ``method`` runs under at a damage point (``MethodEntry.policies``): limp
+    is the rule method's alone (the competitor and the evolution keep their two)."""
+    return entry(method).policies
 
 
 def run_seed(root: int, method: str, legs: Sequence[int], run: int, site: str = "") -> int:
@@ -179,7 +182,7 @@ def run_seed(root: int, method: str, legs: Sequence[int], run: int, site: str = 
     seeds unchanged. The severity and the policy are not in it, so the points of a ladder and
     both policies run the same seeds (paired: common random numbers)."""
     code = sum((leg + 1) * 7**i for i, leg in enumerate(sorted(legs)))
-    key: tuple[int, ...] = (METHODS.index(method), code, run)
+    key: tuple[int, ...] = (list(REGISTRY).index(method), code, run)
     if site:
         key += (zlib.crc32(site.encode()),)
     ss = np.random.SeedSequence(root, spawn_key=key)

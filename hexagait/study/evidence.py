@@ -29,7 +29,7 @@ from hexagait.analysis.evidence import (
     seeded,
     verdict,
 )
-from hexagait.study.files import METHOD_ORDER, REPLICATE_BESTS, Run, method_rows
+from hexagait.study.files import REPLICATE_BESTS, Run, method_order, method_rows
 
 #: Pairs of rows that are not compared: they share runs.
 UNPAIRED = frozenset({frozenset({"evolve", REPLICATE_BESTS})})
@@ -99,11 +99,12 @@ class PairTest:
 
 def _order(names: Iterable[str]) -> list[str]:
     names = set(names)
-    return [m for m in METHOD_ORDER if m in names] + sorted(names - set(METHOD_ORDER))
+    known = method_order()
+    return [m for m in known if m in names] + sorted(names - set(known))
 
 
 def row_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
-    """The pairs of rows compared, (x, y) with x the later in ``METHOD_ORDER``: (adapt,
+    """The pairs of rows compared, (x, y) with x the later in ``method_order()``: (adapt,
     miguel), (evolve, miguel), (evolve, adapt), ..."""
     ordered = _order(names)
     return [

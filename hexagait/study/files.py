@@ -35,6 +35,7 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
 from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
 from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
+from hexagait.study.methods import METHODS, table_order
 
 FORMAT = "hexagait-study/1"
 RESULT_COLUMNS = (
@@ -352,14 +353,22 @@ def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, 
 #: evolution); methods not named here follow, sorted.
 #: The rules + IT&E hybrid's method name (``methods.ite.hybrid``).
 HYBRID = "ite+rules"
-METHOD_ORDER = ("miguel", "adapt", "evolve", REPLICATE_BESTS, "ite", HYBRID)
+
+
+def method_order() -> tuple[str, ...]:
+    """Table 1's order of rows: the methods by their registry ``rank``, each evolution's
+    replicates' bests (``REPLICATE_BESTS``) right after it."""
+    out: list[str] = []
+    for name in table_order():
+        out += [name, REPLICATE_BESTS] if METHODS[name].evolution else [name]
+    return tuple(out)
 
 
 def method_rows(runs: Iterable[Run], legs: tuple[int, ...]) -> dict[str, list[Run]]:
     """An amputation scenario's rows, each a list of runs: every method of results.csv (the
     evolution's: the ``top`` best of its first evolution, the thesis's row) and, when the
     scenario has two or more independent evolutions, ``REPLICATE_BESTS``: the best re-walked
-    individual of each, in replicate order. In ``METHOD_ORDER``, the others after, sorted."""
+    individual of each, in replicate order. In ``method_order()``, the others after, sorted."""
     mine = [r for r in runs if r.legs == legs and not r.damage]
     out: dict[str, list[Run]] = {}
     for r in mine:
@@ -371,7 +380,8 @@ def method_rows(runs: Iterable[Run], legs: tuple[int, ...]) -> dict[str, list[Ru
             bests[r.replicate] = r
     if len(bests) >= 2:
         out[REPLICATE_BESTS] = [bests[k] for k in sorted(bests)]
-    order = [m for m in METHOD_ORDER if m in out] + sorted(set(out) - set(METHOD_ORDER))
+    known = method_order()
+    order = [m for m in known if m in out] + sorted(set(out) - set(known))
     return {m: out[m] for m in order}
 
 
@@ -428,9 +438,11 @@ class LoadedStudy:
         ]
 
     def methods(
-        self, legs: tuple[int, ...] | None = None, order: tuple[str, ...] = METHOD_ORDER
+        self, legs: tuple[int, ...] | None = None, order: tuple[str, ...] | None = None
     ) -> list[str]:
-        """Methods with at least one run (in ``order``, the others after them, sorted)."""
+        """Methods with at least one run (in ``order``, Table 1's by default, the others after
+        them, sorted)."""
+        order = method_order() if order is None else order
         present = {r.method for r in self.runs if legs is None or (r.legs == legs and not r.damage)}
         return [m for m in order if m in present] + sorted(present - set(order))
 

@@ -39,15 +39,8 @@ from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
 from hexagait.study import files
-from hexagait.study.config import (
-    MAP_METHODS,
-    METHODS,
-    ONLINE_METHODS,
-    StudyConfig,
-    policies,
-    run_seed,
-    seed_method,
-)
+from hexagait.study.config import StudyConfig, policies, run_seed, seed_method, task_methods
+from hexagait.study.methods import METHODS, entry
 from hexagait.study.tasks import Task, TaskOutput, map_index, run_tasks
 
 Progress = Callable[[str, int, int], None]
@@ -108,7 +101,7 @@ class StudyRun:
         c = self.config
         out = [Task("reference", (), 0, 0, gait=g) for g in REFERENCE_GAITS]
         for legs in c.scenarios:
-            for method in ONLINE_METHODS:
+            for method in task_methods():
                 if method in c.methods:
                     out += [
                         Task(method, legs, r, run_seed(c.seed, seed_method(method), legs, r))
@@ -116,7 +109,7 @@ class StudyRun:
                     ]
         for damage in self.damage_points():
             for policy in RULE_POLICIES:
-                for method in ONLINE_METHODS:
+                for method in task_methods():
                     if method in c.methods and policy in policies(method):
                         out += [
                             Task(
@@ -156,7 +149,7 @@ class StudyRun:
                     note(f"{e}; running it again")
                 continue
             method = record["row"]["method"]
-            if method in MAP_METHODS and method not in self.config.methods:
+            if method in METHODS and entry(method).needs_map and method not in self.config.methods:
                 continue  # not this study's: its map need not be given to resume the others
             run = int(record["row"].get("run", 0))
             refuse_other_settings(path, record["identity"], self.identity(method, run))
@@ -171,7 +164,7 @@ class StudyRun:
         directories resume); an ite run's is the root seed, the setup, M-BOA's parameters and
         the digest of its map (run r's is map r mod the number of maps); the hybrid's adds the
         rule method's parameters and its entry."""
-        kind = (method, self.map_index(run)) if method in MAP_METHODS else ("online", 0)
+        kind = (method, self.map_index(run)) if entry(method).needs_map else ("online", 0)
         if kind not in self._identities:
             self._identities[kind] = self._identity(kind)
         return self._identities[kind]
@@ -182,7 +175,7 @@ class StudyRun:
 
     def _identity(self, kind: tuple[str, int]) -> dict[str, Any]:
         c = self.config
-        if kind[0] in MAP_METHODS:
+        if kind[0] != "online":
             data = {
                 "format": files.FORMAT,
                 "seed": c.seed,
@@ -233,7 +226,7 @@ class StudyRun:
             if t.kind == "reference":
                 continue
             row = self._rows[t.name]
-            if row.get("trials") is None and t.kind in ("adapt", "miguel", "rescore"):
+            if row.get("trials") is None and (t.kind == "rescore" or entry(t.method).online):
                 row = {**row, "trials": t.trials}
             if row.get("replicate") is None and t.kind == "rescore":
                 row = {**row, "replicate": t.replicate}
@@ -492,7 +485,7 @@ def _order(study: StudyRun) -> Callable[[dict[str, Any]], tuple]:
         point = points.index(damage) + 1 if damage in points else (len(points) + 1 if damage else 0)
         return (
             point,
-            METHODS.index(r["method"]),
+            list(METHODS).index(r["method"]),
             _scenario_index(config, r["legs"]) if not damage else 0,
             RULE_POLICIES.index(policy) if policy in RULE_POLICIES else -1,
             r["run"],

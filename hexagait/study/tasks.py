@@ -1,8 +1,8 @@
 """The study's unit of work: a ``Task``, run in a worker by the runner its kind names.
 
-``RUNNERS`` maps each kind to a function ``(setup, params, task) -> (result, summary)``
-(``Task.method`` names the method it counts for); adding a method to the study is adding
-one entry (and its ``METHODS`` name). ``run_task`` turns that into a :class:`TaskOutput`:
+Each method's runner (``study.methods.METHODS``: its entry names it) is a function
+``(setup, params, task) -> MethodResult``; ``Task.method`` names the method a task counts for.
+``run_task`` turns that into a :class:`TaskOutput`:
 the run's results.csv row, its summary and its path columns, all plain data that pickles
 back to the parent process.
 
@@ -33,6 +33,7 @@ from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import SCORE_CYCLES, RunResult, Setup, log_columns, window_start
 from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
 from hexagait.study.files import PATH_COLUMNS, run_name
+from hexagait.study.methods import METHODS, MethodResult
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,8 @@ class Task:
 
     @property
     def method(self) -> str:
-        """The results.csv method the task's run counts for."""
-        return "evolve" if self.kind == "rescore" else self.kind
+        """The results.csv method the task's run counts for (an evolution's, for a re-walk)."""
+        return next((m for m, e in METHODS.items() if e.task_kind == self.kind), self.kind)
 
     @property
     def name(self) -> str:
@@ -87,27 +88,27 @@ class TaskOutput:
     log: Mapping[str, np.ndarray] | None = None  # reference gaits only
 
 
-Runner = Callable[[Setup, Mapping[str, Any], Task], tuple[RunResult, dict[str, Any]]]
+Runner = Callable[[Setup, Mapping[str, Any], Task], MethodResult]
 
 
-def _adapt(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+def run_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
+    """The coordination-rule method (``methods.adapt``)."""
     result, summary = run_adapt(task.condition, task.seed, setup, params["adapt"])
-    return result, {**summary, "trials": 0}
+    return MethodResult(result, {**summary, "trials": 0})
 
 
-def _miguel(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+def run_competitor(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
     """The competitor; at a damage point it is not told of the damage (keep: its load
     feedback copes), or (drop) the damaged leg is given up as a lost one: its controller
     removed, the leg lifted (its joint damage still acts, as for adapt's drop)."""
     cycles, miguel = params["miguel_cycles"], params["miguel"]
     result, summary = run_miguel(task.condition, task.seed, cycles, setup, miguel)
-    if task.damage is None:
-        return result, {**summary, "trials": 0}
-    summary["policy"] = task.policy
-    return result, {**summary, "trials": 0}
+    if task.damage is not None:
+        summary["policy"] = task.policy
+    return MethodResult(result, {**summary, "trials": 0})
 
 
-def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+def rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
     """An evolved individual walked again (its reward must equal the evolution's); at a
     damage point on the damaged robot, with the legs its policy gives up lifted."""
     rhythm = GaitRhythm(task.phases, task.swing, "evolved")
@@ -120,7 +121,7 @@ def _rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunRe
         "r_gp": result.r_gp,
         "trials": task.trials,
     }
-    return result, summary
+    return MethodResult(result, summary)
 
 
 def map_index(run: int, maps: int) -> int:
@@ -129,7 +130,7 @@ def map_index(run: int, maps: int) -> int:
     return run % maps
 
 
-def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+def run_ite_task(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
     """M-BOA over the study's maps (``params["maps"]``, ``BehaviourMap``s; run r on map r mod
     their number, ``map_index``) on the damaged robot; at a damage point with the damage
     acting, and under drop the damaged leg lifted as a lost one (its joint damage still
@@ -145,7 +146,7 @@ def _ite(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult
     return _map_run(params, task, ite, history, episodes)
 
 
-def _ite_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> tuple[RunResult, dict]:
+def run_hybrid_task(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
     """The hybrid (``methods.ite.hybrid``): the rule method's run, then M-BOA told its gait.
     Its result is the best gait's episode, the rule gait's own (its adapt run, or its trial)
     when no trial beat it."""
@@ -194,7 +195,7 @@ def _map_run(
     ite: dict[str, Any],
     history: list[dict[str, Any]],
     episodes: dict[int, RunResult],
-) -> tuple[RunResult, dict]:
+) -> MethodResult:
     """A run's result from its best map elite's episode (the last trial's if all failed)."""
     best = ite["best"]
     j = best["map_row"] if best is not None else history[-1]["map_row"]
@@ -209,7 +210,7 @@ def _summarised(
     ite: dict[str, Any],
     history: list[dict[str, Any]],
     params: Mapping[str, Any],
-) -> tuple[RunResult, dict]:
+) -> MethodResult:
     amp = task.scenario.damage_vector
     ref = rhythm.phases[task.scenario.reference_leg]  # 0 unless leg 3 is lost: the map's phi3
     aligned = [float((p - ref) % (2 * np.pi)) for p in rhythm.phases]
@@ -221,16 +222,12 @@ def _summarised(
         "map_index": task_map(params, task)[0],
         "history": history,
     }
-    return result, summary
+    return MethodResult(result, summary)
 
 
-RUNNERS: dict[str, Runner] = {
-    "adapt": _adapt,
-    "miguel": _miguel,
-    "rescore": _rescore,
-    "ite": _ite,
-    "ite+rules": _ite_rules,
-}
+def runners() -> dict[str, Runner]:
+    """Every task kind's runner, from the registry (``MethodEntry.task_kind``, ``runner``)."""
+    return {e.task_kind: e.load() for e in METHODS.values()}
 
 
 def result_row(task: Task, result: RunResult, summary: Mapping[str, Any]) -> dict[str, Any]:
@@ -279,10 +276,11 @@ def run_task(setup: Setup, params: Mapping[str, Any], task: Task) -> TaskOutput:
     if task.kind == "reference":
         result = score_rhythm(REFERENCE_GAITS[task.gait], (), SCORE_CYCLES, setup)
         return TaskOutput(task, log=log_columns(result, setup.sim.control_dt))
-    runner = RUNNERS.get(task.kind)
-    if runner is None:
-        raise ValueError(f"unknown task kind {task.kind!r}; known: {', '.join(RUNNERS)}")
-    result, summary = runner(setup, params, task)
+    kinds = {e.task_kind: e for e in METHODS.values()}
+    if task.kind not in kinds:
+        raise ValueError(f"unknown task kind {task.kind!r}; known: {', '.join(kinds)}")
+    out = kinds[task.kind].load()(setup, params, task)
+    result, summary = out.episode, dict(out.summary)
     return TaskOutput(
         task,
         row=result_row(task, result, summary),
