@@ -31,7 +31,7 @@ def test_every_kind_parses_to_its_canonical_spec():
 def test_identity_damage_is_recognised_and_leg_is_the_shorthand_for_lost():
     assert Damage.parse(["weak:0=1", "short:2=1"]).is_identity
     assert not Damage.parse(["weak:0=1", "short:2=1"]).damaged_legs
-    assert Damage.amputation([0, 3]) == Damage.parse(["lost:0+lost:3"])
+    assert Condition.of([0, 3]).damage == Damage.parse(["lost:0+lost:3"])
     assert Damage().spec == "intact" and Damage().is_identity
 
 

@@ -13,7 +13,6 @@ from hexagait.model.rhythm import (
     GaitRhythm,
     P,
     ominus,
-    oplus,
     rbf_activations,
     swing_from_phase,
     swing_indicators,
@@ -48,7 +47,6 @@ def test_reference_gaits_swing_the_expected_number_of_legs(name, in_swing):
 
 
 def test_wrapped_phase_arithmetic():
-    assert oplus(5.0, 2.0) == pytest.approx(7.0 - P)
     assert ominus(0.1, P - 0.1) == pytest.approx(0.2)
     assert ominus(P - 0.1, 0.1) == pytest.approx(-0.2)
     assert abs(ominus(math.pi + 0.01, 0.0)) <= math.pi

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from hexagait.model.legs import MIRROR, mirror_legs
+from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, swing_from_phase
 from hexagait.model.rules import (
     NotWalkable,
@@ -51,7 +51,7 @@ def test_hind_left_amputated_fig3_appendix_b3():
     "amputated", [(0,), (1,), (2,), (3,), (4,), (5,), (0, 1), (0, 3), (4, 5), (2, 3), (0, 5)]
 )
 def test_relations_mirror_with_the_robot(amputated):
-    rel, mir = relations(amputated), relations(mirror_legs(amputated))
+    rel, mir = relations(amputated), relations(sorted(MIRROR[leg] for leg in amputated))
     for leg in range(6):
         m = MIRROR[leg]
         c, n = rel.contralateral[leg], rel.consecutive[leg]

@@ -33,7 +33,6 @@ from hexagait.infra.parallel import map_batches
 #: ``status`` column codes of the files (individuals.csv, trials.csv): an episode's
 #: ``Recording.status``, or ``incomplete`` when it scored nothing.
 STATUS_CODES = {"ok": 0, "tipped_over": 1, "blew_up": 2, "incomplete": 3}
-STATUS_NAMES = {v: k for k, v in STATUS_CODES.items()}
 
 
 def run_identity(data: Mapping[str, Any]) -> dict[str, Any]:

@@ -163,11 +163,6 @@ class Damage:
                 raise _fail(item.spec, f"leg {item.leg} is lost; it cannot also be {item.kind}")
         return cls(tuple(sorted(items, key=lambda i: (i.leg, KINDS.index(i.kind), i.joint or ""))))
 
-    @classmethod
-    def amputation(cls, legs: Iterable[int]) -> Damage:
-        """A lost leg J as a damage: the shorthand for lost:J."""
-        return cls.parse(f"lost:{leg}" for leg in legs)
-
     @property
     def spec(self) -> str:
         """The canonical spec ('intact' when nothing is damaged)."""

@@ -30,7 +30,6 @@ SHORT_NAMES = ("FL", "FR", "HL", "HR", "ML", "MR")
 SIDE = np.array([1, -1, 1, -1, 1, -1])
 #: Position along the body: 0 front, 1 middle, 2 hind.
 ROW = np.array([0, 0, 2, 2, 1, 1])
-ROW_NAMES = ("front", "middle", "hind")
 
 #: Each side's legs from hind to front: the direction of the consecutive chain.
 LEFT_CHAIN = (2, 4, 0)
@@ -90,11 +89,6 @@ def damage_vector(amputated: Iterable[int]) -> np.ndarray:
     s = np.zeros(N_LEGS, dtype=bool)
     s[list(amputated)] = True
     return s
-
-
-def mirror_legs(legs: Iterable[int]) -> tuple[int, ...]:
-    """The left-right mirror image of a set of legs."""
-    return tuple(sorted(MIRROR[leg] for leg in legs))
 
 
 def mirror_phases(phases: np.ndarray) -> np.ndarray:

@@ -18,7 +18,6 @@ from hexagait.model.legs import N_LEGS, reference_leg
 P = 2.0 * math.pi
 ITERATIONS_PER_MC = 222
 DT = P / ITERATIONS_PER_MC
-OMEGA = 1.0
 
 #: RBF neuron sensitivity (eq. 10) and activation threshold gamma.
 RBF_ALPHA = 12.0
@@ -35,11 +34,6 @@ SWING_MAX = P / 2
 def wrap(phi: np.ndarray | float) -> np.ndarray | float:
     """phi mod P, in [0, P)."""
     return np.mod(phi, P)
-
-
-def oplus(a, b):
-    """Wrapped phase addition (eq. 18)."""
-    return np.mod(np.add(a, b), P)
 
 
 def ominus(a, b):

@@ -48,9 +48,6 @@ from hexagait.sim.mjcf import (
 )
 from hexagait.sim.recording import Recording
 
-#: qvel layout: the free joint's 6 velocities, then the 18 hinges (qpos: ``mjcf.QPOS_JOINTS``).
-_QVEL_JOINTS = 6
-
 
 def load_mujoco() -> ModuleType:
     """The ``mujoco`` module, or a one-line ValueError naming the extra to install."""

@@ -78,8 +78,6 @@ THESIS: dict[str, dict[str, bool]] = {
     "proposed_half_spread": {"0": True, "4": True, "2": True},
     "proposed_better_worst": {"0": True, "4": True, "2": True},
 }
-#: The findings judged on the extremes of the runs, with no test.
-EXTREMES = ("evolution_beats_every_online_run", "proposed_better_worst")
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.legs import N_LEGS, damage_vector, free_legs, reference_leg
+from hexagait.model.legs import N_LEGS, damage_vector, free_legs
 from hexagait.model.rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
 from hexagait.model.trajectory import Trajectory, fixed_rhythm
 from hexagait.sim.episode import (
@@ -35,8 +35,6 @@ from hexagait.sim.episode import (
 )
 
 GENOMES = ("rhythm", "rhythm+amplitudes")
-#: The leg held at phase 0 (the map is built on the intact robot).
-FIXED_LEG = reference_leg(())
 FREE_LEGS = free_legs(())
 #: Range of the per-leg stride (BC) and lift (CF) scales of ``rhythm+amplitudes``.
 SCALE_MIN, SCALE_MAX = 0.25, 1.0
