@@ -97,3 +97,19 @@ def test_no_method_takes_the_loose_pieces():
     for fn in (run_adapt, run_miguel, run_ite, run_hybrid, score_gait):
         names = set(inspect.signature(fn).parameters)
         assert "condition" in names and not names & {"amputated", "damage", "policy"}, fn
+
+
+def test_the_default_run_directory_is_computed_once_and_tells_the_conditions_apart():
+    from pathlib import Path
+
+    import hexagait.cli
+    from hexagait.cli.base import run_dir
+
+    weak = Damage.parse(["weak:4=0.5"])
+    assert run_dir("adapt", Condition.of((0,)), 1) == Path("runs/adapt/leg0-seed1")
+    both = run_dir("adapt", Condition.of((0,), weak), 1)
+    assert both != run_dir("adapt", Condition(weak), 1)
+    assert both == Path("runs/adapt/lost0+weak4=0.5-keep-seed1")
+    root = Path(hexagait.cli.__file__).parent
+    builds = [p.name for p in root.glob("*.py") if "file_tag}-seed" in p.read_text()]
+    assert builds == ["base.py"]

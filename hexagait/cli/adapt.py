@@ -11,7 +11,6 @@ from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options
 from hexagait.infra import logs
 from hexagait.methods.adapt import AdaptParams
-from hexagait.model.scenario import Scenario
 
 
 @base.main.command()
@@ -51,8 +50,7 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
     condition = base.condition_from(legs, damage, policy)
     told = validate(condition, params)
     setup = target.setup(gui)
-    tag = Scenario.of_condition(condition).file_tag
-    out = target.out_or(Path("runs") / "adapt" / f"{tag}-seed{seed}")
+    out = target.out_or(base.run_dir("adapt", condition, seed))
     logs.ensure_dir(out)
     result, data = run_adapt(condition, seed, setup, params)
     config = {

@@ -384,6 +384,16 @@ def condition_from(legs: tuple[int, ...], specs: tuple[str, ...], policy: str = 
     return Condition.of(legs, damage_from(specs), policy)
 
 
+def run_dir(command: str, condition: Any, seed: int) -> Path:
+    """**The** default directory of one run of ``command`` under ``condition``:
+    ``runs/<command>/<scenario file tag>-seed<S>`` (``Scenario.of_condition``: an amputation
+    'leg0', a damage with its policy 'weak4=0.5-keep', an amputation with a damage
+    'lost0+weak4=0.5-keep')."""
+    from hexagait.model.scenario import Scenario
+
+    return Path("runs") / command / f"{Scenario.of_condition(condition).file_tag}-seed{seed}"
+
+
 def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:
     """The Setup a command runs with: reward weights, ``--sim`` settings and ``--gui``."""
     from hexagait.sim.config import apply_sim_options

@@ -53,8 +53,7 @@ def evolve(
     injury = condition.injury
     if condition.damage.injuries:
         scenarios = [condition.told()]
-        tag = Scenario.of_condition(condition).file_tag
-        root = target.out_or(Path("runs") / "evolve" / f"{tag}-seed{seed}")
+        root = target.out_or(base.run_dir("evolve", condition, seed))
         dirs = [root]
     else:
         scenarios = list(THESIS_SCENARIOS)

@@ -190,9 +190,7 @@ def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> Non
     params = config_from(IteParams, settings, _ITE_OPTIONS)
     bmap = read_map(map_path)
     setup = target.setup()
-    out = target.out_or(
-        Path("runs") / "ite" / f"{Scenario.of_condition(condition).file_tag}-seed{seed}"
-    )
+    out = target.out_or(base.run_dir("ite", condition, seed))
     summary, history = run_ite(bmap, condition, seed, setup, params)
     config = {
         "amputated": list(amputated),

@@ -126,8 +126,7 @@ def _single(condition, seed, cycles, params, setup, out, as_json) -> None:
     from hexagait.methods.miguel import config, run_miguel
 
     amputated = condition.told()
-    tag = Scenario(amputated).file_tag if condition.injury is None else condition.damage.file_tag
-    out = out or Path("runs") / "miguel" / f"{tag}-seed{seed}"
+    out = out or base.run_dir("miguel", condition, seed)
     logs.ensure_dir(out)
     result, data = run_miguel(condition, seed, cycles, setup, params)
     cfg = config(params, amputated, seed, cycles)
