@@ -11,6 +11,7 @@ from hexagait.cli import main
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.miguel import MiguelParams
+from hexagait.model.damage import Damage
 from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup
@@ -53,8 +54,8 @@ def test_a_ladder_expands_into_every_point_method_and_policy(tmp_path):
         for run in range(2)
         if policy != "limp" or method == "adapt"  # limp is the rule method's alone
     ]
-    assert [(t.damage, t.policy, t.kind, t.run) for t in got] == expected
-    by = {(t.damage, t.policy, t.kind, t.run): t for t in got}
+    assert [(t.damage.spec, t.policy, t.kind, t.run) for t in got] == expected
+    by = {(t.damage.spec, t.policy, t.kind, t.run): t for t in got}
     assert by["weak:4=0.5", "drop", "adapt", 1].name == "adapt-weak4=0.5-drop-run01"
     assert by["weak:4=0.5", "drop", "adapt", 0].scenario.lost == (4,)  # dropped: told lost
     assert by["weak:4=0.5", "keep", "adapt", 0].scenario.lost == ()
@@ -102,7 +103,8 @@ def test_identity_damage_with_keep_is_the_intact_run_byte_for_byte():
             extra = {"phases": tuple(tripod.phases), "swing": tripod.swing}
         intact = _row(Task(kind, (), 0, seed, **extra))
         for spec in ("weak:4=1", "short:0=1"):
-            same = _row(Task(kind, (), 0, seed, damage=spec, policy="keep", **extra))
+            damage = Damage.parse([spec])
+            same = _row(Task(kind, (), 0, seed, damage=damage, policy="keep", **extra))
             assert _unnamed(same) == _unnamed(intact)
             cells = [files._cell(same[c]) for c in RESULT_COLUMNS if c not in NAMING]
             assert cells == [files._cell(intact[c]) for c in RESULT_COLUMNS if c not in NAMING]
@@ -110,7 +112,7 @@ def test_identity_damage_with_keep_is_the_intact_run_byte_for_byte():
     # the rule method needs something to be told: at an identity point it walks on, told of
     # nothing, whatever the kind, and dropping an intact leg is keeping it
     rows = [
-        _row(Task("adapt", (), 0, seed, damage=spec, policy=policy))
+        _row(Task("adapt", (), 0, seed, damage=Damage.parse([spec]), policy=policy))
         for spec in ("weak:4=1", "short:0=1")
         for policy in ("keep", "drop")
     ]
@@ -262,7 +264,7 @@ def test_adding_limp_to_a_study_runs_only_limp_on_the_same_seeds(
 
     ran = only_runner(monkeypatch, "adapt", limp_only)
     run_tiny_study(TINY, out, resume=True)
-    assert sorted(t.damage for t in ran) == ["weak:4=0.5", "weak:4=1"]
+    assert sorted(t.damage.spec for t in ran) == ["weak:4=0.5", "weak:4=1"]
     assert {p.name: p.read_bytes() for p in (out / "runs").glob("*.json") if p.name in kept} == kept
     study = files.load_study(out)
     for spec in ("weak:4=1", "weak:4=0.5"):

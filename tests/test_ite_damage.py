@@ -90,12 +90,12 @@ def test_the_severity_study_runs_ite_under_keep_and_drop_on_paired_seeds(tiny_ma
         for t in StudyRun(_with_ite(tiny_map), Setup(), tmp_path).tasks()
         if t.kind == "ite" and t.damage
     ]
-    assert [(t.damage, t.policy, t.run) for t in got] == [
+    assert [(t.damage.spec, t.policy, t.run) for t in got] == [
         (point, policy, 0) for point in ("weak:4=1", "weak:4=0.5") for policy in ("keep", "drop")
     ]
     assert len({t.seed for t in got}) == 1  # the site's stream: every point and policy
     assert next(
-        t for t in got if t.damage == "weak:4=0.5" and t.policy == "drop"
+        t for t in got if t.damage.spec == "weak:4=0.5" and t.policy == "drop"
     ).scenario.lost == (4,)
 
 
@@ -108,7 +108,7 @@ def test_adding_ite_to_a_finished_severity_study_runs_only_ite(tiny_map, tmp_pat
     ran = only_runner(monkeypatch, "ite")
     run_tiny_study(_with_ite(tiny_map), out, resume=True)
     # the amputation scenario's ite run and one per damage point and policy
-    assert sorted((t.damage, t.policy) for t in ran) == sorted(
+    assert sorted((t.damage.spec if t.damage else "", t.policy) for t in ran) == sorted(
         [("", "")] + [(p, q) for p in ("weak:4=1", "weak:4=0.5") for q in ("keep", "drop")]
     )
     assert {p.name: p.read_bytes() for p in (out / "runs").glob("*.json") if p.name in kept} == kept

@@ -34,11 +34,12 @@ from hexagait.analysis.evidence import Interval, seeded
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
 from hexagait.infra.logs import write_text
 from hexagait.model.damage import Damage
-from hexagait.model.limp import RULE_POLICIES
+from hexagait.model.limp import LIMP, RULE_POLICIES
 from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.sim.episode import SCORE_CYCLES
 from hexagait.sim.reward import RAW_COLUMNS
 from hexagait.study.files import LoadedStudy, NoData
+from hexagait.study.methods import METHODS
 
 #: What the ladder's value means, per kind (its axis label) and whether a smaller value is
 #: the worse damage (the axis is then inverted, so that severity rises to the right).
@@ -247,8 +248,15 @@ def _limp_cells(
     return (str(n), _cell(lp), _cell(lp - max(k, d)), _cell(percent_of(speed, reference)[i]))
 
 
-def limp_leads(study: LoadedStudy, ladder: Ladder, method: str = "adapt") -> list[str]:
-    """The ladder's points at which limp's median r_GP is above both keep's and drop's."""
+def limping() -> str:
+    """The method that limps (the rule method: the registry entry whose policies hold limp)."""
+    return next(m for m, e in METHODS.items() if LIMP in e.policies)
+
+
+def limp_leads(study: LoadedStudy, ladder: Ladder, method: str | None = None) -> list[str]:
+    """The ladder's points at which limp's median r_GP is above both keep's and drop's
+    (``method``: the limping one by default)."""
+    method = method or limping()
     if "limp" not in policies_run(study, ladder, method):
         return []
     med = {p: spread(values_of(study, ladder, method, p)).median for p in RULE_POLICIES}
@@ -263,14 +271,15 @@ def limp_comparisons(study: LoadedStudy) -> list[LimpComparison]:
     """The rule method's limp against the better of its keep and drop at every point that is
     not an identity (scored runs), Holm-adjusted over all of them (``compare_limp``)."""
     points = []
+    rules = limping()
     for ladder in ladders(study):
-        if "limp" not in policies_run(study, ladder, "adapt"):
+        if "limp" not in policies_run(study, ladder, rules):
             continue
         for spec in ladder.specs:
             if Damage.parse([spec]).is_identity:
                 continue
             values = [
-                [r.r_gp for r in study.select_damage(spec, p, "adapt", True)] for p in RULE_POLICIES
+                [r.r_gp for r in study.select_damage(spec, p, rules, True)] for p in RULE_POLICIES
             ]
             points.append((spec, values[0], values[1], values[2]))
     return compare_limp(points, seeded("limp against the better of keep and drop"))
@@ -299,8 +308,8 @@ def limp_section(study: LoadedStudy) -> list[str]:
     ]
     for c in found:
         a = c.versus.a12
-        n_limp = len(study.select_damage(c.spec, "limp", "adapt", True))
-        n_best = len(study.select_damage(c.spec, c.better, "adapt", True))
+        n_limp = len(study.select_damage(c.spec, "limp", limping(), True))
+        n_best = len(study.select_damage(c.spec, c.better, limping(), True))
         lines.append(
             f"| {c.spec} | {n_limp} / {n_best} | {_interval(c.median)} | {c.better} | "
             f"{_interval(c.better_median)} | {a.point:.2f} [{a.low:.2f}, {a.high:.2f}] | "
@@ -371,11 +380,11 @@ def write_damage_table(study: LoadedStudy, out: Path) -> Path:
             else:
                 text = f"at {c.severity:.3g}" + ("" if c.stays else " (not for good)")
             lines.append(f"* {method_label(m)}: {text}")
-        if "limp" in policies_run(study, ladder, "adapt"):
+        if "limp" in policies_run(study, ladder, limping()):
             leads = limp_leads(study, ladder)
             lines += [
                 "",
-                f"Where limp beats both keep and drop (median r_GP, {method_label('adapt')}): "
+                f"Where limp beats both keep and drop (median r_GP, {method_label(limping())}): "
                 + (", ".join(leads) if leads else "nowhere on this ladder"),
             ]
         lines.append("")

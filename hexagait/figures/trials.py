@@ -25,9 +25,18 @@ from hexagait.analysis.trials import column_quantiles, evolution_curve, trial_cu
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import HYBRID, LoadedStudy, NoData
+from hexagait.study.methods import METHODS, table_order
 
-#: The methods that try nothing on the damaged robot, and their x offsets at 0 trials.
-ZERO_TRIAL_METHODS = {"miguel": -0.12, "adapt": 0.12}
+
+def zero_trial_methods() -> dict[str, float]:
+    """The methods that try nothing on the damaged robot (the registry's online ones, in
+    Table 1's order) and their x offsets at 0 trials, spread over ±0.12."""
+    online = [m for m in table_order() if METHODS[m].online]
+    if len(online) < 2:
+        return dict.fromkeys(online, 0.0)
+    return {m: -0.12 + 0.24 * i / (len(online) - 1) for i, m in enumerate(online)}
+
+
 #: The issue's target: this fraction of the evolution's median r_GP.
 TARGET_FRACTION = 0.9
 
@@ -37,13 +46,13 @@ def has_trials_data(study: LoadedStudy, legs: tuple[int, ...]) -> bool:
         legs in study.individuals
         or legs in study.trial_histories
         or legs in study.hybrid_histories
-        or any(study.select(legs, m, True) for m in ZERO_TRIAL_METHODS)
+        or any(study.select(legs, m, True) for m in zero_trial_methods())
     )
 
 
 def draw_trials(ax: Axes, study: LoadedStudy, legs: tuple[int, ...]) -> None:
     """One scenario's panel onto ``ax``."""
-    for m, dx in ZERO_TRIAL_METHODS.items():
+    for m, dx in zero_trial_methods().items():
         v = np.array([r.r_gp for r in study.select(legs, m, True)])
         if not len(v):
             continue
