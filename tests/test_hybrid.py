@@ -59,7 +59,7 @@ def test_a_good_enough_observation_stops_mboa_before_any_trial():
 
 
 def test_the_hybrid_is_appended_last():
-    assert METHODS[-1] == "ite+rules" and METHODS[:4] == ("adapt", "miguel", "evolve", "ite")
+    assert list(METHODS) == ["adapt", "miguel", "evolve", "ite", "ite+rules"]  # seed order
 
 
 @pytest.fixture(scope="module")

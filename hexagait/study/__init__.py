@@ -11,7 +11,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from hexagait.study.config import METHODS, StudyConfig, run_seed
+    from hexagait.study.config import StudyConfig, run_seed
     from hexagait.study.files import (
         RESULT_COLUMNS,
         LoadedStudy,
@@ -22,11 +22,14 @@ if TYPE_CHECKING:
         read_results,
         write_results,
     )
+    from hexagait.study.methods import METHODS, MethodEntry, MethodResult
     from hexagait.study.runner import StudyRun, run_study
 
 #: Each public name and the module that owns it.
 _OWNERS = {
-    "METHODS": "config",
+    "METHODS": "methods",
+    "MethodEntry": "methods",
+    "MethodResult": "methods",
     "StudyConfig": "config",
     "run_seed": "config",
     "RESULT_COLUMNS": "files",
@@ -45,6 +48,8 @@ __all__ = [
     "METHODS",
     "RESULT_COLUMNS",
     "LoadedStudy",
+    "MethodEntry",
+    "MethodResult",
     "NoData",
     "Run",
     "StudyConfig",

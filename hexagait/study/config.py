@@ -31,8 +31,6 @@ from hexagait.sim.episode import check_cycles
 from hexagait.study.methods import METHODS as REGISTRY
 from hexagait.study.methods import entry, names
 
-#: The study's methods (``study.methods.METHODS``, whose order fixes every run's seed).
-METHODS = names()
 #: The methods that adapt from the study's behaviour map (``map``): IT&E and the hybrid of
 #: the rules and IT&E (``methods.ite.hybrid``).
 MAP_METHODS = names(lambda e: e.needs_map)
