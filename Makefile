@@ -5,7 +5,15 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity alpha-sweep clean
+.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity alpha-sweep clean \
+  _test _test-slow _demo _bench _lint _study _ite-study _ite-gap _damage-study _robustness _fidelity \
+  _alpha-sweep
+
+# Every target that runs the product goes through `hexagait timed`: it runs the target's steps
+# (the `_`-prefixed twin) and records their wall time, CPU time, load and the machine's bench
+# figure in docs/times.csv, and the README's table of make targets with them. No time is
+# quoted anywhere else.
+TIMED = $(BIN)/hexagait timed $@ -- $(MAKE) --no-print-directory _$@
 
 install: $(STAMP)
 
@@ -16,20 +24,31 @@ $(STAMP): pyproject.toml Makefile
 	touch $(STAMP)
 
 test: install
+	$(TIMED)
+
+_test:
 	$(BIN)/python -m pytest -q
 
-# Opt-in: the long experiments behind the issues' "done when" claims (about 10 minutes).
+# Opt-in: the long experiments behind the documented claims.
 test-slow: install
+	$(TIMED)
+
+_test-slow:
 	$(BIN)/python -m pytest -q -m slow
 
 demo: install
+	$(TIMED)
+
+_demo:
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/demo
 
-# The whole study of the thesis (about 15 minutes on 2 cores) and IT&E as a fourth method:
-# first its behaviour map (5000 episodes, about 10 minutes on 2 cores; resumable), then the
-# study; --resume keeps finished runs (and a finished map), `rm -rf runs/study` starts
+# The whole study of the thesis and IT&E as a fourth method: first its behaviour map (5000
+# episodes; resumable), then the study; --resume keeps finished runs (and a finished map), `rm -rf runs/study` starts
 # afresh. Figures and Table 1 go to docs/figures.
 study: install
+	$(TIMED)
+
+_study:
 	$(BIN)/hexagait map --out runs/map --workers 2 --resume
 	$(BIN)/hexagait experiment --out runs/study --resume --methods adapt,miguel,evolve,ite --replicates 5 \
 	  --map runs/map/map.csv
@@ -38,7 +57,7 @@ study: install
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
 	$(BIN)/hexagait render runs/study-demo/log.csv --start -3 --out docs/figures/walk-adapted.gif
 
-# IT&E at the anchors' scale (issue 22, docs/ite.md "The IT&E study"): five CVT maps built on
+# IT&E at the anchors' scale (docs/ite.md "The IT&E study"): five CVT maps built on
 # MuJoCo (seeds 0-4, 3500 episodes each: over 2000 elites) and one on PyBullet (seed 0: the
 # engine gap); then on
 # PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method
@@ -53,6 +72,9 @@ ITE_LEGS := 0,4,2,0+3,0+5,0+1
 ITE_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/mujoco-seed$(s))
 ITE_FIGS := docs/figures/ite-study
 ite-study: install
+	$(TIMED)
+
+_ite-study:
 	for s in 0 1 2 3 4; do \
 	  $(ITE_MAP) --engine mujoco --seed $$s --out $(ITE_DIR)/maps/mujoco-seed$$s || exit 1; done
 	$(ITE_MAP) --engine pybullet --seed 0 --out $(ITE_DIR)/maps/pybullet-seed0
@@ -72,12 +94,15 @@ ite-study: install
 
 # The engine gap with replicates (docs/ite.md "The engine gap"); run it after `make ite-study`
 # (it needs that run's maps and study): four more
-# PyBullet maps (seeds 1-4; about 8 minutes each on 2 cores), then IT&E once per map on the
+# PyBullet maps (seeds 1-4), then IT&E once per map on the
 # six scenarios from the five MuJoCo maps and from the five PyBullet maps, both adapting on
 # PyBullet (--runs 5: run r on map r, one run per map, since the runs on one map are one
 # result), and the two compared per scenario (A12, Mann-Whitney U, Holm).
 ITE_PB_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/pybullet-seed$(s))
 ite-gap: install
+	$(TIMED)
+
+_ite-gap:
 	for s in 1 2 3 4; do \
 	  $(ITE_MAP) --engine pybullet --seed $$s --out $(ITE_DIR)/maps/pybullet-seed$$s || exit 1; done
 	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 5 $(ITE_MAPS) \
@@ -90,20 +115,25 @@ ite-gap: install
 # The severity study of graded leg damage (docs/damage.md): weakened, shortened and CF-locked
 # legs 0, 4 and 2, each at its ladder's points, every method under both policies (keep, drop)
 # and the rule method also under limp, with experiment's damage defaults (10 runs per point and policy, one 12-generation
-# evolution); about 25 minutes on 2 cores. --resume keeps finished runs.
+# evolution). --resume keeps finished runs.
 DAMAGE_LADDERS := $(foreach leg,0 4 2,--damage weak:$(leg)=1.0,0.8,0.6,0.4,0.2 \
   --damage short:$(leg)=1.0,0.75,0.5 --damage locked:$(leg).cf=0.0,0.3)
 damage-study: install
+	$(TIMED)
+
+_damage-study:
 	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume
 	$(BIN)/hexagait plot runs/damage-study --out docs/figures/damage
 
 # Which of Table 1's findings survive other ground, body mass, a finer step and the thesis's
-# reward normalisers: a reduced study per condition (10 runs, 8 generations; about 15 minutes
-# on 2 cores), then the findings table against the full study (docs/robustness.md).
+# reward normalisers: a reduced study per condition (10 runs, 8 generations), then the findings table against the full study (docs/robustness.md).
 ROBUST := $(BIN)/hexagait experiment --runs 10 --generations 8 --resume
 CONDITIONS := friction-0.6:ground_friction=0.6 friction-1.5:ground_friction=1.5 \
   mass-0.8:model.body_mass=0.736 mass-1.2:model.body_mass=1.104 step-2.5ms:physics_dt=0.0025
 robustness: install
+	$(TIMED)
+
+_robustness:
 	$(ROBUST) --out runs/robustness/baseline
 	for c in $(CONDITIONS); do \
 	  $(ROBUST) --out runs/robustness/$${c%%:*} --sim $${c#*:} || exit 1; done
@@ -112,8 +142,11 @@ robustness: install
 	  runs/robustness/$(firstword $(subst :, ,$(c)))) runs/robustness/thesis-weights \
 	  --out runs/robustness/findings.md
 
-# The convergence study of the physics settings (docs/fidelity.md; about a minute).
+# The convergence study of the physics settings (docs/fidelity.md).
 fidelity: install
+	$(TIMED)
+
+_fidelity:
 	$(BIN)/hexagait fidelity --out runs/fidelity
 
 # The competitor's sensitivity to its feedback weight alpha (docs/results.md): every fixed
@@ -122,6 +155,9 @@ fidelity: install
 ALPHAS := 0,0.01,0.02,0.03,0.05,0.1,0.3
 SWEEP  := $(BIN)/hexagait miguel --fixed-alpha $(ALPHAS) --seeds 0-9 --learner rescaled --learner original
 alpha-sweep: install
+	$(TIMED)
+
+_alpha-sweep:
 	$(SWEEP) --drive direct --out runs/alpha-sweep/intact-direct
 	for leg in 0 4 2; do \
 	  $(SWEEP) --leg $$leg --drive direct --out runs/alpha-sweep/leg$$leg-direct || exit 1; \
@@ -133,9 +169,15 @@ alpha-sweep: install
 	  runs/alpha-sweep/leg{0,4,2}-primitives/sweep.json | tee runs/alpha-sweep/table.md
 
 bench: install
+	$(TIMED)
+
+_bench:
 	$(BIN)/hexagait bench
 
 lint: install
+	$(TIMED)
+
+_lint:
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy hexagait

@@ -20,6 +20,7 @@ from hexagait.cli import (
     miguel,  # noqa: F401
     plot,  # noqa: F401
     render,  # noqa: F401
+    times,  # noqa: F401
 )
 from hexagait.cli.base import main
 

@@ -103,7 +103,9 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
         judged = math.isfinite(med) and med > 0
         needed = np.array([trials_to(h, fraction * med) if judged else math.nan for h in histories])
         records = [record_file(study.root, run_name("ite", Scenario(legs), r.run)) for r in runs]
-        summaries = [read_record(p)["summary"] if p.is_file() else {} for p in records]
+        summaries: list[dict[str, Any]] = [
+            read_record(p)["summary"] if p.is_file() else {} for p in records
+        ]
         shifts = np.array([s.get("posterior_shift", math.nan) for s in summaries], dtype=float)
         maps = {s.get("map_index", 0) for s in summaries}
         ok = np.array([r.r_gp for r in runs if r.ok])
