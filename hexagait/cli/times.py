@@ -60,6 +60,6 @@ def timed(target: str, command: tuple[str, ...], times_file: Path, readme: Path)
     row = measure(target, command, bench_figure, Path.cwd())
     times[target] = row
     write_times(times_file, times)
-    if readme.exists():
-        update_readme(readme, times)
+    if readme.exists():  # from the file as written, so the table shows its rounded values
+        update_readme(readme, read_times(times_file))
     sys.exit(row.status)
