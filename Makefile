@@ -61,7 +61,7 @@ _study:
 # MuJoCo (seeds 0-4, 3500 episodes each: over 2000 elites) and one on PyBullet (seed 0: the
 # engine gap); then on
 # PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method
-# (the rules + IT&E hybrid too), IT&E's 30 runs per scenario spread over the five maps; IT&E from each engine's seed-0 map
+# (the rules + IT&E hybrid too), IT&E one run per map and scenario (five); IT&E from each engine's seed-0 map
 # alone; a sample of each seed-0 map's elites re-walked on every scenario; the tables
 # (docs/figures/ite-study/ite.md) and the study's figures. Every step resumes (--resume);
 # `rm -rf runs/ite-study` starts afresh.

@@ -66,7 +66,8 @@ def test_a_study_with_ite_gives_rows_with_trials_for_every_method(ite_study):
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     assert header[-2:] == ["trials", "replicate"]
     rows = read_results(out / "results.csv")
-    assert [r.method for r in rows] == ["adapt"] * 2 + ["miguel"] * 2 + ["evolve"] * 2 + ["ite"] * 2
+    # one map: IT&E's runs on it are one result, so the study makes one (``varies_by``)
+    assert [r.method for r in rows] == ["adapt"] * 2 + ["miguel"] * 2 + ["evolve"] * 2 + ["ite"]
     evaluations = json.loads((out / "experiment.json").read_text())["evolutions"]["4"]
     for r in rows:
         expected = {"adapt": 0, "miguel": 0, "evolve": evaluations["evaluations"]}
@@ -96,7 +97,7 @@ def test_ite_is_deterministic_across_executors_and_workers(ite_study, tmp_path):
         run_study(config, Setup(), tmp_path / "two", ex)
     ref = {r.run: r for r in read_results(root / "study" / "results.csv") if r.method == "ite"}
     got = [r for r in read_results(tmp_path / "two" / "results.csv") if r.method == "ite"]
-    assert len(got) == 2
+    assert len(got) == 1  # one map: one result
     for r in got:
         assert (r.seed, r.r_gp, r.trials) == (ref[r.run].seed, ref[r.run].r_gp, ref[r.run].trials)
     name = "paths/ite-leg4-run00.csv"
@@ -119,7 +120,7 @@ def test_adding_ite_keeps_the_other_runs_and_a_new_map_is_refused(ite_study, tmp
             resume=True,
             progress=lambda phase, d, total: done.append((phase, d, total)),
         )
-    assert done[0] == ("runs", 3 + 4, 3 + 6)  # the reference gaits and adapt, miguel kept
+    assert done[0] == ("runs", 3 + 4, 3 + 5)  # the reference gaits and adapt, miguel kept; one ite
     for name, data in before.items():
         assert (out / "runs" / name).read_bytes() == data
     other = write_tiny_map(tmp_path / "other" / "map.csv")
@@ -203,24 +204,26 @@ def test_several_maps_spread_the_runs_and_a_resume_keeps_each_runs_map(ite_study
     root, bmap, _ = ite_study
     other = write_tiny_map(tmp_path / "other" / "map.csv")
     other.write_text(other.read_text().replace("2400", "1000"))  # another prior, another GP
-    config = replace(tiny(bmap, ("ite",)), runs=3, maps=(bmap, other))
+    third = write_tiny_map(tmp_path / "third" / "map.csv")
+    third.write_text(third.read_text().replace("2400", "1700"))
+    config = replace(tiny(bmap, ("ite",)), runs=3, maps=(bmap, other, third))
     out = tmp_path / "two-maps"
     with make_executor("inline") as ex:
         run_study(config, Setup(), out, ex)
     records = [read_record(files.record_file(out, f"ite-leg4-run{r:02d}")) for r in range(3)]
-    assert [rec["summary"]["map_index"] for rec in records] == [0, 1, 0]
-    assert records[0]["identity"] == records[2]["identity"] != records[1]["identity"]
+    assert [rec["summary"]["map_index"] for rec in records] == [0, 1, 2]
+    assert len({json.dumps(rec["identity"], sort_keys=True) for rec in records}) == 3
     one = {r.run: r for r in read_results(root / "study" / "results.csv") if r.method == "ite"}
     rows = {r.run: r for r in read_results(out / "results.csv")}
     assert rows[0].r_gp == one[0].r_gp  # run 0 is on the first map in both studies
     manifest = json.loads((out / "experiment.json").read_text())
-    assert [m["path"] for m in manifest["map"]] == [str(bmap), str(other)]
-    assert manifest["config"]["map"] == [str(bmap), str(other)]
+    assert [m["path"] for m in manifest["map"]] == [str(bmap), str(other), str(third)]
+    assert manifest["config"]["map"] == [str(bmap), str(other), str(third)]
     done = []
     with make_executor("inline") as ex:
         run_study(config, Setup(), out, ex, resume=True, progress=lambda *a: done.append(a))
     assert done[0] == ("runs", 3 + 3, 3 + 3)
-    swapped = replace(config, maps=(other, bmap))
+    swapped = replace(config, maps=(other, bmap, third))
     with pytest.raises(ValueError, match="map"), make_executor("inline") as ex:
         run_study(swapped, Setup(), out, ex, resume=True)
     missing = tmp_path / "missing.csv"  # --map is repeatable: the second one is read too
@@ -242,7 +245,7 @@ def test_ite_report_judges_the_rows_against_the_evolutions_median(ite_study, tmp
     (cell,) = ite_cells(study)
     evolve = [r.r_gp for r in study.select((4,), "evolve", ok_only=True)]
     ite = [r for r in study.select((4,), "ite")]
-    assert cell.legs == (4,) and cell.runs == 2 == len(ite) and cell.maps == 1
+    assert cell.legs == (4,) and cell.runs == 1 == len(ite) and cell.maps == 1
     assert cell.evolution_median == float(np.median(evolve))
     assert cell.r_gp.point == float(np.median([r.r_gp for r in ite if r.ok]))
     needed = [trials_to(h, 0.9 * cell.evolution_median) for h in study.trial_histories[(4,)]]
@@ -261,3 +264,37 @@ def test_ite_report_judges_the_rows_against_the_evolutions_median(ite_study, tmp
     assert "IT&E / evolution" in text and "A12" in text and text == r.stdout
     r = CliRunner().invoke(main, ["ite-report", str(root / "study"), "--json"])
     assert r.exit_code == 0 and json.loads(r.stdout)["study"][0]["legs"] == [4]
+
+
+def test_no_two_runs_that_enter_a_statistic_are_one_result_by_construction(ite_study, tmp_path):
+    """Every statistic counts independent results: a method whose runs differ only by their
+    map (``varies_by`` 'map': M-BOA on one map is deterministic) gets one run per map, at most
+    ``--runs``; the same map given twice is refused; and the fact itself holds: two seeds on
+    one map give the same adaptation."""
+    from hexagait.methods.ite.map_file import read_map
+    from hexagait.methods.ite.mboa import run_ite
+    from hexagait.model.condition import Condition
+    from hexagait.study.methods import METHODS
+    from hexagait.study.runner import StudyRun
+    from hexagait.study.tasks import map_index
+
+    root, bmap, _ = ite_study
+    other = write_tiny_map(tmp_path / "other" / "map.csv")
+    other.write_text(other.read_text().replace("2400", "1000"))
+    config = replace(tiny(bmap, ("ite", "ite+rules")), runs=5, maps=(bmap, other))
+    tasks = StudyRun(config, Setup(), tmp_path / "s").tasks()
+    for name, e in METHODS.items():
+        runs = [t for t in tasks if t.method == name]
+        if e.varies_by == "map":
+            keys = [(t.legs, t.damage, t.policy, map_index(t.run, 2)) for t in runs]
+            assert len(keys) == len(set(keys)) == 2  # one per map and scenario
+        else:
+            assert len({(t.legs, t.damage, t.policy, t.seed) for t in runs}) == len(runs)
+    same = replace(config, maps=(bmap, tmp_path / "copy.csv"))
+    (tmp_path / "copy.csv").write_bytes(bmap.read_bytes())
+    with pytest.raises(ValueError, match="same map"):
+        _ = StudyRun(same, Setup(), tmp_path / "t").map_digests
+    params = IteParams(max_trials=2)
+    a, _ = run_ite(read_map(bmap), Condition.of((4,)), 0, Setup(), params)
+    b, _ = run_ite(read_map(bmap), Condition.of((4,)), 1, Setup(), params)
+    assert a["r_gp"] == b["r_gp"] and a["trials"] == b["trials"]

@@ -59,7 +59,22 @@ class MethodEntry:
     needs_map: bool = False  # adapts from the study's behaviour map (``--map``)
     policies: tuple[str, ...] = POLICIES  # at a damage point
     seed_stream: str = ""  # the method whose seed stream its runs take ('' : its own)
+    #: what makes two of its runs differ: 'seed' (its runs draw at random), or 'map' (given its
+    #: map it is deterministic, the seed only breaking exact ties, so runs on one map are one
+    #: result): the study then makes one run per map, at most ``--runs`` (``runs_of``)
+    varies_by: str = "seed"
     thesis: bool = False  # one of the thesis's methods (a study's default)
+
+    def __post_init__(self) -> None:
+        if self.varies_by not in VARIES_BY:
+            raise ValueError(f"varies_by: must be one of {', '.join(VARIES_BY)}")
+        if self.varies_by == "map" and not self.needs_map:
+            raise ValueError(f"{self.name}: varies_by 'map' needs a map (needs_map)")
+
+    def runs_of(self, runs: int, maps: int) -> int:
+        """How many of ``runs`` asked-for runs per scenario are independent results: all of
+        them, or for a method that varies by map one per map (``maps`` of them)."""
+        return min(runs, maps) if self.varies_by == "map" else runs
 
     @property
     def stream(self) -> str:
@@ -80,6 +95,8 @@ class MethodEntry:
 
 
 _TASKS = "hexagait.study.tasks"
+#: MethodEntry.varies_by's choices.
+VARIES_BY = ("seed", "map")
 
 #: Every method, in seed order. The thesis's colours: Miguel orange, the proposed method green,
 #: the evolution blue.
@@ -123,6 +140,7 @@ METHODS: dict[str, MethodEntry] = {
             runner=f"{_TASKS}:run_ite_task",
             rank=4,
             needs_map=True,
+            varies_by="map",  # M-BOA on one map and damage is deterministic (docs/ite.md)
         ),
         MethodEntry(
             "ite+rules",

@@ -94,6 +94,14 @@ class StudyRun:
                 out.append(hashlib.sha256(path.read_bytes()).hexdigest())
             except OSError as e:
                 raise ValueError(f"{path}: cannot read the map ({e.strerror})") from None
+        for i, digest in enumerate(out):
+            if digest in out[:i]:
+                first = out.index(digest)
+                raise ValueError(
+                    f"map: {self.map_files[i]} is the same map as {self.map_files[first]} "
+                    "(the same map.csv bytes): IT&E's runs on them would be one result counted "
+                    "twice; give distinct maps"
+                )
         return tuple(out)
 
     def tasks(self) -> list[Task]:
@@ -105,7 +113,7 @@ class StudyRun:
                 if method in c.methods:
                     out += [
                         Task(method, legs, r, run_seed(c.seed, seed_method(method), legs, r))
-                        for r in range(c.runs)
+                        for r in range(entry(method).runs_of(c.runs, len(c.maps)))
                     ]
         for damage in self.damage_points():
             for policy in RULE_POLICIES:
@@ -120,7 +128,9 @@ class StudyRun:
                                 damage=damage,
                                 policy=policy,
                             )
-                            for r in range(c.runs_at_damage(method))
+                            for r in range(
+                                entry(method).runs_of(c.runs_at_damage(method), len(c.maps))
+                            )
                         ]
         return out
 
