@@ -210,7 +210,8 @@ class Workers:
 
     def start(self, setup: Setup) -> Any:
         """The executor (``infra.parallel.make_executor``), every worker process with its
-        simulation of ``setup`` (``sim.episode.simulation``)."""
+        simulation of ``setup`` (``sim.episode.simulation``; a search's setup, when there is
+        one: a worker builds the judge's engine when it first walks on it)."""
         from hexagait.infra.parallel import make_executor
         from hexagait.sim.episode import simulation
 
@@ -367,6 +368,35 @@ def run_options(fn: Callable[..., Any]) -> Callable[..., Any]:
         return fn(*args, target=RunTarget(out, as_json, weights, sim), **kw)
 
     return out_option(json_option(weights_option(sim_option(command))))
+
+
+def search_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--search-sim NAME=VALUE|fast (repeatable): the settings a search's episodes run on,
+    given to the command as one ``search`` tuple (empty: the search runs on --sim)."""
+    from hexagait.sim.config import SEARCH_PRESETS
+
+    presets = "; ".join(f"{k} is {' '.join(v)}" for k, v in SEARCH_PRESETS.items())
+    return click.option(
+        "--search-sim",
+        "search",
+        multiple=True,
+        metavar="NAME=VALUE|fast",
+        help="Run the search's episodes on other simulation settings (repeatable, the names "
+        f"of --sim, applied over --sim; or a preset: {presets}); every reported r_GP is "
+        "walked again on --sim, the judge, and the search's own is reported as search_r_gp "
+        "(docs/fidelity.md).",
+    )(fn)
+
+
+def search_setup_from(setup: Setup, search: tuple[str, ...]) -> Setup | None:
+    """The search's Setup: ``setup`` (the judge's) with the ``--search-sim`` settings applied;
+    None without any."""
+    if not search:
+        return None
+    from hexagait.sim.config import apply_search_options
+
+    config, morphology = apply_search_options(search, setup.sim, setup.morphology)
+    return dataclasses.replace(setup, sim=config, morphology=morphology)
 
 
 def damage_from(specs: tuple[str, ...]):

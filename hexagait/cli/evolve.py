@@ -27,6 +27,7 @@ _D: dict[str, Any] = {"show_default": True}
 @base.batch_size_option("Simulations", "generation")
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
 @base.run_options
+@base.search_option
 @base.user_errors
 def evolve(
     legs,
@@ -37,6 +38,7 @@ def evolve(
     batch_size,
     resume,
     target,
+    search,
     **evolution,
 ) -> None:
     """Evolve the free swing starts against r_GP (thesis Algs. 1-2).
@@ -44,11 +46,14 @@ def evolve(
     With --leg J: one scenario. Without --leg: the thesis's three scenarios, legs 0, 4 and 2,
     in turn, each in its own subdirectory of --out. Checkpoints after every generation;
     --resume continues an interrupted run with the same result as an uninterrupted one.
+    With --search-sim the generations run on the search's settings and the search's 30 best
+    are walked again on --sim; the reported bests are those re-walks.
     """
     from hexagait.methods.evolution.run import EvolutionRun, fresh_note
 
     config = config_from(EvolutionConfig, evolution)
     setup = target.setup()
+    search_setup = base.search_setup_from(setup, search)
     injury = base.damage_from(damage)
     if legs or injury is not None:
         from hexagait.model.damage import told_amputated
@@ -64,7 +69,7 @@ def evolve(
         dirs = [root / Scenario(s).file_tag for s in THESIS_SCENARIOS]
     # check every scenario's directory before the first simulation
     runs = [
-        EvolutionRun(config, amp, seed, setup, d, injury)
+        EvolutionRun(config, amp, seed, setup, d, injury, search_setup)
         for amp, d in zip(scenarios, dirs, strict=True)
     ]
     for run in runs:
@@ -73,7 +78,7 @@ def evolve(
     if fresh:
         click.echo(f"hexagait: {in_flags(fresh_note(fresh))}", err=True)
 
-    ex = pool.start(setup)
+    ex = pool.start(search_setup or setup)
     show = not target.as_json and sys.stderr.isatty()
     summaries: list[dict[str, Any]] = []
     with ex:  # an interrupt or error kills the local workers on the way out
@@ -115,7 +120,8 @@ def _run_one(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
 
     def on_generation(p: dict[str, Any]) -> None:
         bar.set_description(desc(p["generation"]))
-        best, mean = p["best_so_far"], p["mean"]
+        best = p.get("best_so_far", p.get("search_best_so_far"))
+        mean = p.get("mean", p.get("search_mean"))
         bar.set_postfix_str(
             f"best {best:.1f} mean {mean:.1f}" if best is not None and mean is not None else ""
         )
@@ -138,10 +144,13 @@ def _report(s: dict[str, Any], run, seconds: float) -> None:
         click.echo(
             f"best r_GP     {best['r_gp']:.2f}  (generation {best['generation']}, "
             f"index {best['index']})"
+            + (f", search_r_gp {best['search_r_gp']:.2f}" if "search_r_gp" in best else "")
         )
         click.echo(f"phases        {base.fmt_phases(best['phases'])}")
     click.echo(
         f"generations   {s['generations']}, {s['evaluations']} simulations "
         f"({s['failed_evaluations']} failed), {s['physics_steps']} physics steps, {seconds:.1f} s"
     )
+    if "judge_evaluations" in s:
+        click.echo(f"judged        the search's {s['judge_evaluations']} best, walked on --sim")
     click.echo(f"output        {run.out}")

@@ -72,6 +72,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 @base.json_option
 @base.weights_option
 @base.sim_option
+@base.search_option
 @base.user_errors
 def experiment(
     legs,
@@ -84,6 +85,7 @@ def experiment(
     as_json,
     weights,
     sim,
+    search,
     **settings,
 ) -> None:
     """Run the study: adapt and miguel `--runs` times per scenario, --replicates evolutions each,
@@ -97,6 +99,8 @@ def experiment(
 
     Writes results.csv (one row per run), every run's scored path, the evolutions' files and
     the reference gaits into --out; `hexagait plot OUT` draws the figures and Table 1.
+    With --search-sim the evolutions search on those settings and their best are walked
+    again on --sim (every other run is --sim's); results.csv adds search_r_gp.
     """
     from hexagait.study import run_study
 
@@ -129,6 +133,7 @@ def experiment(
         damage_evolution=config_from(DAMAGE_EVOLUTION, settings, _EVOLUTION, prefix="damage-"),
     )
     setup = base.setup_from(weights, sim)
+    search_setup = base.search_setup_from(setup, search)
     out = out or Path("runs") / "study"
     ex = pool.start(setup)
     bars: dict[str, object] = {}
@@ -154,7 +159,16 @@ def experiment(
     t0 = time.perf_counter()
     try:
         with ex:
-            data = run_study(config, setup, out, ex, resume=resume, progress=progress, note=_note)
+            data = run_study(
+                config,
+                setup,
+                out,
+                ex,
+                resume=resume,
+                progress=progress,
+                note=_note,
+                search=search_setup,
+            )
     finally:
         for bar in bars.values():
             bar.close()  # type: ignore[attr-defined]

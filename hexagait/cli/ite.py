@@ -68,6 +68,7 @@ def need_extra() -> None:
 @click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
 @click.option("--no-plot", is_flag=True, help="Do not draw map.png.")
 @base.run_options
+@base.search_option
 @base.user_errors
 def map_command(
     seed,
@@ -76,13 +77,16 @@ def map_command(
     resume,
     no_plot,
     target,
+    search,
     **settings,
 ) -> None:
     """Build the behaviour-performance map on the intact robot with MAP-Elites (pyribs).
 
     Descriptor: the six duty factors; performance: r_GP of the 5-MC episode. Writes map.csv,
     map.json, map.png and checkpoint.json (after every batch) into --out; --resume continues
-    an interrupted run with the same result as an uninterrupted one.
+    an interrupted run with the same result as an uninterrupted one. With --search-sim the
+    episodes run on the search's settings (the map holds their r_GP) and the best elite is
+    walked again on --sim.
     """
     need_extra()
     from hexagait.methods.ite.map_run import MapRun
@@ -91,9 +95,10 @@ def map_command(
     genome = config.genome
     setup = target.setup()
     out = target.out_or(Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}")
-    run = MapRun(config, seed, setup, out)
+    search_setup = base.search_setup_from(setup, search)
+    run = MapRun(config, seed, setup, out, search_setup)
     run.open(resume)
-    ex = pool.start(setup)
+    ex = pool.start(search_setup or setup)
     show = not target.as_json and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
@@ -127,7 +132,7 @@ def _run_map(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
     )
 
     def on_step(p: dict[str, Any]) -> None:
-        best = p["best"]
+        best = p.get("best", p.get("search_best"))
         bar.set_postfix_str(
             f"elites {p['elites']} best {best:.1f}" if best is not None else "no elite"
         )
@@ -155,10 +160,16 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
     best = s["best"]
     if best is not None:
         duty = ", ".join(f"{d:.2f}" for d in best["duty"])
+        judged = best["r_gp"]
         click.echo(
-            f"best r_GP     {best['r_gp']:.2f}  (speed {best['speed']:.4f} m/MC, duty {duty})"
+            (f"best r_GP     {judged:.2f}" if judged is not None else "best r_GP     failed")
+            + (f", search_r_gp {best['search_r_gp']:.2f}" if "search_r_gp" in best else "")
+            + f"  (speed {best['speed']:.4f} m/MC, duty {duty})"
         )
-        click.echo(f"mean r_GP     {s['mean_r_gp']:.2f}")
+        if "mean_r_gp" in s:
+            click.echo(f"mean r_GP     {s['mean_r_gp']:.2f}")
+        else:
+            click.echo(f"mean r_GP     {s['search_mean_r_gp']:.2f} (search)")
     click.echo(
         f"evaluations   {s['evaluations']} ({s['failed_evaluations']} failed), "
         f"{s['physics_steps']} physics steps, {seconds:.1f} s"

@@ -177,6 +177,43 @@ def apply_sim_options(
     return replace(config, **changes["sim"]), model
 
 
+#: ``--search-sim fast``: the settings a search (the evolution's generations, MAP-Elites'
+#: episodes) runs on when only the ranking of its gaits matters. MuJoCo's implicitfast at
+#: the judge's step ranks random rhythms as the judges do at a fraction of their CPU
+#: (docs/fidelity.md, "Search cheap, judge accurate"; docs/deviations.md).
+FAST_SEARCH: tuple[str, ...] = ("engine=mujoco", "mujoco_integrator=implicitfast")
+
+#: The named presets ``--search-sim`` takes besides NAME=VALUE settings.
+SEARCH_PRESETS: dict[str, tuple[str, ...]] = {"fast": FAST_SEARCH}
+
+
+def search_options(options: Iterable[str]) -> tuple[str, ...]:
+    """``options`` with every preset name (``SEARCH_PRESETS``) replaced by its settings, in
+    place, so a later NAME=VALUE overrides a preset's."""
+    out: list[str] = []
+    for option in options:
+        out += SEARCH_PRESETS.get(str(option).strip(), (str(option),))
+    return tuple(out)
+
+
+def apply_search_options(
+    options: Iterable[str], config: SimConfig, morphology: Morphology
+) -> tuple[SimConfig, Morphology]:
+    """The search's settings: ``options`` (NAME=VALUE as ``apply_sim_options`` takes, or a
+    preset name) applied to the judge's ``config`` and ``morphology``. The same one-line
+    errors as ``apply_sim_options``, naming ``search`` where that names ``sim``."""
+    try:
+        return apply_sim_options(search_options(options), config, morphology)
+    except ValueError as e:
+        text = str(e)
+        if text.startswith("sim: "):
+            presets = ", ".join(SEARCH_PRESETS)
+            text = "search: " + text[5:]
+            if "is not a setting" in text or "expected NAME=VALUE" in text:
+                text += f"; or a preset: {presets}"
+        raise ValueError(text) from None
+
+
 def _type_of(annotation: Any) -> type:
     if annotation in (str, "str"):
         return str

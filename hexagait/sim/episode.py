@@ -76,25 +76,27 @@ def damaged_setup(setup: Setup, damage: Damage | None) -> Setup:
     return replace(setup, morphology=replace(setup.morphology, tibia_scale=scale))
 
 
-#: This process's one engine instance, kept for reuse (a cache, not configuration: a new
-#: setup replaces it).
-_SIMS: dict[tuple, Engine] = {}
+#: This process's engine instances, one per engine, each with the settings it was built for
+#: (a cache, not configuration: a new setup of the same engine replaces that engine's).
+_SIMS: dict[str, tuple[tuple, Engine]] = {}
 
 
 def simulation(setup: Setup) -> Engine:
-    """The process's simulation for this setup: one engine instance per process, reused.
+    """The process's simulation for this setup: one instance per engine per process, reused.
 
+    A search on one engine judged on another (``--search-sim``) keeps both engines' instances
+    in a worker; a setup of the same engine with other settings replaces that engine's.
     ``setup.sim.engine`` picks the class from the registry (``hexagait.sim.engines``), which
     imports an engine only when asked for."""
     key = (setup.sim, setup.morphology, setup.gui)
-    cached = _SIMS.get(key)
-    if cached is not None:
-        return cached
-    for old in _SIMS.values():
-        old.close()
-    _SIMS.clear()
+    held = _SIMS.get(setup.sim.engine)
+    if held is not None and held[0] == key:
+        return held[1]
+    if held is not None:
+        del _SIMS[setup.sim.engine]
+        held[1].close()
     sim: Engine = ENGINES[setup.sim.engine].load()(setup.sim, setup.morphology, gui=setup.gui)
-    _SIMS[key] = sim
+    _SIMS[setup.sim.engine] = (key, sim)
     return sim
 
 

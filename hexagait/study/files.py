@@ -131,13 +131,21 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
+#: results.csv's column of a study whose evolutions searched on other settings than the
+#: judge's (``--search-sim``): the evolution's rows' r_GP in the search; absent otherwise.
+SEARCH_COLUMN = "search_r_gp"
+
+
 def write_results(path: Path, rows: Iterable[Mapping[str, Any]]) -> Path:
-    """results.csv from the runs' rows (``RESULT_COLUMNS`` order)."""
+    """results.csv from the runs' rows (``RESULT_COLUMNS`` order, then ``SEARCH_COLUMN``
+    when a row has it)."""
+    rows = list(rows)
+    columns = RESULT_COLUMNS + ((SEARCH_COLUMN,) if any(SEARCH_COLUMN in r for r in rows) else ())
     with logs.atomic_open(path) as f:
         w = csv.writer(f, lineterminator="\n")
-        w.writerow(RESULT_COLUMNS)
+        w.writerow(columns)
         for row in rows:
-            w.writerow([_cell(row.get(c)) for c in RESULT_COLUMNS])
+            w.writerow([_cell(row.get(c)) for c in columns])
     return path
 
 

@@ -61,6 +61,9 @@ class StudyRun:
     config: StudyConfig
     setup: Setup
     out: Path
+    #: The setup the evolutions search on, when not ``setup`` (``--search-sim``): their best
+    #: are judged on ``setup``, and their rows carry the search's r_GP as ``search_r_gp``.
+    search: Setup | None = None
     timings: dict[str, float] = field(default_factory=dict)
     #: What this invocation found done and what it ran (``run_study`` returns it as ``work``).
     work: dict[str, int] = field(default_factory=dict)
@@ -69,6 +72,8 @@ class StudyRun:
     _rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
     #: ``identity`` by method kind ('ite' or the others): config and setup never change.
     _identities: dict[tuple[str, int], dict[str, Any]] = field(default_factory=dict, repr=False)
+    #: With ``search``: each re-walked best's r_GP in its search, by file stem.
+    _search_r_gp: dict[str, float | None] = field(default_factory=dict, repr=False)
 
     @property
     def params(self) -> dict[str, Any]:
@@ -213,6 +218,8 @@ class StudyRun:
         assert out.path is not None and out.row is not None and out.summary is not None
         files.write_path(self.out, task.name, out.path)
         row = files.as_stored(out.row)
+        if task.name in self._search_r_gp:
+            row["search_r_gp"] = self._search_r_gp[task.name]
         record = {
             "seed": task.seed,
             "identity": self.identity(task.method, task.run),
@@ -291,16 +298,18 @@ def run_study(
     resume: bool = False,
     progress: Progress | None = None,
     note: Note | None = None,
+    search: Setup | None = None,
 ) -> dict[str, Any]:
     """Run (or continue) the study into ``out``; returns its summary.
 
     ``progress(phase, done, total)`` is called as work completes; ``note(message)`` hears
     what ``resume`` could not keep (nothing to resume, a damaged record run again). The
-    directory is locked for the whole study (``lock``).
+    directory is locked for the whole study (``lock``). ``search``: the setup the evolutions
+    search on (``StudyRun.search``); every other run, and every reported r_GP, is ``setup``'s.
     """
     out = logs.ensure_dir(Path(out))
     with locked(out):
-        study = StudyRun(config, setup, out)
+        study = StudyRun(config, setup, out, search)
         _start(study, resume, note)
         t0 = time.perf_counter()
         tasks = _run_online(study, executor, resume, progress)
@@ -402,6 +411,7 @@ def _run_evolutions(
             resume=resume and (ev_out / "checkpoint.json").exists(),
             on_generation=on_generation,
             damage=damage,
+            search=study.search,
         )
         evolutions[scenario.tag if damage is None and e == 0 else ev_out.name] = {
             k: summary[k]
@@ -409,7 +419,8 @@ def _run_evolutions(
         }
         for rank, ind in enumerate(summary["top"][: config.top]):
             phases = tuple(0.0 if p is None else float(p) for p in ind["phases"])
-            evaluations = int(summary["evaluations"])  # all on the damaged robot
+            # all on the damaged robot: the search's, and the judge's re-walks of its best
+            evaluations = int(summary["evaluations"]) + int(summary.get("judge_evaluations", 0))
             if damage is None:
                 task = Task(
                     "rescore",
@@ -436,6 +447,8 @@ def _run_evolutions(
                 )
             rescore.append(task)
             sources[task] = (ev_out, rank)
+            if study.search is not None:
+                study._search_r_gp[task.name] = ind["search_r_gp"]
     study.timings["evolve_s"] = time.perf_counter() - t1
     t2 = time.perf_counter()
     todo = [t for t in rescore if not (resume and study.done(t))]
@@ -456,6 +469,9 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
         "environment": environment(study.setup.sim.engine),
         "evolutions": evolutions,
     }
+    if study.search is not None:  # a study searched on its judge's settings: as before
+        manifest["search_setup"] = study.search.as_dict()
+        manifest["environment"] |= environment(study.search.sim.engine)
     if study.config.map_methods:  # a study without ite keeps its manifest as before
         maps = [
             {"path": str(p), "sha256": d}

@@ -95,6 +95,31 @@ def score_batch(
     return out
 
 
+#: An item of a run searched on other settings (``search``): which setup walks it, the
+#: search's or the judge's, and the six phases.
+SEARCH, JUDGE = "search", "judge"
+
+
+def score_two(
+    search: Setup,
+    judge: Setup,
+    amputated: tuple[int, ...],
+    swing: float,
+    batch: list[tuple[str, tuple[float, ...]]],
+    damage: Damage | None = None,
+) -> list[Evaluation]:
+    """``score_batch`` of each ``(which, phases)`` item on the ``search`` or the ``judge``
+    setup, in order (top level, so a pool can pickle it)."""
+    out: list[Evaluation | None] = [None] * len(batch)
+    for which, setup in ((SEARCH, search), (JUDGE, judge)):
+        idx = [i for i, (w, _) in enumerate(batch) if w == which]
+        if idx:
+            evals = score_batch(setup, amputated, swing, [batch[i][1] for i in idx], damage)
+            for i, e in zip(idx, evals, strict=True):
+                out[i] = e
+    return [e for e in out if e is not None]
+
+
 # -- the run ---------------------------------------------------------------------------------
 def identity(
     config: EvolutionConfig,
@@ -102,10 +127,12 @@ def identity(
     seed: int,
     setup: Setup,
     damage: Damage | None = None,
+    search: Setup | None = None,
 ) -> dict[str, Any]:
     """What determines the result; a checkpoint only resumes a run with the same identity.
 
-    (An undamaged run's identity has no damage entry, as before damage existed.)"""
+    (An undamaged run's identity has no damage entry, as before damage existed; a run
+    searched on its judge's settings has no search entry.)"""
     data: dict[str, Any] = {
         "amputated": sorted(int(i) for i in amputated),
         "seed": seed,
@@ -113,6 +140,8 @@ def identity(
         "cycles": SCORE_CYCLES,
         "setup": setup.as_dict(),
     }
+    if search is not None:
+        data["search_setup"] = search.as_dict()
     if damage is not None and damage.injuries:
         data["damage"] = damage.spec
     return run_identity(data)
@@ -166,6 +195,23 @@ def checked_checkpoint(path: Path, data: dict[str, Any]) -> dict[str, Any]:
     return {"identity": saved, "state": state, "individuals": table, "progress": progress}
 
 
+#: A generation's progress entries that are the search's numbers (``search_`` in their name
+#: when the search runs on other settings than the judge).
+_SEARCH_KEYS = ("best", "mean", "best_so_far")
+
+
+def _judged(path: Path, data: Any) -> list[dict[str, Any]] | None:
+    """A checkpoint's judge re-walks (None: not walked yet), checked."""
+    if data is None:
+        return None
+    keys = {"generation", "index", "r_gp", "status", "steps"}
+    if not isinstance(data, list) or not all(
+        isinstance(d, dict) and set(d) == keys and isinstance(d["generation"], int) for d in data
+    ):
+        raise ValueError(f"{path}: not a readable evolution checkpoint (bad judge re-walks)")
+    return data
+
+
 def _cell(x: Any) -> float:
     """A checkpoint's table cell: a number, or None for NaN."""
     if x is None:
@@ -190,15 +236,24 @@ class EvolutionRun(ResumableRun):
         setup: Setup,
         out: Path,
         damage: Damage | None = None,
+        search: Setup | None = None,
     ) -> None:
         """``amputated``: the legs the rhythm has no genes for (lost, or dropped under a
-        damage policy); ``damage``: what else is wrong with the robot in every evaluation."""
+        damage policy); ``damage``: what else is wrong with the robot in every evaluation;
+        ``search``: the setup the generations' episodes run on, when not ``setup``. ``setup``
+        is then the judge: after the last generation the search's ``TOP`` best are walked
+        again on it, and the run's bests are theirs (``judged``)."""
         self.amputated = check_walkable(amputated)  # the intact robot () is allowed too
         self.config, self.seed, self.out = config, seed, Path(out)
         self.damage = damage if damage is not None and damage.injuries else None
         self.setup = damaged_setup(setup, self.damage)  # the robot (identity, sidecar)
         self._base_setup = setup  # what score_rhythm damages itself (once)
-        self.identity = identity(config, self.amputated, seed, self.setup, self.damage)
+        self._base_search = search
+        self.search = None if search is None else damaged_setup(search, self.damage)
+        self.identity = identity(config, self.amputated, seed, self.setup, self.damage, self.search)
+        #: with ``search``: the judge's re-walks of the search's best, once the last
+        #: generation is done (generation, index, the judge's r_GP and status of each)
+        self.judged: list[dict[str, Any]] | None = None
         self.state: EvolutionState = initial_state(config, self.amputated, seed)
         self.rows: dict[str, list[float]] = {c: [] for c in COLUMNS}
         self.progress: list[dict[str, Any]] = []
@@ -215,34 +270,106 @@ class EvolutionRun(ResumableRun):
             self.rows = data["individuals"]
             self.progress = data["progress"]
             self.resumed_from = self.state.generation
+            if self.search is not None:
+                self.judged = _judged(self.checkpoint_path, saved.get("judged"))
 
     def _save(self) -> None:
-        logs.write_columns(self.out / INDIVIDUALS, {c: np.array(v) for c, v in self.rows.items()})
+        logs.write_columns(self.out / INDIVIDUALS, self._individuals())
         logs.write_json(self.out / SIDECAR, self.sidecar())
-        self.directory.save(
-            {
-                "state": state_to_json(self.state),
-                "individuals": {c: [_none(v) for v in vals] for c, vals in self.rows.items()},
-                "progress": self.progress,
-            }
-        )
+        data: dict[str, Any] = {
+            "state": state_to_json(self.state),
+            "individuals": {c: [_none(v) for v in vals] for c, vals in self.rows.items()},
+            "progress": self.progress,
+        }
+        if self.search is not None:
+            data["judged"] = self.judged
+        self.directory.save(data)
+
+    def _individuals(self) -> dict[str, np.ndarray]:
+        """individuals.csv's columns. Searched on other settings, the search's r_GP is
+        ``search_r_gp`` and ``r_gp`` is the judge's, known for the re-walked best only."""
+        cols = {c: np.array(v) for c, v in self.rows.items()}
+        if self.search is None:
+            return cols
+        judge = np.full(len(cols["r_gp"]), np.nan)
+        if self.judged:
+            at = {(int(g), int(i)): j for j, (g, i) in enumerate(zip(*self._keys(), strict=True))}
+            for entry in self.judged:
+                j = at.get((entry["generation"], entry["index"]))
+                if j is not None and entry["r_gp"] is not None:
+                    judge[j] = entry["r_gp"]
+        out: dict[str, np.ndarray] = {}
+        for c, v in cols.items():
+            if c == "r_gp":
+                out["r_gp"] = judge
+                out["search_r_gp"] = v
+            else:
+                out[c] = v
+        return out
+
+    def _keys(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each row's generation and index, of its simulated (not elite-copy) rows only;
+        an elite copy's row gets a key no entry has."""
+        g = np.array(self.rows["generation"], dtype=int)
+        i = np.array(self.rows["index"], dtype=int)
+        copy = np.array(self.rows["elite"]) != 0
+        return np.where(copy, -1, g), i
 
     # -- evolving (``run``, one generation a step) ------------------------------------------
     @property
     def done(self) -> bool:
-        return self.state.done
+        return self.state.done and (self.search is None or self.judged is not None)
 
-    def _worker(self) -> Callable[[list[tuple[float, ...]]], list[Evaluation]]:
+    def _worker(self) -> Callable[[list[Any]], list[Evaluation]]:
+        if self._base_search is not None:
+            return partial(
+                score_two,
+                self._base_search,
+                self._base_setup,
+                self.amputated,
+                self.config.swing,
+                damage=self.damage,
+            )
         return partial(
             score_batch, self._base_setup, self.amputated, self.config.swing, damage=self.damage
         )
 
     def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
+        if self.state.done:  # searched on other settings: the search's best, judged
+            self._judge(evaluate)
+            return
         cands = ask(self.state)
         phases = [tuple(map(float, p)) for p in phases_of(cands.to_evaluate, self.amputated)]
-        evals = evaluate(phases)
+        evals = evaluate(phases if self.search is None else [(SEARCH, p) for p in phases])
         self.state, _ = tell(self.state, cands, [e.r_gp for e in evals])
         self._record(cands, evals)
+
+    def _judge(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
+        """The search's ``TOP`` best walked again on the judge (``setup``)."""
+        top = self._search_top(TOP)
+        items = [(JUDGE, tuple(0.0 if p is None else p for p in t["phases"])) for t in top]
+        evals = evaluate(items)
+        self.judged = [
+            {
+                "generation": t["generation"],
+                "index": t["index"],
+                "r_gp": e.r_gp,
+                "status": e.status,
+                "steps": e.steps,
+            }
+            for t, e in zip(top, evals, strict=True)
+        ]
+        r = [e.r_gp for e in evals if e.r_gp is not None]
+        self.progress.append(
+            {
+                "generation": self.state.generation,
+                "judged": len(evals),
+                "failed": len(evals) - len(r),
+                "best": max(r) if r else None,
+                "mean": float(np.mean(r)) if r else None,
+                "best_so_far": max(r) if r else None,
+            }
+        )
 
     def _record(self, cands, evals: list[Evaluation]) -> None:
         st, g = self.state, cands.generation
@@ -259,18 +386,20 @@ class EvolutionRun(ResumableRun):
             for c, v in zip(COLUMNS, row, strict=True):
                 self.rows[c].append(float(v))
         r = st.rewards[~np.isnan(st.rewards)]
-        self.progress.append(
-            {
-                "generation": g,
-                "size": len(st.genes),
-                "evaluated": len(evals),
-                "failed": int(np.isnan(st.rewards[cands.pending]).sum()),
-                "sigma": cands.sigma,
-                "best": float(r.max()) if len(r) else None,
-                "mean": float(r.mean()) if len(r) else None,
-                "best_so_far": self._best_so_far(),
-            }
-        )
+        top = self._search_top(1)
+        entry = {
+            "generation": g,
+            "size": len(st.genes),
+            "evaluated": len(evals),
+            "failed": int(np.isnan(st.rewards[cands.pending]).sum()),
+            "sigma": cands.sigma,
+            "best": float(r.max()) if len(r) else None,
+            "mean": float(r.mean()) if len(r) else None,
+            "best_so_far": top[0]["r_gp"] if top else None,
+        }
+        if self.search is not None:  # the search's numbers, named so
+            entry = {f"search_{k}" if k in _SEARCH_KEYS else k: v for k, v in entry.items()}
+        self.progress.append(entry)
 
     def _statuses(self, generation: int) -> dict[int, int]:
         g = np.array(self.rows["generation"])
@@ -279,14 +408,37 @@ class EvolutionRun(ResumableRun):
         status = np.array(self.rows["status"])[sel].astype(int)
         return dict(zip(idx.tolist(), status.tolist(), strict=True))
 
-    def _best_so_far(self) -> float | None:
-        top = self.top(1)
-        return top[0]["r_gp"] if top else None
-
     # -- results ----------------------------------------------------------------------------
     def top(self, count: int = TOP) -> list[dict[str, Any]]:
-        """The ``count`` best simulated individuals of the whole run (elite copies are not
-        counted again), best first; ties go to the earlier one."""
+        """The ``count`` best individuals of the whole run, best first.
+
+        Searched on the judge's settings: the best simulated individuals (elite copies are
+        not counted again), ties to the earlier one. Searched on other settings: the
+        search's ``TOP`` best by the judge's r_GP of their re-walk (failed ones last, ties in
+        the search's order), each with its ``search_r_gp``; before the re-walk their
+        ``r_gp`` is None."""
+        top = self._search_top(TOP if self.search is not None else count)
+        if self.search is None:
+            return top
+        for t in top:
+            t["search_r_gp"] = t["r_gp"]
+            t["r_gp"] = None
+        if self.judged is not None:
+            for t, j in zip(top, self.judged, strict=True):
+                t["r_gp"] = j["r_gp"]
+            order = sorted(
+                range(len(top)),
+                key=lambda k: (top[k]["r_gp"] is None, -(top[k]["r_gp"] or 0.0), k),
+            )
+            top = [top[k] for k in order]
+        return [
+            {"r_gp": t["r_gp"], "search_r_gp": t["search_r_gp"]}
+            | {k: v for k, v in t.items() if k not in ("r_gp", "search_r_gp")}
+            for t in top[:count]
+        ]
+
+    def _search_top(self, count: int) -> list[dict[str, Any]]:
+        """The ``count`` best simulated individuals by the r_GP the search gave them."""
         rows = self.rows
         r = np.array(rows["r_gp"])
         sim = (np.array(rows["elite"]) == 0) & ~np.isnan(r)
@@ -312,16 +464,26 @@ class EvolutionRun(ResumableRun):
         failed = simulated & (np.array(rows["failed"]) == 1)
         top = self.top(TOP)
         best = top[0] if top else None
-        if best is not None and st.done:  # the final best, walked once more for its terms
+        if best is not None and best["r_gp"] is None:
+            best = None  # searched on other settings: no judged best yet, or none walked
+        if best is not None and self.done:  # the final best, walked once more for its terms
             best = {**best, "reward_terms": self._best_terms(tuple(best["phases"]))}
+        steps = int(np.array(rows["steps"]).sum())
+        judged: dict[str, Any] = {}
+        if self.search is not None:
+            judged = {
+                "judge_evaluations": len(self.judged or ()),
+                "judge_physics_steps": sum(j["steps"] for j in self.judged or ()),
+            }
         return {
             "best": best,
             "top": top,
             "generations": st.generation,
             "evaluations": int(simulated.sum()),
             "failed_evaluations": int(failed.sum()),
-            "physics_steps": int(np.array(rows["steps"]).sum()),
-            "finished": st.done,
+            "physics_steps": steps,
+            **judged,
+            "finished": self.done,
             "amputated": list(self.amputated),
             "damage": self.damage.spec if self.damage else "intact",
             "fixed_leg": st.fixed_leg,
@@ -335,11 +497,17 @@ class EvolutionRun(ResumableRun):
         return {
             "summary": self.summary(),
             "config": {"command": "evolve", **self.identity},
-            "environment": environment(self.setup.sim.engine),
+            "environment": self._environment(),
             "progress": self.progress,
             "files": {"individuals": INDIVIDUALS, "checkpoint": CHECKPOINT},
             "status_codes": STATUS_CODES,
         }
+
+    def _environment(self) -> dict[str, str]:
+        env = environment(self.setup.sim.engine)
+        if self.search is not None:
+            env |= environment(self.search.sim.engine)
+        return env
 
     def _best_terms(self, phases: tuple[float | None, ...]) -> dict | None:
         """The reward terms of the gait with ``phases``, walked once more (once per run)."""
@@ -360,14 +528,16 @@ def run_evolution(
     *,
     on_generation: Callable[[dict[str, Any]], None] | None = None,
     damage: Damage | None = None,
+    search: Setup | None = None,
     **options: Any,
 ) -> dict[str, Any]:
     """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary.
 
     ``on_generation(entry)`` hears each generation's progress entry; ``damage`` is what else
-    is wrong with the robot in every evaluation; ``options`` are ``infra.resume.run_resumable``'s
-    (``resume``, ``batch_size``, ``on_batch``, ``note``)."""
-    run = EvolutionRun(config, amputated, seed, setup, out, damage)
+    is wrong with the robot in every evaluation; ``search``: the setup the generations run
+    on, ``setup`` judging their best (``EvolutionRun``); ``options`` are
+    ``infra.resume.run_resumable``'s (``resume``, ``batch_size``, ``on_batch``, ``note``)."""
+    run = EvolutionRun(config, amputated, seed, setup, out, damage, search)
     return run_resumable(run, executor, on_step=on_generation, **options)
 
 

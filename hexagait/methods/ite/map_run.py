@@ -210,20 +210,31 @@ def _without_budget(ident: dict[str, Any]) -> dict[str, Any]:
     return {**ident, "map": {k: v for k, v in ident.get("map", {}).items() if k != "evaluations"}}
 
 
-def identity(config: MapConfig, seed: int, setup: Setup) -> dict[str, Any]:
+def identity(
+    config: MapConfig, seed: int, setup: Setup, search: Setup | None = None
+) -> dict[str, Any]:
     """What determines the map; a checkpoint only resumes a run with the same identity (the
-    budget may grow)."""
-    return run_identity(
-        {"seed": seed, "map": config.as_dict(), "cycles": SCORE_CYCLES, "setup": setup.as_dict()}
-    )
+    budget may grow). A map searched on its judge's settings has no search entry."""
+    data = {"seed": seed, "map": config.as_dict(), "cycles": SCORE_CYCLES, "setup": setup.as_dict()}
+    if search is not None:
+        data["search_setup"] = search.as_dict()
+    return run_identity(data)
 
 
 class MapRun(ResumableRun):
     """One MAP-Elites run in one output directory: scheduler, progress, files."""
 
-    def __init__(self, config: MapConfig, seed: int, setup: Setup, out: Path) -> None:
+    def __init__(
+        self, config: MapConfig, seed: int, setup: Setup, out: Path, search: Setup | None = None
+    ) -> None:
+        """``search``: the setup the map's episodes run on, when not ``setup``. The map then
+        holds the search's r_GP (the prior M-BOA corrects on the damaged robot), its
+        progress and summary name them ``search_*``, and the finished map's best elite is
+        walked again on ``setup``, the judge, for the summary's ``best.r_gp``."""
         self.config, self.seed, self.setup, self.out = config, seed, setup, Path(out)
-        self.identity = identity(config, seed, setup)
+        self.search = search
+        self.identity = identity(config, seed, setup, search)
+        self._judged: dict[tuple[float, ...], float | None] = {}  # the best's re-walk
         self.scheduler: Any = None  # a ribs Scheduler once opened (cvt: once centroids exist)
         self.centroids: np.ndarray | None = None  # cvt: the archive's centroids
         self.walked: list[dict[str, Any]] = []  # cvt: the initial genomes walked so far
@@ -379,7 +390,7 @@ class MapRun(ResumableRun):
 
     # -- building (``run``: ask, evaluate, tell until the budget is spent, a batch a step) --
     def _worker(self) -> Callable[[list[tuple[float, ...]]], list[Any]]:
-        return partial(evaluate_batch, self.setup, self.config.genome)
+        return partial(evaluate_batch, self.search or self.setup, self.config.genome)
 
     def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
         sols = self._ask()
@@ -392,16 +403,17 @@ class MapRun(ResumableRun):
         self.failed += sum(e.r_gp is None for e in evals)
         self.steps += sum(e.steps for e in evals)
         elites, coverage, best = self._stats()
-        self.progress.append(
-            {
-                "evaluated": self.evaluated,
-                "failed": self.failed,
-                "elites": elites,
-                "coverage": coverage,
-                "best": best,
-                "batch_best": None if not len(evals) else _max_or_none(obj),
-            }
-        )
+        entry = {
+            "evaluated": self.evaluated,
+            "failed": self.failed,
+            "elites": elites,
+            "coverage": coverage,
+            "best": best,
+            "batch_best": None if not len(evals) else _max_or_none(obj),
+        }
+        if self.search is not None:  # the search's numbers, named so
+            entry = {f"search_{k}" if "best" in k else k: v for k, v in entry.items()}
+        self.progress.append(entry)
 
     def elites(self) -> dict[str, np.ndarray]:
         """The archive as ``map.csv`` columns, ordered by cell (none before a cvt archive
@@ -436,8 +448,14 @@ class MapRun(ResumableRun):
                 "phases": [float(cols[f"phi{k}"][j]) for k in range(N_LEGS)],
                 "swing": float(cols["swing"][j]),
             }
+            if self.search is not None:
+                judge = self._judge_best() if self.done else None
+                best = {"r_gp": judge, "search_r_gp": best.pop("r_gp"), **best}
         cells = self.config.n_cells
         qd = self._qd()
+        mean = "mean_r_gp" if self.search is None else "search_mean_r_gp"
+        if self.search is not None:
+            qd = {("search_" + k if k.endswith("score") else k): v for k, v in qd.items()}
         return {
             "genome": self.config.genome,
             "evaluations": self.evaluated,
@@ -449,10 +467,19 @@ class MapRun(ResumableRun):
             "cells": cells,
             "coverage": n / cells,
             "best": best,
-            "mean_r_gp": float(np.mean(cols["r_gp"])) if n else None,
+            mean: float(np.mean(cols["r_gp"])) if n else None,
             **qd,
             "seed": self.seed,
         }
+
+    def _judge_best(self) -> float | None:
+        """The archive's best elite walked again on the judge (``setup``), in this process,
+        once per elite."""
+        data = self.scheduler.archive.data(["solution", "objective"])
+        x = tuple(float(u) for u in data["solution"][int(np.argmax(data["objective"]))])
+        if x not in self._judged:
+            self._judged[x] = evaluate_batch(self.setup, self.config.genome, [x])[0].r_gp
+        return self._judged[x]
 
     def _qd(self) -> dict[str, float]:
         """pyribs' ``archive.stats``: QD score with ``QD_SCORE_OFFSET`` (the sum over the
@@ -472,10 +499,16 @@ class MapRun(ResumableRun):
             "summary": self.summary(),
             "config": {"command": "map", **self.identity},
             "descriptor": self._descriptor(),
-            "environment": {**environment(self.setup.sim.engine), **_library_versions()},
+            "environment": {**self._environment(), **_library_versions()},
             "progress": self.progress,
             "files": {"map": MAP_CSV, "checkpoint": CHECKPOINT},
         }
+
+    def _environment(self) -> dict[str, str]:
+        env = environment(self.setup.sim.engine)
+        if self.search is not None:
+            env |= environment(self.search.sim.engine)
+        return env
 
     def _descriptor(self) -> dict[str, Any]:
         name = "duty factor per leg over the scored window"
@@ -508,9 +541,16 @@ def _library_versions() -> dict[str, str]:
 
 
 def run_map(
-    config: MapConfig, seed: int, setup: Setup, out: Path, executor, **options: Any
+    config: MapConfig,
+    seed: int,
+    setup: Setup,
+    out: Path,
+    executor,
+    search: Setup | None = None,
+    **options: Any,
 ) -> dict[str, Any]:
     """Build (or with ``resume`` continue) one map into ``out``; returns the summary.
-    ``options`` are ``infra.resume.run_resumable``'s (``resume``, ``batch_size``,
-    ``on_batch``, ``on_step``, ``note``)."""
-    return run_resumable(MapRun(config, seed, setup, out), executor, **options)
+    ``search``: the setup its episodes run on, when not ``setup`` (``MapRun``); ``options``
+    are ``infra.resume.run_resumable``'s (``resume``, ``batch_size``, ``on_batch``,
+    ``on_step``, ``note``)."""
+    return run_resumable(MapRun(config, seed, setup, out, search), executor, **options)
