@@ -293,3 +293,57 @@ def runs_to_settle(
         if reached >= target:
             return n, reached
     return None, reached
+
+
+# -- rank agreement of two fidelities ---------------------------------------------------------
+def _ranked(x: np.ndarray) -> np.ndarray:
+    """Values for ranking: a failed episode (nan) ranks below every finite one (a search
+    keeps none of them), failures tied."""
+    v = np.asarray(x, dtype=float)
+    return np.where(np.isfinite(v), v, -np.inf)
+
+
+def _spearman(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Spearman's rho along ``axis`` (the bootstrap's batches lead): Pearson's r of the
+    ranks, ties at their mean rank (``scipy.stats.rankdata``)."""
+    stats = _scipy_stats()
+    rx = stats.rankdata(x, axis=axis)
+    ry = stats.rankdata(y, axis=axis)
+    rx = rx - rx.mean(axis=axis, keepdims=True)
+    ry = ry - ry.mean(axis=axis, keepdims=True)
+    den = np.sqrt((rx**2).sum(axis=axis) * (ry**2).sum(axis=axis))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.asarray((rx * ry).sum(axis=axis) / den)
+
+
+def spearman_ci(x: ArrayLike, y: ArrayLike, rng: np.random.Generator) -> Interval:
+    """Spearman's rho of paired values (``scipy.stats.spearmanr``'s; nan, a failed episode,
+    ranks last) with its 95 % percentile-bootstrap interval over the pairs."""
+    a, b = _ranked(np.ravel(x)), _ranked(np.ravel(y))
+    if len(a) != len(b):
+        raise ValueError(f"spearman_ci: {len(a)} values against {len(b)}")
+    if len(a) < 3:
+        return NAN_INTERVAL
+    point = float(_scipy_stats().spearmanr(a, b).statistic)
+    res = _scipy_stats().bootstrap(
+        (a, b),
+        _spearman,
+        n_resamples=RESAMPLES,
+        confidence_level=CONFIDENCE,
+        method="percentile",
+        vectorized=True,
+        paired=True,
+        batch=1000,
+        random_state=rng,
+    )
+    return Interval(point, float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
+def top_overlap(x: ArrayLike, y: ArrayLike, fraction: float = 0.1) -> float:
+    """The share of ``y``'s best ``fraction`` (at least one) that ``x``'s best ``fraction``
+    holds too; nan ranks last, ties to the earlier item."""
+    a, b = _ranked(np.ravel(x)), _ranked(np.ravel(y))
+    k = max(1, math.ceil(fraction * len(a) - 1e-9))
+    top_a = set(np.argsort(-a, kind="stable")[:k].tolist())
+    top_b = set(np.argsort(-b, kind="stable")[:k].tolist())
+    return len(top_a & top_b) / k

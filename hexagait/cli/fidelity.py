@@ -46,13 +46,31 @@ def _ladder(text: str | None) -> tuple[tuple[Any, ...], ...] | None:
     "(RK4, implicitfast, implicit, Euler) "
     "[default: 5 ms with 5/10/50 iterations, 2.5 ms with 10/50, 1.25, 0.625 and 0.3125 ms].",
 )
+@click.option(
+    "--ranking",
+    is_flag=True,
+    help="Instead: the ranking panel. Random rhythms on the intact robot, with leg 0 lost and "
+    "with weak:0=0.5, on each candidate search setting and on each judge (PyBullet's and "
+    "MuJoCo's defaults): Spearman rho with its 95 % interval, the overlap of the top 10 %, "
+    "CPU per episode. Writes ranking.json, ranking.csv and ranking.md.",
+)
+@click.option(
+    "--rhythms",
+    type=click.IntRange(min=10),
+    default=200,
+    show_default=True,
+    help="--ranking: random rhythms per group.",
+)
+@click.option(
+    "--seed", type=int, default=30, show_default=True, help="--ranking: the rhythms' seed."
+)
 @base.executor_options
 @base.output_option("Output directory (default: runs/fidelity).")
 @base.json_option
 @base.weights_option
 @base.sim_option
 @base.user_errors
-def fidelity(ladder, pool, out, as_json, weights, sim) -> None:
+def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -> None:
     """Walk a fixed panel along a ladder of physics steps and solver iterations.
 
     The panel: tripod, ripple and wave on the intact robot, six fixed rhythms with one leg
@@ -64,6 +82,11 @@ def fidelity(ladder, pool, out, as_json, weights, sim) -> None:
     """
     from tqdm import tqdm
 
+    if ranking:
+        if ladder is not None:
+            raise ValueError("--ladder: goes without --ranking (the ranking panel has its own)")
+        _ranking(rhythms, seed, pool, out, as_json, base.setup_from(weights, sim))
+        return
     from hexagait.figures.fidelity import save_fidelity
     from hexagait.study.fidelity import DEFAULT_LADDER, panel, run_fidelity
 
@@ -117,3 +140,34 @@ def fidelity(ladder, pool, out, as_json, weights, sim) -> None:
         click.echo(f"files        {figure}, {out / 'fidelity.json'}")
 
     base.emit(data, as_json, human)
+
+
+def _ranking(rhythms: int, seed: int, pool, out: Path | None, as_json: bool, setup) -> None:
+    """``fidelity --ranking``: the ranking panel (``study.ranking``) and its files."""
+    from tqdm import tqdm
+
+    from hexagait.study.ranking import (
+        CANDIDATES,
+        GROUPS,
+        JUDGES,
+        ranking_markdown,
+        run_ranking,
+        write_ranking,
+    )
+
+    out = out or Path("runs") / "fidelity-ranking"
+    settings = set(CANDIDATES.values()) | set(JUDGES.values())
+    bar = tqdm(
+        total=len(settings) * len(GROUPS) * rhythms,
+        unit="walk",
+        desc="ranking",
+        disable=as_json or not sys.stderr.isatty(),
+        file=sys.stderr,
+    )
+    try:
+        with pool.start(setup) as ex:
+            data = run_ranking(setup, ex, rhythms, seed, on_batch=bar.update)
+    finally:
+        bar.close()
+    data["files"] = {k: str(p) for k, p in write_ranking(out, data).items()}
+    base.emit(data, as_json, lambda: click.echo(ranking_markdown(data), nl=False))

@@ -84,7 +84,7 @@ _SIMS: dict[str, tuple[tuple, Engine]] = {}
 def simulation(setup: Setup) -> Engine:
     """The process's simulation for this setup: one instance per engine per process, reused.
 
-    A search on one engine judged on another (``--search-sim``) keeps both engines' instances
+    A search on one engine judged on another keeps both engines' instances
     in a worker; a setup of the same engine with other settings replaces that engine's.
     ``setup.sim.engine`` picks the class from the registry (``hexagait.sim.engines``), which
     imports an engine only when asked for."""
