@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity alpha-sweep clean
+.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity fidelity-ranking alpha-sweep clean
 
 install: $(STAMP)
 
@@ -25,14 +25,19 @@ test-slow: install
 demo: install
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/demo
 
+# SEARCH_SIM=fast (or NAME=VALUE): the study's, the damage study's and ite-study's searches
+# (evolutions, maps) on those settings, every reported r_GP on the judge (docs/fidelity.md,
+# "Search cheap, judge accurate"); use fresh output directories, a resume refuses other settings.
+SEARCH := $(if $(SEARCH_SIM),--search-sim $(SEARCH_SIM))
+
 # The whole study of the thesis (about 15 minutes on 2 cores) and IT&E as a fourth method:
 # first its behaviour map (5000 episodes, about 10 minutes on 2 cores; resumable), then the
 # study; --resume keeps finished runs (and a finished map), `rm -rf runs/study` starts
 # afresh. Figures and Table 1 go to docs/figures.
 study: install
-	$(BIN)/hexagait map --out runs/map --workers 2 --resume
+	$(BIN)/hexagait map --out runs/map --workers 2 --resume $(SEARCH)
 	$(BIN)/hexagait experiment --out runs/study --resume --methods adapt,miguel,evolve,ite --replicates 5 \
-	  --map runs/map/map.csv
+	  --map runs/map/map.csv $(SEARCH)
 	$(BIN)/hexagait plot runs/study --out docs/figures
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
@@ -48,7 +53,7 @@ study: install
 # `rm -rf runs/ite-study` starts afresh.
 ITE_DIR  := runs/ite-study
 ITE_MAP  := $(BIN)/hexagait map --genome rhythm --archive cvt --cells 4000 --initial 1000 \
-  --evaluations 3500 --workers 2 --resume
+  --evaluations 3500 --workers 2 --resume $(SEARCH)
 ITE_LEGS := 0,4,2,0+3,0+5,0+1
 ITE_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/mujoco-seed$(s))
 ITE_FIGS := docs/figures/ite-study
@@ -58,7 +63,7 @@ ite-study: install
 	$(ITE_MAP) --engine pybullet --seed 0 --out $(ITE_DIR)/maps/pybullet-seed0
 	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods adapt,miguel,evolve,ite,ite+rules \
 	  $(ITE_MAPS) \
-	  --out $(ITE_DIR)/study --resume
+	  --out $(ITE_DIR)/study --resume $(SEARCH)
 	for m in mujoco pybullet; do \
 	  $(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 1 \
 	    --map $(ITE_DIR)/maps/$$m-seed0 --out $(ITE_DIR)/gap-$$m --resume || exit 1; \
@@ -94,7 +99,7 @@ ite-gap: install
 DAMAGE_LADDERS := $(foreach leg,0 4 2,--damage weak:$(leg)=1.0,0.8,0.6,0.4,0.2 \
   --damage short:$(leg)=1.0,0.75,0.5 --damage locked:$(leg).cf=0.0,0.3)
 damage-study: install
-	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume
+	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume $(SEARCH)
 	$(BIN)/hexagait plot runs/damage-study --out docs/figures/damage
 
 # Which of Table 1's findings survive other ground, body mass, a finer step and the thesis's
@@ -115,6 +120,11 @@ robustness: install
 # The convergence study of the physics settings (docs/fidelity.md; about a minute).
 fidelity: install
 	$(BIN)/hexagait fidelity --out runs/fidelity
+
+# Whether a search setting ranks gaits as the judges do (docs/fidelity.md, "Search cheap,
+# judge accurate"): 200 random rhythms in three groups on five settings.
+fidelity-ranking: install
+	$(BIN)/hexagait fidelity --ranking --workers 2 --out runs/fidelity-ranking
 
 # The competitor's sensitivity to its feedback weight alpha (docs/results.md): every fixed
 # alpha and the learned one with both learners, seeds 0-9, intact and legs 0, 4, 2 lost, with
