@@ -219,3 +219,28 @@ def test_a_map_searched_fast_judges_its_best_elite(tmp_path):
     bmap = read_map(out)
     assert bmap.r_gp[bmap.best] == best["search_r_gp"]  # the map holds the search's r_GP
     assert score_gait(bmap.gaits[bmap.best], (), Setup()).r_gp == pytest.approx(best["r_gp"])
+
+
+@needs_mujoco
+def test_the_damage_studys_evolutions_search_fast_and_are_judged(tmp_path):
+    out = tmp_path / "damage"
+    args = ["experiment", "--methods", "evolve", "--damage", "weak:4=0.5"]
+    args += ["--damage-generations", "1", "--damage-population", "3"]
+    args += ["--damage-min-population", "2", "--executor", "inline", "--search-sim", "fast"]
+    r = CliRunner().invoke(main, [*args, "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    import csv
+
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert {x["policy"] for x in rows} == {"keep", "drop"}
+    for policy in ("keep", "drop"):
+        side = json.loads(
+            (out / "evolve" / f"weak4=0.5-{policy}-evo00" / "evolve.json").read_text()
+        )
+        assert side["config"]["search_setup"]["sim"]["engine"] == "mujoco"
+        assert side["config"]["damage"] == "weak:4=0.5"
+        mine = [x for x in rows if x["policy"] == policy]
+        assert [float(x["r_gp"]) for x in mine] == [t["r_gp"] for t in side["summary"]["top"]]
+        assert [float(x["search_r_gp"]) for x in mine] == [
+            t["search_r_gp"] for t in side["summary"]["top"]
+        ]
