@@ -218,7 +218,7 @@ def test_a_map_searched_fast_judges_its_best_elite(tmp_path):
 
     bmap = read_map(out)
     assert bmap.r_gp[bmap.best] == best["search_r_gp"]  # the map holds the search's r_GP
-    assert score_gait(bmap.gaits[bmap.best], (), Setup()).r_gp == pytest.approx(best["r_gp"])
+    assert score_gait(bmap.gaits[bmap.best], setup=Setup()).r_gp == pytest.approx(best["r_gp"])
 
 
 @needs_mujoco
