@@ -11,6 +11,7 @@ reported in the summary and exits with status 3.
 from hexagait.cli import (
     adapt,  # noqa: F401
     benchmark,  # noqa: F401
+    diagnose,  # noqa: F401
     evolve,  # noqa: F401
     experiment,  # noqa: F401
     fidelity,  # noqa: F401

@@ -29,13 +29,19 @@ from hexagait.model.scenario import Scenario
 @base.run_options
 @base.gui_option
 @click.option(
+    "--detect",
+    is_flag=True,
+    help="Tell the method nothing: the damage (--leg, --damage) strikes at the random "
+    "instant and the diagnoser's alarm tells the rules what it diagnosed (docs/diagnosis.md).",
+)
+@click.option(
     "--plot/--no-plot",
     default=True,
     show_default=True,
     help="Also draw the adaptation figure (PNG) next to the log.",
 )
 @base.user_errors
-def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
+def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
     Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
@@ -50,6 +56,8 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
 
     params = config_from(AdaptParams, settings, ["max_cycles", "settle_tolerance"])
     injury = base.damage_from(damage)
+    if detect:
+        return _detect(legs, injury, policy, seed, target, plot, gui, params)
     told = told_lost(legs, injury, policy)
     validate(told, params, injury is not None and bool(injury.injuries))
     amputated = base.walkable_legs(legs)
@@ -84,6 +92,50 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
             f"  (leg {reference_leg(amputated)} at 0) {base.fmt_phases(data['phases_aligned'])}"
         )
         click.echo(f"violations  {data['violation_fraction'] * 100:.1f} % of the final 5 MCs")
+        click.echo(f"log         {paths['csv']}")
+        for f in data.get("figures", []):
+            click.echo(f"figure      {f}")
+
+    base.finish_run(out, result, data, config, setup, target.as_json, human, plot)
+
+
+def _detect(legs, injury, policy, seed, target, plot, gui, params: AdaptParams) -> None:
+    """``adapt --detect``: the damage untold, the diagnosis drives the rules."""
+    from hexagait.methods.adapt_detect import run_detect
+    from hexagait.model.damage import Damage
+
+    if policy != "keep":
+        raise ValueError("--policy: not with --detect (the diagnosis picks lost or limp)")
+    specs = [f"lost:{leg}" for leg in base.walkable_legs(legs)] if legs else []
+    truth = Damage.parse([*specs, *([injury.spec] if injury else [])]) if specs or injury else None
+    setup = target.setup(gui)
+    tag = truth.file_tag if truth is not None else "intact"
+    out = target.out_or(Path("runs") / "adapt" / f"{tag}-detect-seed{seed}")
+    logs.ensure_dir(out)
+    result, data = run_detect(truth, seed, setup, params)
+    config = {
+        "command": "adapt",
+        "detect": True,
+        "damage": truth.spec if truth is not None else "intact",
+        "seed": seed,
+        "params": params.as_dict(),
+    }
+
+    def human(data: dict[str, Any], paths: dict[str, Path]) -> None:
+        det = data["detect"]
+        r = data["r_gp"]
+        click.echo(
+            f"r_GP        {r:.2f}" if r is not None else f"r_GP        none ({data['status']})"
+        )
+        click.echo(f"damage      {det['true_damage']} at iteration {det['strike_iteration']}")
+        if det["alarm_iteration"] is None:
+            click.echo("diagnosis   no alarm: walked on, told nothing")
+        else:
+            click.echo(
+                f"diagnosis   {det['diagnosed']} at iteration {det['alarm_iteration']} "
+                f"(latency {det['latency_mc']:.3f} MC, {det['latency_s']:.3f} s)"
+            )
+        click.echo(f"phases      {base.fmt_phases(data['phases'])}")
         click.echo(f"log         {paths['csv']}")
         for f in data.get("figures", []):
             click.echo(f"figure      {f}")

@@ -1,0 +1,139 @@
+"""The rule method told nothing (``hexagait adapt --detect``): the diagnosis drives the rules.
+
+The damage strikes at the protocol's random instant (``adapt.amputation_iteration``, the
+same draw as the told method's for the same seed; a shortened leg from the start) on a
+robot whose controller walks on, told nothing (``diagnosis.episodes``). The diagnoser reads
+each iteration's sensing as it comes (``diagnosis.offline.Diagnoser.step``); when it raises
+its alarm after iteration d, the rules are told from iteration d + 1 on what it diagnosed: a
+lost leg becomes the damage vector, any other damage goes to limp (``model.limp``) with the
+diagnosed kind and severity. No alarm: the robot walks on as it was.
+
+The controller reads no sensor but the diagnosis, and the simulation is deterministic, so the
+walk is computed in two passes that are one walk: the first walks on told nothing and finds
+d; the second is the rules told at d + 1, whose commands up to iteration d are the first
+pass's, so its sensing, and the diagnosis, up to d are too (``run_detect`` checks it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hexagait.methods import adapt
+from hexagait.methods.diagnosis import diagnoser as dg
+from hexagait.methods.diagnosis.episodes import play_untold
+from hexagait.methods.diagnosis.observation import observations
+from hexagait.methods.diagnosis.offline import Diagnoser, diagnose
+from hexagait.methods.scoring import summary
+from hexagait.model.damage import Damage
+from hexagait.model.legs import N_LEGS, damage_vector
+from hexagait.model.limp import LIMP, told_lost
+from hexagait.model.rhythm import ITERATIONS_PER_MC, aligned
+from hexagait.model.rules import check_walkable, relations
+from hexagait.sim.episode import RunResult, Setup, log_columns, phases_json, window_start
+
+
+def diagnosis_columns(timeline: list[dg.Diagnosis]) -> dict[str, np.ndarray]:
+    """The diagnosis per iteration for the log: alarm, diagnosed leg (-1: none), CUSUMs."""
+    cols: dict[str, np.ndarray] = {
+        "diag_alarm": np.array([d.alarm for d in timeline]),
+        "diag_leg": np.array([d.legs[0] if d.legs else -1 for d in timeline]),
+    }
+    ev = np.array([d.evidence for d in timeline])
+    for leg in range(N_LEGS):
+        cols[f"diag_evidence{leg}"] = ev[:, leg]
+    return cols
+
+
+def told_damage(diagnosis: dg.Diagnosis) -> Damage | None:
+    """The damage the rules are told: the diagnosis as a damage spec (None: intact)."""
+    spec = diagnosis.spec
+    return None if spec == "intact" else Damage.parse([spec])
+
+
+def _pass(
+    told: Damage | None, told_at: int, setup: Setup, design: Setup, params: adapt.AdaptParams
+) -> tuple[adapt.RhythmRun, Any]:
+    """The rules told ``told`` from iteration ``told_at`` (lost legs adapted to, the rest to
+    limp): their rhythm run and trajectory."""
+    amp = check_walkable(told_lost((), told, LIMP)) if told is not None else ()
+    rhythm = adapt.simulate_rhythm(amp, told_at, params)
+    trajectory = adapt.trajectory_of(rhythm, setup.mapping)
+    if told is not None:
+        trajectory = adapt.limp_trajectory(trajectory, told, told_at, design)
+    return rhythm, trajectory
+
+
+def run_detect(
+    damage: Damage | None,
+    seed: int,
+    setup: Setup | None = None,
+    params: adapt.AdaptParams | None = None,
+    diagnoser: Diagnoser | None = None,
+) -> tuple[RunResult, dict[str, Any]]:
+    """The thesis protocol with the damage untold: returns the scored walk and its summary
+    (``run_adapt``'s fields and ``detect``: the diagnosis, the iteration it was made, the
+    latency in iterations, MCs and seconds)."""
+    params = params or adapt.AdaptParams()
+    design = setup or Setup()
+    diagnoser = diagnoser or Diagnoser.shipped()
+    rng = np.random.default_rng(seed)
+    at = adapt.amputation_iteration(rng, params)
+    strike_at = 0 if damage is not None and damage.changes_geometry else at
+    dt = design.sim.control_dt
+
+    # pass 1: walk on told nothing, diagnose online
+    rhythm, trajectory = _pass(None, at, design, design, params)
+    first = play_untold(trajectory, design, damage, at)
+    timeline = diagnose(observations(log_columns(first, dt)), diagnoser)
+    alarm = next((d for d in timeline if d.alarm), None)
+    result = first
+    told = told_damage(alarm) if alarm is not None else None
+    if alarm is not None:
+        told_at = alarm.iteration + 1
+        rhythm, trajectory = _pass(told, told_at, design, design, params)
+        result = play_untold(trajectory, design, damage, at)
+        timeline = diagnose(observations(log_columns(result, dt)), diagnoser)
+        again = next((d for d in timeline if d.alarm), None)
+        if again is None or again.iteration != alarm.iteration or again.spec != alarm.spec:
+            raise RuntimeError("detect: the told walk's diagnosis differs before it was told")
+    extra = {**adapt.log_columns(rhythm), **diagnosis_columns(timeline)}
+    result = RunResult(
+        result.trajectory, result.recording, result.terms, result.weights, result.r_gp, extra
+    )
+    amp = rhythm.amputated
+    phases, swing = rhythm.final_rhythm()
+    tail = slice(window_start(rhythm.n), rhythm.n)
+    rel = relations(amp)
+    latency = None if alarm is None else alarm.iteration - strike_at + 1
+    detect = {
+        "diagnosis": alarm.as_dict() if alarm is not None else None,
+        "diagnosed": told.spec if told is not None else "intact",
+        "true_damage": (damage or Damage()).spec,
+        "strike_iteration": strike_at,
+        "alarm_iteration": None if alarm is None else alarm.iteration,
+        "told_iteration": None if alarm is None else alarm.iteration + 1,
+        "latency_iterations": latency,
+        "latency_mc": None if latency is None else latency / ITERATIONS_PER_MC,
+        "latency_s": None if latency is None else latency * dt,
+        "diagnoser": diagnoser.params.as_dict(),
+    }
+    data = {
+        **summary(result, amp, rhythm.cycles, seed, design.morphology),
+        "swing": swing,
+        "amputation_phase": (at % ITERATIONS_PER_MC) * (2 * np.pi / ITERATIONS_PER_MC),
+        "amputation_iteration": at,
+        "adaptation_cycles": rhythm.adaptation_cycles,
+        "settled": rhythm.settled,
+        "settled_at_mc": rhythm.settled_at_mc,
+        "phases_aligned": phases_json(aligned(phases, amp), damage_vector(amp)),
+        "violation_fraction": float(rhythm.violation[tail].any(axis=1).mean()),
+        "conflict_overlap": adapt.conflict_overlap(rhythm.s_sw[tail], rel),
+        "support_fraction": float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
+        "damage": (damage or Damage()).spec,
+        "policy": "detect",
+        "damage_from_start": bool(damage is not None and damage.changes_geometry),
+        "detect": detect,
+    }
+    return result, data

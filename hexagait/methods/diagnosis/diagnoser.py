@@ -1,0 +1,228 @@
+"""The online diagnoser: one control iteration at a time, ``step(params, state, obs)``.
+
+Per iteration and leg, each sensed channel is compared with the intact template at the leg's
+step phase (``templates``): z = (x − mean) / max(spread, floor). The leg's evidence is the
+weighted sum of its clipped z² over its own channels (contact, CF torque, three joint
+angles) less the median over the six legs of the same (what every leg sees at once is the
+body's or the ground's, not one leg's). A one-sided CUSUM per leg accumulates the evidence
+less a drift, S ← max(0, S + e − drift), and the alarm is raised when one leg's S crosses
+``threshold``: a transient (a pit, a slip) must last ``threshold / (clip² − drift)``
+iterations at the very least to raise it, a damage keeps feeding it. Once raised, the
+alarm and its leg stay: the diagnoser reports a damage, it does not retract one.
+
+The kind and severity come from the alarmed leg's **signature**: the means of its signed
+residuals in swing and in stance over its evidence window (since its CUSUM last left zero) (foot contact, load = CF torque towards the intact
+load's sign, the joint angles' deviation, body roll towards the leg's side and pitch towards
+its row) compared with the signatures of known damages (``signatures``). The kind is
+the nearest centroid; its confidence the share of the soft-min weight, times the alarmed
+leg's share of the evidence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from hexagait.infra.params import check_ranges, param
+from hexagait.methods.diagnosis import templates as tpl
+from hexagait.methods.diagnosis.observation import Observation, PhaseState, step_phase
+from hexagait.model.legs import MIRROR, N_LEGS, ROW, SIDE
+from hexagait.model.rhythm import ITERATIONS_PER_MC
+
+#: Leg-local channels (indices into ``templates.CHANNELS``): contact, CF torque, q bc/cf/ft.
+LOCAL = (0, 1, 2, 3, 4)
+#: Signature layout: per part (swing, stance) these features.
+FEATURES = ("contact", "load", "q_bc", "q_cf", "q_ft", "roll", "pitch")
+
+
+@dataclass(frozen=True)
+class DiagnoserParams:
+    """The diagnoser's settings (docs/diagnosis.md says how they were measured)."""
+
+    floor_contact: float = param(0.25, "Smallest spread of a foot contact (0/1).", low=1e-6)
+    floor_torque: float = param(0.08, "Smallest spread of a CF torque (N m).", low=1e-6)
+    floor_angle: float = param(0.06, "Smallest spread of a joint angle (rad).", low=1e-6)
+    floor_tilt: float = param(0.02, "Smallest spread of body roll or pitch (rad).", low=1e-6)
+    weight_torque: float = param(0.3, "Weight of the CF torque in a leg's evidence.", low=0)
+    clip: float = param(4.0, "Largest |z| one channel contributes in one iteration.", low=0)
+    drift: float = param(1.5, "CUSUM drift: evidence per iteration an intact leg may show.", low=0)
+    threshold: float = param(25.0, "CUSUM level that raises the alarm.", low=1e-6)
+    startup: float = param(
+        1.0, "MCs from the start of a walk (from rest) whose evidence is not accumulated.", low=0
+    )
+    memory: float = param(
+        0.25, "Time constant (MCs) of the mean joint angles (a locked joint's angle).", low=1e-3
+    )
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def floors(self) -> np.ndarray:
+        t = self.floor_tilt
+        a = self.floor_angle
+        return np.array([self.floor_contact, self.floor_torque, a, a, a, t, t])
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """What the diagnoser says after one iteration."""
+
+    iteration: int
+    alarm: bool
+    legs: tuple[int, ...]  # the diagnosed leg (empty: none)
+    kind: str | None  # lost, weak, slow, short, locked, free
+    joint: str | None  # for locked and free
+    severity: float | None  # the fraction F (weak, slow, short) or the locked angle
+    confidence: float  # in [0, 1]
+    evidence: tuple[float, ...]  # the six CUSUMs
+    alarm_iteration: int | None  # the iteration the alarm was raised
+
+    @property
+    def spec(self) -> str:
+        """The diagnosed damage as a damage spec ('intact' without an alarm)."""
+        if not self.alarm or not self.legs or self.kind is None:
+            return "intact"
+        leg = self.legs[0]
+        if self.kind == "lost":
+            return f"lost:{leg}"
+        if self.kind == "free":
+            return f"free:{leg}.{self.joint}"
+        if self.kind == "locked":
+            return f"locked:{leg}.{self.joint}={(self.severity or 0.0):.3g}"
+        return f"{self.kind}:{leg}={min(max(self.severity or 1.0, 0.2), 1.0):.2g}"
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["legs"] = list(self.legs)
+        d["evidence"] = [round(e, 6) for e in self.evidence]
+        d["spec"] = self.spec
+        return d
+
+
+@dataclass(frozen=True)
+class DiagnoserState:
+    """Everything the diagnoser carries from one iteration to the next."""
+
+    phase: PhaseState
+    window: np.ndarray  # (222, 6) the last MC's anomalies, a ring indexed by iteration mod 222
+    total: np.ndarray  # (6,) their sum
+    cusum: np.ndarray  # (6,)
+    signature: np.ndarray  # (6, 2, F) feature sums per part over the evidence window
+    weight: np.ndarray  # (6, 2) iterations in those sums
+    q_mean: np.ndarray  # (6, 3) exponential average of the measured joint angles
+    alarm: Diagnosis | None  # the first alarm (kept)
+
+    @classmethod
+    def start(cls) -> DiagnoserState:
+        f = len(FEATURES)
+        return cls(
+            PhaseState.start(),
+            np.zeros((ITERATIONS_PER_MC, N_LEGS)),
+            np.zeros(N_LEGS),
+            np.zeros(N_LEGS),
+            np.zeros((N_LEGS, 2, f)),
+            np.zeros((N_LEGS, 2)),
+            np.zeros((N_LEGS, 3)),
+            None,
+        )
+
+
+def residuals(
+    params: DiagnoserParams, templates: tpl.Templates, obs: Observation, part, u
+) -> tuple[np.ndarray, np.ndarray]:
+    """(6, C) standardised residuals of one observation and the templates' means."""
+    mean, spread = templates.expected(obs.swing if math.isfinite(obs.swing) else math.pi, part, u)
+    z = (tpl.channels(obs) - mean) / np.maximum(spread, params.floors())
+    return np.nan_to_num(z, nan=0.0), mean
+
+
+def anomaly(params: DiagnoserParams, z: np.ndarray) -> np.ndarray:
+    """(6,) each leg's anomaly in one iteration: its weighted clipped z² less the median
+    over the legs (what every leg sees at once is the body's or the ground's)."""
+    z2 = np.minimum(z[:, LOCAL] ** 2, params.clip**2)
+    w = np.ones(len(LOCAL))
+    w[1] = params.weight_torque
+    a = z2 @ w
+    return a - np.median(a)
+
+
+def contrast(mean_anomaly: np.ndarray) -> np.ndarray:
+    """(6,) a leg's evidence: its anomaly averaged over the last MC less the larger of the
+    legs' median and its mirror leg's (a ground or load change strikes both sides alike)."""
+    return mean_anomaly - np.maximum(np.median(mean_anomaly), mean_anomaly[list(MIRROR)])
+
+
+def features(z: np.ndarray, mean: np.ndarray) -> np.ndarray:
+    """(6, F) the signed residuals a signature averages: contact, load towards the intact
+    torque's sign, |joint deviations|, roll towards the leg's side, pitch towards its row."""
+    load = z[:, 1] * np.sign(mean[:, 1])
+    row_sign = np.where(ROW == 0, 1.0, np.where(ROW == 2, -1.0, 0.0))
+    return np.column_stack(
+        [z[:, 0], load, np.abs(z[:, 2:5]), z[:, 5] * SIDE, z[:, 6] * row_sign]
+    )
+
+
+def step(
+    params: DiagnoserParams,
+    templates: tpl.Templates,
+    signatures: Any,
+    state: DiagnoserState,
+    obs: Observation,
+) -> tuple[DiagnoserState, Diagnosis]:
+    """One control iteration: the new state and the diagnosis in force after it.
+
+    ``signatures`` classifies a signature (``signatures.Signatures``)."""
+    k = state.phase.k
+    phase, part, u = step_phase(state.phase, obs)
+    z, mean = residuals(params, templates, obs, part, u)
+    a = anomaly(params, z) if k >= params.startup * ITERATIONS_PER_MC else np.zeros(N_LEGS)
+    slot = k % ITERATIONS_PER_MC
+    window = state.window.copy()
+    total = state.total + a - window[slot]
+    window[slot] = a
+    cusum = np.maximum(0.0, state.cusum + contrast(total / ITERATIONS_PER_MC) - params.drift)
+    # the signature averages the features over the evidence window: since the leg's CUSUM
+    # last left zero
+    active = cusum > 0
+    legs = np.arange(N_LEGS)
+    f = np.clip(features(z, mean), -params.clip, params.clip)
+    sig = np.where(active[:, None, None], state.signature, 0.0)
+    weight = np.where(active[:, None], state.weight, 0.0)
+    sig[legs, part] += np.where(active[:, None], f, 0.0)
+    weight[legs, part] += active
+    q_mean = state.q_mean
+    if obs.q is not None:
+        rate = 1.0 / (params.memory * ITERATIONS_PER_MC)
+        q_mean = state.q_mean + rate * (obs.q - state.q_mean)
+    new = DiagnoserState(phase, window, total, cusum, sig, weight, q_mean, state.alarm)
+    alarm = state.alarm
+    if alarm is None and cusum.max() > params.threshold:
+        alarm = classify(params, signatures, new, k)
+        new = replace(new, alarm=alarm)
+    if alarm is not None:
+        return new, replace(alarm, iteration=k, evidence=tuple(cusum.tolist()))
+    return new, Diagnosis(k, False, (), None, None, None, 0.0, tuple(cusum.tolist()), None)
+
+
+def classify(params: DiagnoserParams, signatures: Any, state: DiagnoserState, k: int) -> Diagnosis:
+    """The alarm: the leg with the most evidence, its kind, joint, severity, confidence."""
+    leg = int(np.argmax(state.cusum))
+    share = float(state.cusum[leg] / max(state.cusum.sum(), 1e-12))
+    vector = signature_vector(state, leg)
+    kind, joint, severity, p = signatures.classify(vector, state.q_mean[leg])
+    return Diagnosis(k, True, (leg,), kind, joint, severity, share * p, (), k)
+
+
+def signature_vector(state: DiagnoserState, leg: int) -> np.ndarray:
+    """The leg's signature as one vector (swing features, then stance features): the mean
+    features over its evidence window, NaN for a part the window has not seen."""
+    n = state.weight[leg][:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(n > 0, state.signature[leg] / np.maximum(n, 1), np.nan)
+    return mean.reshape(-1)
