@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity alpha-sweep clean
+.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study diagnosis-study diagnosis-learn robustness fidelity alpha-sweep clean
 
 install: $(STAMP)
 
@@ -86,6 +86,19 @@ ite-gap: install
 	  --out $(ITE_DIR)/gap5-pybullet --resume
 	$(BIN)/hexagait ite-report $(ITE_DIR)/gap5-mujoco --evolution $(ITE_DIR)/study \
 	  --gap $(ITE_DIR)/gap5-pybullet --out $(ITE_FIGS)/ite-gap5.md
+
+# The diagnosis study (docs/diagnosis.md): lost legs and graded damage on the held-out legs
+# 1, 5, 3 struck at seeded instants, and intact walking on every ground; finished cases are
+# kept (`rm -rf runs/diagnosis-study` starts afresh). The docs' table is the reduced run
+# `hexagait diagnosis-study --lost-seeds 5 --graded-seeds 1 --intact-cycles 12 --adapt-seeds 2`.
+diagnosis-study: install
+	$(BIN)/hexagait diagnosis-study --out runs/diagnosis-study
+
+# The diagnoser's shipped data (docs/diagnosis.md): the intact templates from the reference
+# gaits, then the kinds' signatures from damages on the tuning legs 0, 4, 2 (a few minutes).
+diagnosis-learn: install
+	$(BIN)/python -c "from hexagait.methods.diagnosis import templates as t; t.save(t.learn())"
+	$(BIN)/python -c "from hexagait.methods.diagnosis import signatures as s; s.save(s.learn())"
 
 # The severity study of graded leg damage (docs/damage.md): weakened, shortened and CF-locked
 # legs 0, 4 and 2, each at its ladder's points, every method under both policies (keep, drop)

@@ -47,3 +47,45 @@ def diagnose(log, as_json) -> None:
             )
 
     base.emit(data, as_json, human)
+
+
+@base.main.command("diagnosis-study")
+@base.output_option("Directory of the case records and the table (default runs/diagnosis-study).")
+@click.option("--lost-seeds", type=click.IntRange(1), default=5, show_default=True)
+@click.option("--graded-seeds", type=click.IntRange(0), default=2, show_default=True)
+@click.option(
+    "--intact-cycles",
+    type=click.IntRange(5),
+    default=20,
+    show_default=True,
+    help="MCs of each intact reference-gait walk.",
+)
+@click.option("--adapt-seeds", type=click.IntRange(0), default=3, show_default=True)
+@base.user_errors
+def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -> None:
+    """The diagnoser on held-out legs 1, 5, 3 and on intact walking (docs/diagnosis.md).
+
+    Lost legs and graded damages struck at seeded instants of a tripod walk, intact walking
+    of the reference gaits on every ground and of adapt --detect; finished cases are kept
+    (one JSON record each in OUT/cases/); writes OUT/diagnosis.md and OUT/tables.json.
+    """
+    from hexagait.infra import logs
+    from hexagait.study.diagnosis import DiagnosisStudyConfig, markdown, run_study, tables
+
+    out = out or Path("runs") / "diagnosis-study"
+    config = DiagnosisStudyConfig(
+        lost_seeds=lost_seeds,
+        graded_seeds=graded_seeds,
+        intact_cycles=intact_cycles,
+        adapt_seeds=adapt_seeds,
+    )
+
+    def progress(name: str, record: dict) -> None:
+        click.echo(f"{name:<44} {record['diagnosed']}", err=True)
+
+    records = run_study(out, config, progress=progress)
+    t = tables(records)
+    logs.write_json(Path(out) / "tables.json", t)
+    text = markdown(t)
+    logs.write_text(Path(out) / "diagnosis.md", text)
+    click.echo(text)

@@ -1,4 +1,4 @@
-"""The rule method told nothing (``hexagait adapt --detect``): the diagnosis drives the rules.
+"""The rule method told nothing: the diagnosis drives the rules.
 
 The damage strikes at the protocol's random instant (``adapt.amputation_iteration``, the
 same draw as the told method's for the same seed; a shortened leg from the start) on a

@@ -11,11 +11,11 @@ iterations at the very least to raise it, a damage keeps feeding it. Once raised
 alarm and its leg stay: the diagnoser reports a damage, it does not retract one.
 
 The kind and severity come from the alarmed leg's **signature**: the means of its signed
-residuals in swing and in stance over its evidence window (since its CUSUM last left zero) (foot contact, load = CF torque towards the intact
-load's sign, the joint angles' deviation, body roll towards the leg's side and pitch towards
-its row) compared with the signatures of known damages (``signatures``). The kind is
-the nearest centroid; its confidence the share of the soft-min weight, times the alarmed
-leg's share of the evidence.
+residuals in swing and in stance over its evidence window (since its CUSUM last left zero):
+foot contact, load (CF torque towards the intact load's sign), the joint angles' deviation,
+body roll towards the leg's side and pitch towards its row. They are compared with the
+signatures of known damages (``signatures``); the kind is the nearest centroid, its
+confidence the share of the soft-min weight times the alarmed leg's share of the evidence.
 """
 
 from __future__ import annotations
@@ -163,9 +163,7 @@ def features(z: np.ndarray, mean: np.ndarray) -> np.ndarray:
     torque's sign, |joint deviations|, roll towards the leg's side, pitch towards its row."""
     load = z[:, 1] * np.sign(mean[:, 1])
     row_sign = np.where(ROW == 0, 1.0, np.where(ROW == 2, -1.0, 0.0))
-    return np.column_stack(
-        [z[:, 0], load, np.abs(z[:, 2:5]), z[:, 5] * SIDE, z[:, 6] * row_sign]
-    )
+    return np.column_stack([z[:, 0], load, np.abs(z[:, 2:5]), z[:, 5] * SIDE, z[:, 6] * row_sign])
 
 
 def step(

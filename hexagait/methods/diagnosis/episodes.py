@@ -38,15 +38,11 @@ def strike(trajectory: Trajectory, damage: Damage | None, at: int, setup: Setup)
     lifted[at:, list(damage.lost)] = True
     pose = setup.mapping.joint_targets(trajectory.bc, trajectory.cf, lifted | trajectory.amputated)
     targets = trajectory.targets.copy()
-    targets[at:] = np.where(
-        np.repeat(lifted[at:], 3, axis=1), pose[at:], targets[at:]
-    )
+    targets[at:] = np.where(np.repeat(lifted[at:], 3, axis=1), pose[at:], targets[at:])
     return replace(trajectory, targets=targets)
 
 
-def play_untold(
-    trajectory: Trajectory, setup: Setup, damage: Damage | None, at: int
-) -> RunResult:
+def play_untold(trajectory: Trajectory, setup: Setup, damage: Damage | None, at: int) -> RunResult:
     """The controller's ``trajectory`` played on a robot that ``damage`` strikes before
     iteration ``at`` (a shortened leg from the start), scored; fully sensed."""
     robot = damaged_setup(setup, damage)

@@ -44,7 +44,9 @@ class Diagnoser:
         return dg.step(self.params, self.templates, self.signatures, state, obs)
 
 
-def diagnose(observed: Sequence[Observation], diagnoser: Diagnoser | None = None) -> list[dg.Diagnosis]:
+def diagnose(
+    observed: Sequence[Observation], diagnoser: Diagnoser | None = None
+) -> list[dg.Diagnosis]:
     """The diagnosis after every iteration of ``observed``."""
     diagnoser = diagnoser or Diagnoser.shipped()
     state = diagnoser.start()

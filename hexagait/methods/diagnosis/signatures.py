@@ -5,9 +5,9 @@ learned on the left legs 0, 4, 2 (``TUNE_LEGS``) apply to their mirror legs 1, 5
 they are. ``learn`` walks the tripod, strikes each training damage at a seeded instant of
 MC 3, runs the diagnoser, and takes the damaged leg's signature when the alarm is raised
 (or one MC after the strike when it is not). The kind is the
-nearest centroid in units of the pooled within-kind spread; the severity of weak, slow and
-short a ridge regression on the signature; the joint of locked and free the joint that
-deviates most, and a locked joint's angle its measured mean.
+nearest centroid in units of the pooled within-kind spread (a locked or free joint has one
+centroid per joint, which names the joint); the severity of weak, slow and short a ridge
+regression on the signature; a locked joint's angle its measured mean.
 """
 
 from __future__ import annotations
@@ -36,11 +36,22 @@ TUNE_LEGS = (0, 4, 2)
 #: The training damages of a leg J (``{J}`` is replaced).
 TRAINING = (
     "lost:{J}",
-    "weak:{J}=0.3", "weak:{J}=0.5", "weak:{J}=0.7",
-    "slow:{J}=0.3", "slow:{J}=0.5", "slow:{J}=0.7",
-    "short:{J}=0.4", "short:{J}=0.6", "short:{J}=0.8",
-    "locked:{J}.bc=0.3", "locked:{J}.cf=0.0", "locked:{J}.cf=0.6", "locked:{J}.ft=-0.6",
-    "free:{J}.bc", "free:{J}.cf", "free:{J}.ft",
+    "weak:{J}=0.3",
+    "weak:{J}=0.5",
+    "weak:{J}=0.7",
+    "slow:{J}=0.3",
+    "slow:{J}=0.5",
+    "slow:{J}=0.7",
+    "short:{J}=0.4",
+    "short:{J}=0.6",
+    "short:{J}=0.8",
+    "locked:{J}.bc=0.3",
+    "locked:{J}.cf=0.0",
+    "locked:{J}.cf=0.6",
+    "locked:{J}.ft=-0.6",
+    "free:{J}.bc",
+    "free:{J}.cf",
+    "free:{J}.ft",
 )
 #: MCs of a training walk; the strike falls in MC 3 (index 2), at ONSETS instants.
 WALK_CYCLES = 5
@@ -53,7 +64,7 @@ N_F = len(dg.FEATURES)
 class Signatures:
     """Kind centroids, the within-kind spread, severity regressions."""
 
-    kinds: tuple[str, ...]
+    kinds: tuple[str, ...]  # labels: a kind, or kind.joint for locked and free
     centroids: np.ndarray  # (K, 2F)
     scale: np.ndarray  # (2F,)
     severity: dict[str, np.ndarray]  # kind -> (2F + 1,) ridge coefficients (last: intercept)
@@ -69,16 +80,15 @@ class Signatures:
         best = int(np.argmin(d2))
         w = np.exp(-0.5 * (d2 - d2[best]) / max(int(seen.sum()), 1))
         p = float(w[best] / w.sum())
-        kind = self.kinds[best]
-        joint, severity = None, None
-        if kind in ("locked", "free"):
-            dev = np.nan_to_num(vector[2:5]) + np.nan_to_num(vector[N_F + 2 : N_F + 5])
-            j = int(np.argmax(dev))
-            joint = JOINTS[j]
-            severity = float(q_mean[j]) if kind == "locked" else None
+        label = self.kinds[best]
+        kind, _, joint_name = label.partition(".")
+        joint = joint_name or None
+        severity = None
+        if kind == "locked" and joint is not None:
+            severity = float(q_mean[JOINTS.index(joint)])
         elif kind in self.severity:
             coef = self.severity[kind]
-            x = np.where(np.isfinite(vector), vector, self.centroids[self.kinds.index(kind)])
+            x = np.where(np.isfinite(vector), vector, self.centroids[best])
             severity = float(np.clip(np.nan_to_num(x) @ coef[:-1] + coef[-1], 0.2, 1.0))
         return kind, joint, severity, p
 
@@ -100,8 +110,15 @@ class Unclassified:
 
 
 def fit(samples: list[tuple[str, float | None, np.ndarray]]) -> Signatures:
-    """Centroids, spread and severity regressions from (kind, severity, signature) samples."""
-    kinds = tuple(k for k in KINDS if any(s[0] == k for s in samples))
+    """Centroids, spread and severity regressions from (label, severity, signature) samples:
+    one centroid per label (a locked or free joint is its own: each joint looks different)."""
+    present = {s[0] for s in samples}
+    kinds = tuple(
+        label
+        for kind in KINDS
+        for label in [kind, *(f"{kind}.{j}" for j in JOINTS)]
+        if label in present
+    )
     x = np.array([s[2] for s in samples])
     labels = np.array([s[0] for s in samples])
     centroids = np.array([np.nanmean(x[labels == k], axis=0) for k in kinds])
@@ -135,7 +152,8 @@ def training_samples(
     templates: tpl.Templates | None = None,
     legs: tuple[int, ...] = TUNE_LEGS,
 ) -> list[tuple[str, float | None, np.ndarray]]:
-    """(kind, severity, signature) of every training damage on ``legs`` (deterministic)."""
+    """(label, severity, signature) of every training damage on ``legs`` (deterministic);
+    the label is the kind, with the joint for locked and free ('locked.cf')."""
     setup = setup or Setup()
     params = params or dg.DiagnoserParams()
     templates = templates or tpl.load()
@@ -161,7 +179,8 @@ def training_samples(
         if taken is None or not np.isfinite(taken).any():
             continue
         value = injury.value if injury.kind in FRACTION_KINDS else None
-        samples.append((injury.kind, value, taken))
+        label = injury.kind if injury.joint is None else f"{injury.kind}.{injury.joint}"
+        samples.append((label, value, taken))
     return samples
 
 

@@ -6,7 +6,8 @@ phase (``observation.step_phase``), the mean and the spread of every channel the
 senses: foot contact, CF torque, the three joint angles, body roll and pitch. A rhythm
 between two reference gaits is expected to sense the linear interpolation of the two by
 swing duration. Learned once, deterministically, from intact walks of the reference gaits
-(``learn``) and shipped as ``templates.json`` (``hexagait diagnose --learn`` rewrites it).
+(``learn``) and shipped as ``templates.json`` (``make diagnosis-learn`` rewrites it and the
+signatures).
 """
 
 from __future__ import annotations
@@ -169,7 +170,8 @@ def from_dict(data: dict[str, Any]) -> Templates:
     if data.get("bins") != BINS or data.get("channels") != list(CHANNELS):
         raise ValueError("templates: another layout (bins or channels differ)")
     return Templates(
-        np.array(data["swings"], float), np.array(data["mean"], float),
+        np.array(data["swings"], float),
+        np.array(data["mean"], float),
         np.array(data["spread"], float),
     )
 

@@ -1,0 +1,191 @@
+"""The damage diagnoser (hexagait.methods.diagnosis), ``hexagait diagnose`` and
+``hexagait adapt --detect``: no alarm on intact walking, the lost leg named, online = offline,
+one-line errors for files that are not diagnosable logs."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from hexagait.cli import main
+from hexagait.infra import logs
+from hexagait.methods.adapt import run_adapt
+from hexagait.methods.adapt_detect import run_detect
+from hexagait.methods.diagnosis import diagnoser as dg
+from hexagait.methods.diagnosis.episodes import untold_walk
+from hexagait.methods.diagnosis.observation import (
+    REQUIRED_COLUMNS,
+    Observation,
+    PhaseState,
+    observations,
+    step_phase,
+)
+from hexagait.methods.diagnosis.offline import Diagnoser, diagnose, diagnose_log
+from hexagait.model.damage import Damage
+from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, RIPPLE, TRIPOD, P
+from hexagait.sim.episode import Setup, log_columns, write_run
+
+SETUP = Setup()
+
+
+def run_cli(*args: str):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def diagnoser() -> Diagnoser:
+    return Diagnoser.shipped()
+
+
+def columns_of(result) -> dict[str, np.ndarray]:
+    return log_columns(result, SETUP.sim.control_dt)
+
+
+def first_alarm(timeline: list[dg.Diagnosis]) -> dg.Diagnosis | None:
+    return next((d for d in timeline if d.alarm), None)
+
+
+def test_step_phase_runs_through_swing_then_stance_and_on_when_a_leg_is_held_up():
+    swing = P / 2
+    state = PhaseState.start()
+    parts, us = [], []
+    sw = [True] * 111 + [False] * 111 + [True] * 400  # a swing, a stance, then held up
+    for on in sw:
+        obs = Observation(np.full(6, on), swing, np.zeros(6, bool), np.zeros(6), None, 0.0, 0.0)
+        state, part, u = step_phase(state, obs)
+        parts.append(int(part[0]))
+        us.append(float(u[0]))
+    assert parts[:111] == [0] * 111 and parts[111:222] == [1] * 111
+    assert np.all(np.diff(us[:111]) > 0) and us[110] < 1.0
+    # held up for longer than an MC: the step phase runs on as if the rhythm went on
+    held = parts[222 + ITERATIONS_PER_MC :]
+    assert 0 in held and 1 in held
+    assert abs(swing / DT - 111) < 1
+
+
+def test_intact_walks_raise_no_alarm(diagnoser):
+    for rhythm in (TRIPOD, RIPPLE):
+        result = untold_walk(rhythm, None, 0, 6, SETUP)
+        timeline = diagnose(observations(columns_of(result)), diagnoser)
+        assert first_alarm(timeline) is None, rhythm.name
+
+
+def test_a_pit_like_transient_raises_no_alarm(diagnoser):
+    """A foot that loses its contact and load for a tenth of an MC (a pit) is not damage."""
+    cols = dict(columns_of(untold_walk(TRIPOD, None, 0, 5, SETUP)))
+    k = slice(3 * ITERATIONS_PER_MC, 3 * ITERATIONS_PER_MC + 22)
+    for name in ("contact3", "tau_cf3"):
+        cols[name] = cols[name].copy()
+        cols[name][k] = 0.0
+    assert first_alarm(diagnose(observations(cols), diagnoser)) is None
+
+
+def test_an_untold_lost_leg_is_named_within_one_mc(diagnoser):
+    at = 2 * ITERATIONS_PER_MC + 60
+    result = untold_walk(TRIPOD, Damage.parse(["lost:3"]), at, 5, SETUP)
+    alarm = first_alarm(diagnose(observations(columns_of(result)), diagnoser))
+    assert alarm is not None and alarm.legs == (3,) and alarm.kind == "lost"
+    assert at <= alarm.iteration < at + ITERATIONS_PER_MC
+    assert 0 < alarm.confidence <= 1
+
+
+def test_a_told_adapt_log_with_leg_3_lost_names_leg_3(tmp_path, diagnoser):
+    result, data = run_adapt([3], 1, SETUP)
+    paths = write_run(tmp_path, "log", result, data, {}, SETUP)
+    verdict = diagnose_log(paths["csv"], diagnoser)
+    assert verdict["legs"] == [3] and verdict["kind"] == "lost"
+    assert verdict["alarm_iteration"] >= data["amputation_iteration"]
+    out = run_cli("diagnose", str(paths["csv"]), "--json")
+    assert out.exit_code == 0
+    assert json.loads(out.output)["diagnosis"] == "lost:3"
+
+
+def test_detect_online_and_offline_agree_and_the_rules_are_told_the_lost_leg(tmp_path):
+    result, data = run_detect(Damage.parse(["lost:3"]), 2, SETUP)
+    det = data["detect"]
+    assert det["diagnosed"] == "lost:3" and data["amputated"] == [3]
+    assert det["alarm_iteration"] >= det["strike_iteration"]
+    assert det["latency_iterations"] == det["alarm_iteration"] - det["strike_iteration"] + 1
+    assert det["latency_s"] == pytest.approx(det["latency_iterations"] * SETUP.sim.control_dt)
+    # the told rules take over only after the alarm
+    cols = columns_of(result)
+    assert not cols["amp3"][: det["alarm_iteration"] + 1].any()
+    assert cols["amp3"][det["told_iteration"]]
+    paths = write_run(tmp_path, "log", result, data, {}, SETUP)
+    offline = diagnose_log(paths["csv"])
+    assert offline["alarm_iteration"] == det["alarm_iteration"]
+    assert offline["diagnosis"] == det["diagnosed"]
+    logged = logs.read_columns(paths["csv"])
+    assert logged["diag_alarm"][det["alarm_iteration"]] == 1
+    assert logged["diag_alarm"][det["alarm_iteration"] - 1] == 0
+
+
+def test_detect_without_damage_walks_the_intact_robot_and_raises_no_alarm():
+    result, data = run_detect(None, 0, SETUP)
+    assert data["detect"]["alarm_iteration"] is None and data["detect"]["diagnosed"] == "intact"
+    assert data["amputated"] == [] and result.r_gp is not None
+
+
+def test_detect_cli_records_the_diagnosis_in_json_and_sidecar(tmp_path):
+    out = run_cli(
+        "adapt",
+        "--detect",
+        "--leg",
+        "5",
+        "--seed",
+        "3",
+        "--out",
+        str(tmp_path),
+        "--json",
+        "--no-plot",
+    )
+    assert out.exit_code == 0, out.output
+    data = json.loads(out.output)
+    assert data["detect"]["diagnosed"] == "lost:5"
+    sidecar = json.loads((tmp_path / "log.json").read_text())
+    assert sidecar["summary"]["detect"]["alarm_iteration"] == data["detect"]["alarm_iteration"]
+    bad = run_cli("adapt", "--detect", "--leg", "5", "--policy", "drop", "--out", str(tmp_path))
+    assert bad.exit_code == 2 and "--detect" in bad.output
+
+
+def test_bad_files_get_one_line_errors(tmp_path):
+    text = tmp_path / "notes.txt"
+    text.write_text("this is not a log\n")
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    cols = columns_of(untold_walk(TRIPOD, None, 0, 5, SETUP))
+    lean = tmp_path / "lean.csv"
+    logs.write_columns(lean, {k: v for k, v in cols.items() if k != "tau_cf3"})
+    for path, says in [
+        (tmp_path / "missing.csv", "no such file"),
+        (text, "not a hexagait run log"),
+        (other, "not a hexagait run log"),
+        (lean, "missing columns tau_cf3"),
+    ]:
+        out = run_cli("diagnose", str(path))
+        assert out.exit_code == 2
+        lines = out.output.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("hexagait: error:") and says in lines[0]
+
+
+def test_the_diagnoser_reads_no_damage_vector(diagnoser):
+    """The amp columns (the oracle) are not among what the diagnoser reads, and a log's
+    diagnosis does not change when they are wiped."""
+    assert not any(c.startswith("amp") for c in REQUIRED_COLUMNS)
+    result, _ = run_adapt([0], 4, SETUP)
+    cols = columns_of(result)
+    wiped = {k: (np.zeros_like(v) if k.startswith("amp") else v) for k, v in cols.items()}
+    a = first_alarm(diagnose(observations(cols), diagnoser))
+    b = first_alarm(diagnose(observations(wiped), diagnoser))
+    assert a is not None and b is not None
+    assert (a.iteration, a.spec) == (b.iteration, b.spec)
+
+
+def test_params_are_checked():
+    with pytest.raises(ValueError, match="threshold"):
+        dg.DiagnoserParams(threshold=0)
+    assert replace(dg.DiagnoserParams(), drift=0.0).drift == 0.0
