@@ -189,7 +189,8 @@ def learn(setup: Setup | None = None) -> Signatures:
 
 
 def save(signatures: Signatures, path: Path = PATH) -> Path:
-    return logs.write_json(path, signatures.as_dict())
+    """Write the shipped data file (compact JSON, six decimals)."""
+    return logs.write_text(path, json.dumps(signatures.as_dict(), separators=(",", ":")) + "\n")
 
 
 def from_dict(data: dict[str, Any]) -> Signatures:

@@ -163,7 +163,8 @@ def learn(setup: Setup | None = None) -> Templates:
 
 
 def save(templates: Templates, path: Path = PATH) -> Path:
-    return logs.write_json(path, templates.as_dict())
+    """Write the shipped data file (compact JSON, six decimals)."""
+    return logs.write_text(path, json.dumps(templates.as_dict(), separators=(",", ":")) + "\n")
 
 
 def from_dict(data: dict[str, Any]) -> Templates:
