@@ -6,9 +6,10 @@ weighted sum of its clipped z² over its own channels (contact, CF torque, three
 angles) less the median over the six legs of the same (what every leg sees at once is the
 body's or the ground's, not one leg's). A one-sided CUSUM per leg accumulates the evidence
 less a drift, S ← max(0, S + e − drift), and the alarm is raised when one leg's S crosses
-``threshold``: a transient (a pit, a slip) must last ``threshold / (clip² − drift)``
-iterations at the very least to raise it, a damage keeps feeding it. Once raised, the
-alarm and its leg stay: the diagnoser reports a damage, it does not retract one.
+``threshold`` and the leg's evidence window (since its CUSUM last left zero) is at least
+``min_window`` long: a transient (a pit, a slip) that ends before that is forgotten, a
+damage keeps feeding the CUSUM. Once raised, the alarm and its leg stay: the diagnoser
+reports a damage, it does not retract one.
 
 The kind and severity come from the alarmed leg's **signature**: the means of its signed
 residuals in swing and in stance over its evidence window (since its CUSUM last left zero):
@@ -53,8 +54,8 @@ class DiagnoserParams:
     startup: float = param(
         1.0, "MCs from the start of a walk (from rest) whose evidence is not accumulated.", low=0
     )
-    memory: float = param(
-        0.25, "Time constant (MCs) of the mean joint angles (a locked joint's angle).", low=1e-3
+    min_window: float = param(
+        0.25, "Shortest evidence window (MCs) the alarmed leg's signature is read from.", low=0
     )
 
     def __post_init__(self) -> None:
@@ -115,7 +116,7 @@ class DiagnoserState:
     cusum: np.ndarray  # (6,)
     signature: np.ndarray  # (6, 2, F) feature sums per part over the evidence window
     weight: np.ndarray  # (6, 2) iterations in those sums
-    q_mean: np.ndarray  # (6, 3) exponential average of the measured joint angles
+    q_sum: np.ndarray  # (6, 3) measured joint angles summed over the evidence window
     alarm: Diagnosis | None  # the first alarm (kept)
 
     @classmethod
@@ -194,13 +195,14 @@ def step(
     weight = np.where(active[:, None], state.weight, 0.0)
     sig[legs, part] += np.where(active[:, None], f, 0.0)
     weight[legs, part] += active
-    q_mean = state.q_mean
+    q_sum = np.where(active[:, None], state.q_sum, 0.0)
     if obs.q is not None:
-        rate = 1.0 / (params.memory * ITERATIONS_PER_MC)
-        q_mean = state.q_mean + rate * (obs.q - state.q_mean)
-    new = DiagnoserState(phase, window, total, cusum, sig, weight, q_mean, state.alarm)
+        q_sum = q_sum + np.where(active[:, None], obs.q, 0.0)
+    new = DiagnoserState(phase, window, total, cusum, sig, weight, q_sum, state.alarm)
     alarm = state.alarm
-    if alarm is None and cusum.max() > params.threshold:
+    lead = int(np.argmax(cusum))
+    long_enough = weight[lead].sum() >= params.min_window * ITERATIONS_PER_MC
+    if alarm is None and cusum[lead] > params.threshold and long_enough:
         alarm = classify(params, signatures, new, k)
         new = replace(new, alarm=alarm)
     if alarm is not None:
@@ -213,7 +215,8 @@ def classify(params: DiagnoserParams, signatures: Any, state: DiagnoserState, k:
     leg = int(np.argmax(state.cusum))
     share = float(state.cusum[leg] / max(state.cusum.sum(), 1e-12))
     vector = signature_vector(state, leg)
-    kind, joint, severity, p = signatures.classify(vector, state.q_mean[leg])
+    q_mean = state.q_sum[leg] / max(float(state.weight[leg].sum()), 1.0)
+    kind, joint, severity, p = signatures.classify(vector, q_mean)
     return Diagnosis(k, True, (leg,), kind, joint, severity, share * p, (), k)
 
 

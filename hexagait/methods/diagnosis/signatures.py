@@ -25,7 +25,7 @@ from hexagait.methods.diagnosis import diagnoser as dg
 from hexagait.methods.diagnosis import templates as tpl
 from hexagait.methods.diagnosis.episodes import untold_walk
 from hexagait.methods.diagnosis.observation import observations
-from hexagait.model.damage import FRACTION_KINDS, KINDS, Damage
+from hexagait.model.damage import FRACTION_KINDS, KINDS, LOCK_RANGE, Damage
 from hexagait.model.legs import JOINTS
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
 from hexagait.sim.episode import Setup, log_columns
@@ -85,7 +85,8 @@ class Signatures:
         joint = joint_name or None
         severity = None
         if kind == "locked" and joint is not None:
-            severity = float(q_mean[JOINTS.index(joint)])
+            angle = float(q_mean[JOINTS.index(joint)])
+            severity = float(np.clip(angle, -LOCK_RANGE, LOCK_RANGE))
         elif kind in self.severity:
             coef = self.severity[kind]
             x = np.where(np.isfinite(vector), vector, self.centroids[best])
