@@ -13,10 +13,10 @@ from click.testing import CliRunner
 
 from hexagait.cli import main
 from hexagait.infra import logs
-from hexagait.methods.adapt import run_adapt
-from hexagait.methods.adapt_detect import run_detect
+from hexagait.methods.adapt import AdaptParams, run_adapt
+from hexagait.methods.adapt_detect import _pass, run_detect
 from hexagait.methods.diagnosis import diagnoser as dg
-from hexagait.methods.diagnosis.episodes import untold_walk
+from hexagait.methods.diagnosis.episodes import play_untold, untold_walk
 from hexagait.methods.diagnosis.observation import (
     REQUIRED_COLUMNS,
     Observation,
@@ -189,3 +189,19 @@ def test_params_are_checked():
     with pytest.raises(ValueError, match="threshold"):
         dg.DiagnoserParams(threshold=0)
     assert replace(dg.DiagnoserParams(), drift=0.0).drift == 0.0
+
+
+def test_detect_graded_damage_goes_to_limp_and_the_told_walk_repeats_the_untold_one():
+    """A weakened leg diagnosed late (after an MC boundary): the rules told at d + 1 walk the
+    first pass's commands up to d, so the diagnosis of the told walk is the same (run_detect
+    checks it) and the leg walks on under limp."""
+    result, data = run_detect(Damage.parse(["weak:5=0.5"]), 0, SETUP)
+    det = data["detect"]
+    assert det["diagnosed"].startswith("weak:5=")
+    d, at = det["alarm_iteration"], det["strike_iteration"]
+    assert d // ITERATIONS_PER_MC > at // ITERATIONS_PER_MC  # the alarm comes MCs later
+    assert data["amputated"] == []  # limp walks a leg at half its torque on
+    _, trajectory = _pass(None, None, SETUP, AdaptParams())
+    untold = play_untold(trajectory, SETUP, Damage.parse(["weak:5=0.5"]), at)
+    assert np.array_equal(untold.recording.cf_torque[: d + 1], result.recording.cf_torque[: d + 1])
+    assert not np.array_equal(untold.recording.cf_torque, result.recording.cf_torque[: untold.n])

@@ -16,6 +16,7 @@ pass's, so its sensing, and the diagnosis, up to d are too (``run_detect`` check
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -52,16 +53,29 @@ def told_damage(diagnosis: dg.Diagnosis) -> Damage | None:
     return None if spec == "intact" else Damage.parse([spec])
 
 
+def untold_rhythm(params: adapt.AdaptParams) -> adapt.RhythmRun:
+    """The rules told nothing: the tripod walked unchanged for as many MCs as an intact told
+    run lasts (the warm-up, the MC of the strike, the settling MCs). The rules adapt only
+    once told (before, ``simulate_rhythm`` walks the rhythm unchanged), so this is
+    ``simulate_rhythm`` told at its very last iteration."""
+    cycles = params.warmup_cycles + 1 + params.settle_cycles
+    short = replace(params, max_cycles=cycles)
+    return adapt.simulate_rhythm((), cycles * ITERATIONS_PER_MC - 1, short)
+
+
 def _pass(
-    told: Damage | None, told_at: int, setup: Setup, design: Setup, params: adapt.AdaptParams
+    told: Damage | None, told_at: int | None, setup: Setup, params: adapt.AdaptParams
 ) -> tuple[adapt.RhythmRun, Any]:
     """The rules told ``told`` from iteration ``told_at`` (lost legs adapted to, the rest to
-    limp): their rhythm run and trajectory."""
+    limp; None: told nothing): their rhythm run and trajectory."""
+    if told_at is None:
+        rhythm = untold_rhythm(params)
+        return rhythm, adapt.trajectory_of(rhythm, setup.mapping)
     amp = check_walkable(told_lost((), told, LIMP)) if told is not None else ()
     rhythm = adapt.simulate_rhythm(amp, told_at, params)
     trajectory = adapt.trajectory_of(rhythm, setup.mapping)
     if told is not None:
-        trajectory = adapt.limp_trajectory(trajectory, told, told_at, design)
+        trajectory = adapt.limp_trajectory(trajectory, told, told_at, setup)
     return rhythm, trajectory
 
 
@@ -84,7 +98,7 @@ def run_detect(
     dt = design.sim.control_dt
 
     # pass 1: walk on told nothing, diagnose online
-    rhythm, trajectory = _pass(None, at, design, design, params)
+    rhythm, trajectory = _pass(None, None, design, params)
     first = play_untold(trajectory, design, damage, at)
     timeline = diagnose(observations(log_columns(first, dt)), diagnoser)
     alarm = next((d for d in timeline if d.alarm), None)
@@ -92,7 +106,7 @@ def run_detect(
     told = told_damage(alarm) if alarm is not None else None
     if alarm is not None:
         told_at = alarm.iteration + 1
-        rhythm, trajectory = _pass(told, told_at, design, design, params)
+        rhythm, trajectory = _pass(told, told_at, design, params)
         result = play_untold(trajectory, design, damage, at)
         timeline = diagnose(observations(log_columns(result, dt)), diagnoser)
         again = next((d for d in timeline if d.alarm), None)
