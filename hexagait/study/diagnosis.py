@@ -86,7 +86,9 @@ class DiagnosisStudyConfig:
             out += [DamageCase(f"lost:{leg}", s) for s in range(self.lost_seeds)]
             for form in self.graded:
                 spec = form.replace("{J}", str(leg))
-                out += [DamageCase(spec, s) for s in range(self.graded_seeds)]
+                # a shortened leg is there from the start: one walk, whatever the seed
+                seeds = 1 if Damage.parse([spec]).changes_geometry else self.graded_seeds
+                out += [DamageCase(spec, s) for s in range(min(seeds, self.graded_seeds))]
         for ground in GROUNDS:
             for gait in REFERENCE_GAITS:
                 out.append(IntactCase(gait, ground, 0, self.intact_cycles))

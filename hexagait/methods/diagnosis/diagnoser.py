@@ -37,6 +37,11 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC
 LOCAL = (0, 1, 2, 3, 4)
 #: Signature layout: per part (swing, stance) these features.
 FEATURES = ("contact", "load", "q_bc", "q_cf", "q_ft", "roll", "pitch")
+#: After the two parts' features: how much each joint's angle varied over the window
+#: (log10 of its standard deviation in rad; a locked joint's does not vary, a free one's does).
+SPREAD_FEATURES = ("spread_bc", "spread_cf", "spread_ft")
+#: The smallest spread told apart (rad).
+SPREAD_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -117,6 +122,7 @@ class DiagnoserState:
     signature: np.ndarray  # (6, 2, F) feature sums per part over the evidence window
     weight: np.ndarray  # (6, 2) iterations in those sums
     q_sum: np.ndarray  # (6, 3) measured joint angles summed over the evidence window
+    q_sq: np.ndarray  # (6, 3) their squares summed
     alarm: Diagnosis | None  # the first alarm (kept)
 
     @classmethod
@@ -129,6 +135,7 @@ class DiagnoserState:
             np.zeros(N_LEGS),
             np.zeros((N_LEGS, 2, f)),
             np.zeros((N_LEGS, 2)),
+            np.zeros((N_LEGS, 3)),
             np.zeros((N_LEGS, 3)),
             None,
         )
@@ -196,9 +203,11 @@ def step(
     sig[legs, part] += np.where(active[:, None], f, 0.0)
     weight[legs, part] += active
     q_sum = np.where(active[:, None], state.q_sum, 0.0)
+    q_sq = np.where(active[:, None], state.q_sq, 0.0)
     if obs.q is not None:
         q_sum = q_sum + np.where(active[:, None], obs.q, 0.0)
-    new = DiagnoserState(phase, window, total, cusum, sig, weight, q_sum, state.alarm)
+        q_sq = q_sq + np.where(active[:, None], obs.q**2, 0.0)
+    new = DiagnoserState(phase, window, total, cusum, sig, weight, q_sum, q_sq, state.alarm)
     alarm = state.alarm
     lead = int(np.argmax(cusum))
     long_enough = weight[lead].sum() >= params.min_window * ITERATIONS_PER_MC
@@ -221,9 +230,15 @@ def classify(params: DiagnoserParams, signatures: Any, state: DiagnoserState, k:
 
 
 def signature_vector(state: DiagnoserState, leg: int) -> np.ndarray:
-    """The leg's signature as one vector (swing features, then stance features): the mean
-    features over its evidence window, NaN for a part the window has not seen."""
+    """The leg's signature as one vector (swing features, then stance features, then the
+    joints' spreads): the mean features over its evidence window, NaN for a part the window
+    has not seen (and for the spreads of a log without joint angles)."""
     n = state.weight[leg][:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(n > 0, state.signature[leg] / np.maximum(n, 1), np.nan)
-    return mean.reshape(-1)
+    total = float(state.weight[leg].sum())
+    spread = np.full(len(SPREAD_FEATURES), np.nan)
+    if total > 1 and state.q_sq[leg].any():
+        var = state.q_sq[leg] / total - (state.q_sum[leg] / total) ** 2
+        spread = np.log10(np.sqrt(np.maximum(var, 0.0)) + SPREAD_FLOOR)
+    return np.concatenate([mean.reshape(-1), spread])

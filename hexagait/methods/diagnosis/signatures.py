@@ -95,7 +95,7 @@ class Signatures:
 
     def as_dict(self) -> dict[str, Any]:
         return {
-            "features": list(dg.FEATURES),
+            "features": list(dg.FEATURES) + list(dg.SPREAD_FEATURES),
             "kinds": list(self.kinds),
             "centroids": np.round(self.centroids, 6).tolist(),
             "scale": np.round(self.scale, 6).tolist(),
@@ -195,7 +195,7 @@ def save(signatures: Signatures, path: Path = PATH) -> Path:
 
 
 def from_dict(data: dict[str, Any]) -> Signatures:
-    if data.get("features") != list(dg.FEATURES):
+    if data.get("features") != list(dg.FEATURES) + list(dg.SPREAD_FEATURES):
         raise ValueError("signatures: another feature layout")
     return Signatures(
         tuple(data["kinds"]),
