@@ -26,6 +26,7 @@ from hexagait.methods.diagnosis.observation import (
 )
 from hexagait.methods.diagnosis.offline import Diagnoser, diagnose, diagnose_log
 from hexagait.model.damage import Damage
+from hexagait.model.limp import told_lost
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, RIPPLE, TRIPOD, P
 from hexagait.sim.episode import Setup, log_columns, write_run
 
@@ -194,13 +195,14 @@ def test_params_are_checked():
 def test_detect_graded_damage_goes_to_limp_and_the_told_walk_repeats_the_untold_one():
     """A weakened leg diagnosed late (after an MC boundary): the rules told at d + 1 walk the
     first pass's commands up to d, so the diagnosis of the told walk is the same (run_detect
-    checks it) and the leg walks on under limp."""
+    checks it), and limp gets the diagnosed damage."""
     result, data = run_detect(Damage.parse(["weak:5=0.5"]), 0, SETUP)
     det = data["detect"]
-    assert det["diagnosed"].startswith("weak:5=")
+    told = Damage.parse([det["diagnosed"]])
+    assert told.damaged_legs == (5,) and not told.lost  # leg 5, a damage short of a loss
     d, at = det["alarm_iteration"], det["strike_iteration"]
     assert d // ITERATIONS_PER_MC > at // ITERATIONS_PER_MC  # the alarm comes MCs later
-    assert data["amputated"] == []  # limp walks a leg at half its torque on
+    assert data["amputated"] == list(told_lost((), told, "limp"))  # limp decides the leg
     _, trajectory = _pass(None, None, SETUP, AdaptParams())
     untold = play_untold(trajectory, SETUP, Damage.parse(["weak:5=0.5"]), at)
     assert np.array_equal(untold.recording.cf_torque[: d + 1], result.recording.cf_torque[: d + 1])
