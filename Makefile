@@ -90,9 +90,10 @@ ite-gap: install
 # The diagnosis study (docs/diagnosis.md): lost legs and graded damage on the held-out legs
 # 1, 5, 3 struck at seeded instants, and intact walking on every ground; finished cases are
 # kept (`rm -rf runs/diagnosis-study` starts afresh). The docs' table is the reduced run
-# `hexagait diagnosis-study --lost-seeds 5 --graded-seeds 1 --intact-cycles 12 --adapt-seeds 2`.
+# `hexagait diagnosis-study --lost-seeds 5 --graded-seeds 2 --adapt-seeds 2` (about 5 minutes).
 diagnosis-study: install
-	$(BIN)/hexagait diagnosis-study --out runs/diagnosis-study
+	$(BIN)/hexagait diagnosis-study --out runs/diagnosis-study --lost-seeds 10 --graded-seeds 10 \
+	  --adapt-seeds 5
 
 # The diagnoser's shipped data (docs/diagnosis.md): the intact templates from the reference
 # gaits, then the kinds' signatures from damages on the tuning legs 0, 4, 2 (a few minutes).
