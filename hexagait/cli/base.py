@@ -414,14 +414,15 @@ def condition_from(legs: tuple[int, ...], specs: tuple[str, ...], policy: str = 
     return Condition.of(legs, damage_from(specs), policy)
 
 
-def run_dir(command: str, condition: Any, seed: int) -> Path:
+def run_dir(command: str, condition: Any, seed: int, mode: str = "") -> Path:
     """**The** default directory of one run of ``command`` under ``condition``:
-    ``runs/<command>/<scenario file tag>-seed<S>`` (``Scenario.of_condition``: an amputation
-    'leg0', a damage with its policy 'weak4=0.5-keep', an amputation with a damage
-    'lost0+weak4=0.5-keep')."""
+    ``runs/<command>/<scenario file tag><mode>-seed<S>`` (``Scenario.of_condition``: an
+    amputation 'leg0', a damage with its policy 'weak4=0.5-keep', an amputation with a damage
+    'lost0+weak4=0.5-keep'; ``mode`` such as '-detect' keeps another way of running apart)."""
     from hexagait.model.scenario import Scenario
 
-    return Path("runs") / command / f"{Scenario.of_condition(condition).file_tag}-seed{seed}"
+    tag = Scenario.of_condition(condition).file_tag
+    return Path("runs") / command / f"{tag}{mode}-seed{seed}"
 
 
 def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:

@@ -1,0 +1,91 @@
+"""``hexagait diagnose``: a run log diagnosed from what the robot sensed (docs/diagnosis.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hexagait.cli import base
+
+
+@base.main.command()
+@click.argument("log", type=click.Path(dir_okay=False, path_type=Path))
+@base.json_option
+@base.user_errors
+def diagnose(log, as_json) -> None:
+    """Diagnose leg damage in a run's CSV log (from score, adapt, miguel, ...).
+
+    The diagnoser reads only the sensing columns (swing indicators, foot contacts, CF
+    torques, joint angles, roll and pitch), never the damage vector, and prints the verdict
+    (leg, kind, severity, confidence, when the alarm was raised) and one line per MC.
+    """
+    from hexagait.methods.diagnosis.offline import diagnose_log
+
+    data = diagnose_log(log)
+
+    def human() -> None:
+        if data["alarm"]:
+            sev = data["severity"]
+            click.echo(f"diagnosis   {data['diagnosis']}")
+            click.echo(
+                f"alarm       iteration {data['alarm_iteration']} (MC {data['alarm_mc']:.2f}, "
+                f"{data['alarm_time_s']:.2f} s)"
+            )
+            click.echo(
+                f"leg {data['legs'][0]}       kind {data['kind']}"
+                + (f", joint {data['joint']}" if data["joint"] else "")
+                + (f", severity {sev:.2f}" if sev is not None else "")
+                + f", confidence {data['confidence']:.2f}"
+            )
+        else:
+            click.echo(f"diagnosis   intact (no alarm in {data['iterations']} iterations)")
+        click.echo("mc  lead leg  evidence  diagnosis")
+        for row in data["timeline"]:
+            click.echo(
+                f"{row['mc']:>2}  {row['lead_leg']:>8}  {row['lead_evidence']:>8.1f}  {row['spec']}"
+            )
+
+    base.emit(data, as_json, human)
+
+
+@base.main.command("diagnosis-study")
+@base.output_option("Directory of the case records and the table (default runs/diagnosis-study).")
+@click.option("--lost-seeds", type=click.IntRange(1), default=5, show_default=True)
+@click.option("--graded-seeds", type=click.IntRange(0), default=2, show_default=True)
+@click.option(
+    "--intact-cycles",
+    type=click.IntRange(5),
+    default=20,
+    show_default=True,
+    help="MCs of each intact reference-gait walk.",
+)
+@click.option("--adapt-seeds", type=click.IntRange(0), default=3, show_default=True)
+@base.user_errors
+def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -> None:
+    """The diagnoser on held-out legs 1, 5, 3 and on intact walking (docs/diagnosis.md).
+
+    Lost legs and graded damages struck at seeded instants of a tripod walk, intact walking
+    of the reference gaits on every ground and of adapt --detect; finished cases are kept
+    (one JSON record each in OUT/cases/); writes OUT/diagnosis.md and OUT/tables.json.
+    """
+    from hexagait.infra import logs
+    from hexagait.study.diagnosis import DiagnosisStudyConfig, markdown, run_study, tables
+
+    out = out or Path("runs") / "diagnosis-study"
+    config = DiagnosisStudyConfig(
+        lost_seeds=lost_seeds,
+        graded_seeds=graded_seeds,
+        intact_cycles=intact_cycles,
+        adapt_seeds=adapt_seeds,
+    )
+
+    def progress(name: str, record: dict) -> None:
+        click.echo(f"{name:<44} {record['diagnosed']}", err=True)
+
+    records = run_study(out, config, progress=progress)
+    t = tables(records)
+    logs.write_json(Path(out) / "tables.json", t)
+    text = markdown(t)
+    logs.write_text(Path(out) / "diagnosis.md", text)
+    click.echo(text)
