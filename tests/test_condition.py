@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import re
 
 import pytest
 
@@ -42,10 +43,10 @@ def test_walkability_is_checked_once_when_made_with_the_rules_message():
 def test_policy_and_knowing_are_checked():
     with pytest.raises(ValueError, match="policy: must be one of keep, drop, limp"):
         Condition(policy="hop")
-    with pytest.raises(ValueError, match="knowing: must be one of told"):
+    with pytest.raises(ValueError, match="knowing: must be one of told, diagnosed"):
         Condition(knowing="guessed")
-    assert KNOWING == ("told",)
-    assert Condition().knowing == "told"
+    assert KNOWING == ("told", "diagnosed")
+    assert Condition().knowing == "told"  # the thesis's oracle unless a diagnoser found it
 
 
 def test_an_amputation_is_named_and_recorded_as_one():
@@ -111,5 +112,6 @@ def test_the_default_run_directory_is_computed_once_and_tells_the_conditions_apa
     assert both != run_dir("adapt", Condition(weak), 1)
     assert both == Path("runs/adapt/lost0+weak4=0.5-keep-seed1")
     root = Path(hexagait.cli.__file__).parent
-    builds = [p.name for p in root.glob("*.py") if "file_tag}-seed" in p.read_text()]
+    built = re.compile(r"\{[^}]*tag\}[^\"]*-seed\{seed\}")  # f"{...tag}...-seed{seed}"
+    builds = [p.name for p in root.glob("*.py") if built.search(p.read_text())]
     assert builds == ["base.py"]

@@ -25,8 +25,8 @@ from hexagait.methods.diagnosis.observation import (
     step_phase,
 )
 from hexagait.methods.diagnosis.offline import Diagnoser, diagnose, diagnose_log
+from hexagait.model.condition import DIAGNOSED, Condition
 from hexagait.model.damage import Damage
-from hexagait.model.limp import told_lost
 from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, RIPPLE, TRIPOD, P
 from hexagait.sim.episode import Setup, log_columns, write_run
 
@@ -95,7 +95,7 @@ def test_an_untold_lost_leg_is_named_within_one_mc(diagnoser):
 
 
 def test_a_told_adapt_log_with_leg_3_lost_names_leg_3(tmp_path, diagnoser):
-    result, data = run_adapt([3], 1, SETUP)
+    result, data = run_adapt(Condition.of([3]), 1, SETUP)
     paths = write_run(tmp_path, "log", result, data, {}, SETUP)
     verdict = diagnose_log(paths["csv"], diagnoser)
     assert verdict["legs"] == [3] and verdict["kind"] == "lost"
@@ -177,7 +177,7 @@ def test_the_diagnoser_reads_no_damage_vector(diagnoser):
     """The amp columns (the oracle) are not among what the diagnoser reads, and a log's
     diagnosis does not change when they are wiped."""
     assert not any(c.startswith("amp") for c in REQUIRED_COLUMNS)
-    result, _ = run_adapt([0], 4, SETUP)
+    result, _ = run_adapt(Condition.of([0]), 4, SETUP)
     cols = columns_of(result)
     wiped = {k: (np.zeros_like(v) if k.startswith("amp") else v) for k, v in cols.items()}
     a = first_alarm(diagnose(observations(cols), diagnoser))
@@ -202,7 +202,8 @@ def test_detect_graded_damage_goes_to_limp_and_the_told_walk_repeats_the_untold_
     assert told.damaged_legs == (5,) and not told.lost  # leg 5, a damage short of a loss
     d, at = det["alarm_iteration"], det["strike_iteration"]
     assert d // ITERATIONS_PER_MC > at // ITERATIONS_PER_MC  # the alarm comes MCs later
-    assert data["amputated"] == list(told_lost((), told, "limp"))  # limp decides the leg
+    # limp decides which leg the diagnosed damage gives up
+    assert data["amputated"] == list(Condition(told, "limp", DIAGNOSED).told())
     _, trajectory = _pass(None, None, SETUP, AdaptParams())
     untold = play_untold(trajectory, SETUP, Damage.parse(["weak:5=0.5"]), at)
     assert np.array_equal(untold.recording.cf_torque[: d + 1], result.recording.cf_torque[: d + 1])
