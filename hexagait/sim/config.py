@@ -12,6 +12,7 @@ from typing import Any
 from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology, Servo
 from hexagait.sim.engines import DEFAULT_ENGINE, engine_entry
+from hexagait.sim.terrain import parse_terrain
 
 #: A physics step must divide the control step once both are rounded to this many decimals.
 _DT_DECIMALS = 8
@@ -49,9 +50,18 @@ class SimConfig:
     #: 5 ms is the cheapest setting within 2 % median / 5 % worst of the finest on the panel;
     #: implicitfast costs a third and misses it (docs/sim2sim.md). PyBullet ignores it.
     mujoco_integrator: str = "RK4"
+    #: The ground (``hexagait.sim.terrain``, docs/terrain.md): flat, rough:H, slope:DEG or
+    #: steps:H@D; ``terrain_seed`` seeds rough ground. Left out of ``as_dict`` on flat ground,
+    #: so flat runs' sidecars are what they were before terrains existed.
+    terrain: str = "flat"
+    terrain_seed: int = 0
 
     def __post_init__(self) -> None:
         engine_entry(self.engine)  # a registered engine, or a one-line error listing them
+        parse_terrain(self.terrain)  # or a one-line error naming the valid forms
+        seed = self.terrain_seed
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"terrain_seed: must be a non-negative integer, got {seed!r}")
         if self.mujoco_integrator not in MUJOCO_INTEGRATORS:
             raise ValueError(
                 f"mujoco_integrator: must be one of {', '.join(MUJOCO_INTEGRATORS)}, "
@@ -103,6 +113,8 @@ class SimConfig:
 
     def as_dict(self) -> dict:
         d = asdict(self)
+        if parse_terrain(self.terrain).flat:
+            del d["terrain"], d["terrain_seed"]
         d["control_dt"] = self.control_dt
         d["steps_per_iteration"] = self.steps_per_iteration
         d["step_dt"] = self.step_dt

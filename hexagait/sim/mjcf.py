@@ -42,6 +42,7 @@ from hexagait.model.legs import LEG_NAMES, N_LEGS
 from hexagait.model.robot import Morphology, _box_inertia, _rod_inertia_x
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engine import LOCK_TORQUE
+from hexagait.sim.terrain import ground, parse_terrain, spawn
 
 REPO_MJCF = Path(__file__).resolve().parents[2] / "urdf" / "hexapod.xml"
 #: Bullet's default lateral friction of a link the model does not set (everything but feet).
@@ -301,10 +302,10 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
         f'biasprm="0 {_f(stiffness)} 0" forcerange="{_f(-band)} {_f(band)}"/>\n'
         "    </default>\n",
         "  </default>\n",
+        *_terrain_asset(cfg),
         "  <worldbody>\n",
-        f'    <geom name="ground" type="plane" size="0 0 1" {_GROUND_BITS} priority="0" '
-        f'friction="{_f(cfg.ground_friction)} 0 0"/>\n',
-        f'    <body name="body" pos="0 0 {_f(cfg.start_height)}">\n',
+        _ground_geom(cfg),
+        _body_start(cfg, m),
         '      <freejoint name="root"/>\n',
         _inertial("      ", m.body_mass, (0, 0, 0), _box_inertia(m.body_mass, bx, by, bz)),
         f'      <geom name="plate" type="box" size="{_v((bx / 2, by / 2, bz / 2))}"/>\n',
@@ -377,6 +378,64 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
     out.append('    <contact name="robot_touch" subtree1="body" geom2="ground" data="found"/>\n')
     out.append("  </sensor>\n</mujoco>\n")
     return "".join(out)
+
+
+#: Thickness of a heightfield's base below its lowest sample (MuJoCo's z_bottom).
+HFIELD_BASE = 0.1
+
+
+def _terrain_asset(cfg: SimConfig) -> list[str]:
+    """The heightfield asset of a sampled terrain (none otherwise). Its elevations are
+    written into the compiled model (``compile_model``), not the text."""
+    field = ground(cfg.terrain, cfg.terrain_seed).field
+    if field is None:
+        return []
+    rx, ry = field.half_size
+    top = field.high - field.low
+    return [
+        "  <asset>\n",
+        f'    <hfield name="terrain" nrow="{field.ny}" ncol="{field.nx}" '
+        f'size="{_f(rx)} {_f(ry)} {top!r} {_f(HFIELD_BASE)}"/>\n',
+        "  </asset>\n",
+    ]
+
+
+def _ground_geom(cfg: SimConfig) -> str:
+    """The ground: the plane z = 0 (flat), the tilted plane of a slope, or the heightfield
+    centred on its grid with its lowest sample at its position's z."""
+    common = f'{_GROUND_BITS} priority="0" friction="{_f(cfg.ground_friction)} 0 0"'
+    g = ground(cfg.terrain, cfg.terrain_seed)
+    if g.field is not None:
+        cx, cy = g.field.centre
+        return (
+            f'    <geom name="ground" type="hfield" hfield="terrain" '
+            f'pos="{cx!r} {cy!r} {g.field.low!r}" {common}/>\n'
+        )
+    if g.terrain.flat:
+        return f'    <geom name="ground" type="plane" size="0 0 1" {common}/>\n'
+    nx, ny, nz = g.normal
+    tilt = f'zaxis="{nx!r} {ny!r} {nz!r}"'
+    return f'    <geom name="ground" type="plane" size="0 0 1" {tilt} {common}/>\n'
+
+
+def _body_start(cfg: SimConfig, m: Morphology) -> str:
+    """The body's element, placed where the episode starts (``terrain.spawn``)."""
+    if parse_terrain(cfg.terrain).flat:
+        return f'    <body name="body" pos="0 0 {_f(cfg.start_height)}">\n'
+    (x, y, z), (qx, qy, qz, qw) = spawn(cfg.terrain, cfg.terrain_seed, cfg.start_height, m)
+    return f'    <body name="body" pos="{x!r} {y!r} {z!r}" quat="{qw!r} {qx!r} {qy!r} {qz!r}">\n'
+
+
+def compile_model(mj: Any, morphology: Morphology, config: SimConfig) -> Any:
+    """The compiled MjModel of ``to_mjcf(morphology, config)``, a heightfield's elevations
+    written in: the terrain's samples normalised to [0, 1] over their range (MuJoCo's
+    elevation = z_top x data above the geom's z), rows along y, columns along x."""
+    model = mj.MjModel.from_xml_string(to_mjcf(morphology, config))
+    field = ground(config.terrain, config.terrain_seed).field
+    if field is not None:
+        span = field.high - field.low
+        model.hfield_data[:] = ((field.heights - field.low) / span).ravel()
+    return model
 
 
 def write_default_mjcf(path: Path = REPO_MJCF) -> Path:

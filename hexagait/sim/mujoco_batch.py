@@ -34,7 +34,14 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engine import N_JOINTS
-from hexagait.sim.mjcf import cf_torque, contacts, control_rows, servo_model, start_world, to_mjcf
+from hexagait.sim.mjcf import (
+    cf_torque,
+    compile_model,
+    contacts,
+    control_rows,
+    servo_model,
+    start_world,
+)
 from hexagait.sim.recording import Recording, check_failure
 
 #: Episodes per rollout call at most (the state and sensor arrays of 64 five-MC episodes at
@@ -89,9 +96,7 @@ class Batcher:
         key = (morphology, damage)
         if key not in self._models:
             if morphology not in self._base:
-                self._base[morphology] = self._mj.MjModel.from_xml_string(
-                    to_mjcf(morphology, self.config)
-                )
+                self._base[morphology] = compile_model(self._mj, morphology, self.config)
                 self._datas[morphology] = [
                     self._mj.MjData(self._base[morphology]) for _ in range(self.threads)
                 ]

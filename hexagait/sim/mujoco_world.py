@@ -39,12 +39,12 @@ from hexagait.sim.mjcf import (
     RowReader,
     apply_native_servo,
     cf_torque,
+    compile_model,
     contacts,
     control_rows,
     native_servo,
     servo_model,
     start_world,
-    to_mjcf,
 )
 from hexagait.sim.recording import Recording
 
@@ -70,7 +70,7 @@ class MujocoSimulation(Engine):
 
     def _open(self) -> None:
         mj = self._mj = load_mujoco()
-        self.model = mj.MjModel.from_xml_string(to_mjcf(self.morphology, self.config))
+        self.model = compile_model(mj, self.morphology, self.config)
         self.data = mj.MjData(self.model)
         self._set_servo(servo_model(self.model, self.servos, self.damage))
         # the hot loop's buffers, built once (``_chunk_buffers``): a Gymnasium step is one

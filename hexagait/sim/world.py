@@ -21,6 +21,7 @@ saved states is not.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,8 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.robot import urdf_path
 from hexagait.sim._pybullet import pybullet
 from hexagait.sim.engine import CF_JOINTS, LOCK_TORQUE, N_JOINTS, Engine
+from hexagait.sim.terrain import ground as terrain_ground
+from hexagait.sim.terrain import parse_terrain, spawn
 
 TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
 #: Link index -> foot slot; the body (-1) and every other link count as body contact. Built
@@ -63,7 +66,8 @@ class PyBulletSimulation(Engine):
         self._urdf = str(urdf_path(self.morphology))
         self._joints = list(range(N_JOINTS))
         self.robot = -1
-        self.plane = -1
+        self.plane = -1  # the ground's body (a plane or a heightfield)
+        self._field_data: tuple[Any, list[float]] | None = None  # a heightfield's list, kept
         # the hot loop's buffers, built once: a Gymnasium step is one ``_drive`` call
         self._angle = np.empty(N_JOINTS)
         self._speed = np.empty(N_JOINTS)
@@ -86,8 +90,16 @@ class PyBulletSimulation(Engine):
             deterministicOverlappingPairs=1,
             physicsClientId=c,
         )
-        plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
-        self.plane = pybullet.createMultiBody(0, plane_shape, physicsClientId=c)
+        position: Sequence[float] = (0, 0, cfg.start_height)
+        orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)
+        if parse_terrain(cfg.terrain).flat:
+            plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
+            self.plane = pybullet.createMultiBody(0, plane_shape, physicsClientId=c)
+        else:
+            self.plane = self._terrain()
+            position, orientation = spawn(
+                cfg.terrain, cfg.terrain_seed, cfg.start_height, self.morphology
+            )
         pybullet.changeDynamics(
             self.plane,
             -1,
@@ -97,7 +109,8 @@ class PyBulletSimulation(Engine):
         )
         self.robot = pybullet.loadURDF(
             self._urdf,
-            basePosition=[0, 0, cfg.start_height],
+            basePosition=list(position),
+            baseOrientation=list(orientation),
             flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
             physicsClientId=c,
         )
@@ -123,6 +136,33 @@ class PyBulletSimulation(Engine):
         )
         for j in self._joints:
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
+
+    def _terrain(self) -> int:
+        """The ground of a terrain other than flat (``sim.terrain``): a tilted plane, or a
+        GEOM_HEIGHTFIELD of the terrain's samples. Bullet's heightfield is centred on its
+        grid's middle and on the middle of its height range, with numHeightfieldRows samples
+        along x: data index i + nx j for column i (x) and row j (y)."""
+        c, cfg = self.client, self.config
+        ground = terrain_ground(cfg.terrain, cfg.terrain_seed)
+        field = ground.field
+        if field is None:  # a slope: the plane through the origin with the slope's normal
+            shape = pybullet.createCollisionShape(
+                pybullet.GEOM_PLANE, planeNormal=list(ground.normal), physicsClientId=c
+            )
+            return pybullet.createMultiBody(0, shape, physicsClientId=c)
+        if self._field_data is None or self._field_data[0] is not field:
+            self._field_data = (field, field.heights.ravel().tolist())
+        shape = pybullet.createCollisionShape(
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[field.dx, field.dy, 1.0],
+            heightfieldData=self._field_data[1],
+            numHeightfieldRows=field.nx,
+            numHeightfieldColumns=field.ny,
+            physicsClientId=c,
+        )
+        cx, cy = field.centre
+        middle = (field.low + field.high) / 2
+        return pybullet.createMultiBody(0, shape, basePosition=[cx, cy, middle], physicsClientId=c)
 
     def _pose(self) -> tuple[Any, Any]:
         return pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
