@@ -21,8 +21,10 @@ from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import identity, read_checkpoint
 from hexagait.methods.scoring import parse_phases
 from hexagait.model.legs import parse_legs
+from hexagait.sim.config import apply_sim_options
 from hexagait.sim.episode import Setup
 from hexagait.sim.reward import load_weights
+from hexagait.sim.terrain import parse_terrain
 from hexagait.study import StudyConfig, read_record, read_results, run_study
 
 FAST = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -88,6 +90,27 @@ def test_experiment_legs_option(text):
     out = _user_error_or_ok(_scenarios, text)
     if out is not None:
         assert out and all(set(s) <= set(range(6)) for s in out)
+
+
+terrain_texts = st.one_of(
+    texty,
+    st.builds(
+        lambda kind, a, sep, b: f"{kind}{a}{sep}{b}",
+        st.sampled_from(["flat", "rough", "slope", "steps", "ROUGH", "", "x"]),
+        st.sampled_from([":", "", "::", ": "]),
+        st.one_of(numbery, st.floats(allow_nan=True).map(repr)),
+        st.sampled_from(["", "@", "@@", "@-"]),
+    ).flatmap(lambda head: st.tuples(st.just(head), numbery).map("".join)),
+)
+
+
+@FAST
+@given(text=terrain_texts, seed=st.integers(-(10**20), 10**20))
+def test_terrain_option(text, seed):
+    """``--sim terrain=TEXT --sim terrain_seed=N``: a config, or the one-line error."""
+    out = _user_error_or_ok(apply_sim_options, [f"terrain={text}", f"terrain_seed={seed}"])
+    if out is not None:
+        assert parse_terrain(out[0].terrain).kind in ("flat", "rough", "slope", "steps")
 
 
 # -- files ------------------------------------------------------------------------------------

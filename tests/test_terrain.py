@@ -1,0 +1,199 @@
+"""Terrains (hexagait.sim.terrain): the spec's forms and errors, the geometry's invariants,
+and both engines building the same ground from it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hexagait.methods.scoring import score_rhythm, score_rhythms
+from hexagait.model.legs import damage_vector
+from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
+from hexagait.model.robot import Morphology
+from hexagait.model.trajectory import fixed_rhythm
+from hexagait.sim.config import SimConfig, apply_sim_options
+from hexagait.sim.episode import Setup, play, simulation, write_run
+from hexagait.sim.mjcf import REPO_MJCF, to_mjcf
+from hexagait.sim.terrain import (
+    ROUGH_CORRELATION,
+    STEPS_START,
+    VALID_FORMS,
+    TerrainError,
+    ground,
+    parse_terrain,
+    reach,
+    spawn,
+)
+
+needs_mujoco = pytest.mark.skipif(
+    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
+)
+ENGINES = ["pybullet", pytest.param("mujoco", marks=needs_mujoco)]
+ROUGH = "rough:0.02"
+
+
+# -- the spec ---------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "spec,kind",
+    [("flat", "flat"), ("rough:0.01", "rough"), ("slope:-5", "slope"), ("steps:0.01@0.1", "steps")],
+)
+def test_every_form_parses(spec, kind):
+    assert parse_terrain(spec).kind == kind
+    assert SimConfig(terrain=spec).terrain == spec
+
+
+@pytest.mark.parametrize(
+    "spec", ["rough:-1", "slope:95", "steps:0.02", "bumpy:1", "rough:", "rough:nan", "flat:2", ""]
+)
+def test_bad_specs_get_one_line_naming_the_valid_forms(spec):
+    with pytest.raises(TerrainError) as e:
+        parse_terrain(spec)
+    assert VALID_FORMS in str(e.value) and "\n" not in str(e.value)
+    with pytest.raises(ValueError, match="valid forms"):
+        apply_sim_options([f"terrain={spec}"])
+
+
+def test_the_seed_must_be_a_non_negative_integer():
+    with pytest.raises(ValueError, match="terrain_seed"):
+        apply_sim_options(["terrain_seed=-1"])
+    with pytest.raises(ValueError, match="integer"):
+        apply_sim_options(["terrain_seed=1.5"])
+
+
+def test_flat_ground_leaves_the_sidecar_and_the_model_as_they_were():
+    d = SimConfig().as_dict()
+    assert "terrain" not in d and "terrain_seed" not in d
+    assert to_mjcf() == REPO_MJCF.read_text()
+    d = SimConfig(terrain=ROUGH, terrain_seed=3).as_dict()
+    assert (d["terrain"], d["terrain_seed"]) == (ROUGH, 3)
+
+
+# -- the geometry -----------------------------------------------------------------------------
+def test_rough_ground_spans_its_amplitude_and_follows_its_seed():
+    a, b, c = (ground(ROUGH, s).field for s in (3, 3, 4))
+    assert a is not None and b is not None and c is not None
+    assert a.low == 0.0 and a.high == pytest.approx(0.02, rel=1e-6)
+    np.testing.assert_array_equal(a.heights, b.heights)
+    assert not np.array_equal(a.heights, c.heights)
+
+
+def test_rough_grounds_correlation_length_is_the_documented_one():
+    """The autocorrelation along x falls to about 1/e at ROUGH_CORRELATION."""
+    field = ground(ROUGH, 0).field
+    assert field is not None
+    h = field.heights - field.heights.mean()
+    lag = round(ROUGH_CORRELATION / field.dx)
+    rho = np.mean(h[:, :-lag] * h[:, lag:]) / np.mean(h * h)
+    assert abs(rho - math.exp(-1)) < 0.05
+
+
+def test_steps_rise_by_their_height_every_tread_and_none_is_within_reach():
+    g = ground("steps:0.015@0.1", 0)
+    assert g.field is not None
+    x = STEPS_START + 0.1 * np.arange(5) + 0.05  # mid-tread
+    np.testing.assert_allclose(g.height_at(x, 0 * x), 0.015 * (1 + np.arange(5)), atol=1e-9)
+    assert reach(Morphology()) < STEPS_START
+    assert g.height_at(np.linspace(-1, STEPS_START - 0.01, 50), 0.0).max() == 0.0
+
+
+def test_the_robot_starts_above_the_ground_under_it():
+    m = Morphology()
+    assert spawn("flat", 0, 0.16, m) == ((0.0, 0.0, 0.16), (0, 0, 0, 1.0))
+    field = ground(ROUGH, 3).field
+    assert field is not None
+    (_, _, z), _ = spawn(ROUGH, 3, 0.16, m)
+    assert 0.16 < z <= 0.16 + 0.02 and z == 0.16 + field.highest_within(reach(m))
+    (x, y, z), (qx, qy, qz, qw) = spawn("slope:10", 0, 0.16, m)
+    normal = ground("slope:10", 0).normal
+    assert np.dot(normal, (x, y, z)) == pytest.approx(0.16)  # start_height along the normal
+    assert 2 * math.atan2(-qy, qw) == pytest.approx(math.radians(10))  # nose up by the slope
+    # legs that reach the first step: lifted above it, not started inside it
+    long_legs = Morphology(tibia=0.3)
+    assert reach(long_legs) > STEPS_START
+    (_, _, z), _ = spawn("steps:0.015@0.1", 0, 0.16, long_legs)
+    assert z >= 0.16 + 0.015
+
+
+# -- the engines ------------------------------------------------------------------------------
+def _pybullet_heights(spec: str, seed: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    from hexagait.sim._pybullet import pybullet
+
+    sim = simulation(Setup(sim=SimConfig(terrain=spec, terrain_seed=seed)))
+    sim.reset(np.zeros(18), full=False)
+    hits = pybullet.rayTestBatch(
+        [[a, b, 1.0] for a, b in zip(x, y, strict=True)],
+        [[a, b, -1.0] for a, b in zip(x, y, strict=True)],
+        physicsClientId=sim.client,
+    )
+    assert {h[0] for h in hits} == {sim.plane}
+    return np.array([h[3][2] for h in hits])
+
+
+def _mujoco_heights(spec: str, seed: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    import mujoco
+
+    sim = simulation(Setup(sim=SimConfig(terrain=spec, terrain_seed=seed, engine="mujoco")))
+    sim.reset(np.zeros(18), full=False)
+    ground_id = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+    out, geom = [], np.zeros(1, np.int32)
+    for a, b in zip(x, y, strict=True):
+        dist = mujoco.mj_ray(sim.model, sim.data, np.array([a, b, 1.0]), np.array([0, 0, -1.0]),
+                             None, 1, -1, geom)  # fmt: skip
+        assert geom[0] == ground_id
+        out.append(1.0 - dist)
+    return np.array(out)
+
+
+def _samples(spec: str, seed: int, n: int = 300):
+    """Sample points away from the robot (which would stop a ray)."""
+    field = ground(spec, seed).field
+    assert field is not None
+    rng = np.random.default_rng(1)
+    i, j = rng.integers(1, field.nx - 1, n), rng.integers(1, field.ny - 1, n)
+    x, y = field.x0 + i * field.dx, field.y0 + j * field.dy
+    away = np.hypot(x, y) > 0.5
+    return x[away], y[away], field.heights[j[away], i[away]]
+
+
+@needs_mujoco
+@pytest.mark.parametrize("spec", [ROUGH, "steps:0.015@0.1"])
+def test_both_engines_ground_is_the_terrains_samples(spec):
+    x, y, heights = _samples(spec, 3)
+    np.testing.assert_allclose(_pybullet_heights(spec, 3, x, y), heights, atol=1e-7)
+    np.testing.assert_allclose(_mujoco_heights(spec, 3, x, y), heights, atol=1e-7)
+
+
+@needs_mujoco
+def test_both_engines_slope_is_the_tilted_plane():
+    x, y = np.array([-1.0, 0.7, 2.0]), np.array([0.8, -0.9, 1.0])
+    expected = x * math.tan(math.radians(-10))
+    np.testing.assert_allclose(_pybullet_heights("slope:-10", 0, x, y), expected, atol=1e-7)
+    np.testing.assert_allclose(_mujoco_heights("slope:-10", 0, x, y), expected, atol=1e-7)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_tripod_walks_on_rough_ground_and_the_files_follow_the_seed(engine, tmp_path):
+    """Same seed: byte-identical files; another seed: another walk."""
+    files = []
+    for seed in (3, 3, 4):
+        setup = Setup(sim=SimConfig(engine=engine, terrain="rough:0.01", terrain_seed=seed))
+        result = score_rhythm(REFERENCE_GAITS["tripod"], (), 5, setup)
+        assert result.status == "ok" and result.r_gp is not None and result.speed > 0.05
+        out = tmp_path / f"{len(files)}"
+        paths = write_run(out, "log", result, {"r_gp": result.r_gp}, {"seed": seed}, setup)
+        files.append([p.read_bytes() for p in sorted(paths.values())])
+    assert files[0] == files[1]
+    assert files[0][0] != files[2][0]
+
+
+@needs_mujoco
+@pytest.mark.parametrize("spec", ["rough:0.01", "slope:5", "steps:0.015@0.1"])
+def test_mujocos_batched_walks_on_terrain_are_its_per_step_walks(spec):
+    setup = Setup(sim=SimConfig(engine="mujoco", terrain=spec, terrain_seed=2))
+    tripod = REFERENCE_GAITS["tripod"]
+    (batched,) = score_rhythms([(tripod, (), None)], 5, setup)
+    tr = fixed_rhythm(tripod, 5 * ITERATIONS_PER_MC, damage_vector(()), setup.mapping)
+    rec = play(tr, setup, False, per_step=True)
+    np.testing.assert_array_equal(batched.recording.position, rec.position)
