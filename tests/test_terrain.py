@@ -91,7 +91,7 @@ def test_rough_grounds_correlation_length_is_the_documented_one():
 
 def test_steps_rise_by_their_height_every_tread_and_none_is_within_reach():
     g = ground("steps:0.015@0.1", 0)
-    assert g.field is not None
+    assert g.boxes and g.field is None
     x = STEPS_START + 0.1 * np.arange(5) + 0.05  # mid-tread
     np.testing.assert_allclose(g.height_at(x, 0 * x), 0.015 * (1 + np.arange(5)), atol=1e-9)
     assert reach(Morphology()) < STEPS_START
@@ -136,12 +136,11 @@ def _mujoco_heights(spec: str, seed: int, x: np.ndarray, y: np.ndarray) -> np.nd
 
     sim = simulation(Setup(sim=SimConfig(terrain=spec, terrain_seed=seed, engine="mujoco")))
     sim.reset(np.zeros(18), full=False)
-    ground_id = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, "ground")
     out, geom = [], np.zeros(1, np.int32)
     for a, b in zip(x, y, strict=True):
         dist = mujoco.mj_ray(sim.model, sim.data, np.array([a, b, 1.0]), np.array([0, 0, -1.0]),
                              None, 1, -1, geom)  # fmt: skip
-        assert geom[0] == ground_id
+        assert sim.model.geom_bodyid[geom[0]] == 0  # a ground geom: the world body's
         out.append(1.0 - dist)
     return np.array(out)
 
@@ -158,11 +157,46 @@ def _samples(spec: str, seed: int, n: int = 300):
 
 
 @needs_mujoco
+def test_both_engines_ground_is_the_terrains_samples():
+    x, y, heights = _samples(ROUGH, 3)
+    np.testing.assert_allclose(_pybullet_heights(ROUGH, 3, x, y), heights, atol=1e-7)
+    np.testing.assert_allclose(_mujoco_heights(ROUGH, 3, x, y), heights, atol=1e-7)
+
+
+@needs_mujoco
+def test_both_engines_staircase_is_its_boxes():
+    spec = "steps:0.015@0.1"
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(-1.4, 5.4, 60), rng.uniform(-1.4, 1.4, 60)
+    away = np.hypot(x, y) > 0.5
+    x, y = x[away], y[away]
+    expected = ground(spec, 0).height_at(x, y)
+    np.testing.assert_allclose(_pybullet_heights(spec, 0, x, y), expected, atol=1e-7)
+    np.testing.assert_allclose(_mujoco_heights(spec, 0, x, y), expected, atol=1e-7)
+
+
 @pytest.mark.parametrize("spec", [ROUGH, "steps:0.015@0.1"])
-def test_both_engines_ground_is_the_terrains_samples(spec):
-    x, y, heights = _samples(spec, 3)
-    np.testing.assert_allclose(_pybullet_heights(spec, 3, x, y), heights, atol=1e-7)
-    np.testing.assert_allclose(_mujoco_heights(spec, 3, x, y), heights, atol=1e-7)
+def test_an_episode_on_terrain_does_not_depend_on_the_episodes_before(spec):
+    """PyBullet keeps a terrain's ground between episodes and replaces the robot: the walk
+    after others is the walk in a fresh world."""
+    from hexagait.sim.engines import ENGINES
+
+    config = SimConfig(terrain=spec, terrain_seed=1)
+    gaits = [REFERENCE_GAITS[g] for g in ("tripod", "wave", "tripod")]
+    trs = [fixed_rhythm(g, ITERATIONS_PER_MC, damage_vector(()), Setup().mapping) for g in gaits]
+    with ENGINES["pybullet"].load()(config) as sim:
+        walks = []
+        for tr in trs:
+            sim.reset(tr.targets[0], full=True)
+            sim.advance(tr.targets)
+            walks.append(sim.recording())
+    with ENGINES["pybullet"].load()(config) as fresh:
+        fresh.reset(trs[0].targets[0], full=True)
+        fresh.advance(trs[0].targets)
+        first = fresh.recording()
+    for walk in (walks[0], walks[2]):
+        np.testing.assert_array_equal(walk.position, first.position)
+        np.testing.assert_array_equal(walk.contacts, first.contacts)
 
 
 @needs_mujoco

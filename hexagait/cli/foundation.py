@@ -178,7 +178,9 @@ def bench(
     loop of --engine (overhead = loop time / bare time).
 
     The episodes are the intact tripod's 5 MCs with lean sensing, as the evolution scores
-    them, with each engine's defaults and the --sim settings."""
+    them, with each engine's defaults and the --sim settings. With a --sim terrain other
+    than flat, each path is also timed on flat ground in the same repeats, and its cost on
+    the terrain printed as the ratio."""
     from hexagait.study.bench import run_bench, run_episode_bench
 
     loops = {}
@@ -204,7 +206,9 @@ def bench(
             )
             for name, rate in paths["episodes_per_s"].items():
                 ratio = paths["ratio_to_pybullet"][name]
-                click.echo(f"  {name:<20}{rate:9.1f} /s  {ratio:6.2f} x PyBullet")
+                cost = paths.get("terrain_cost", {}).get(name)
+                terrain = "" if cost is None else f"  {cost:6.3f} x flat ground"
+                click.echo(f"  {name:<20}{rate:9.1f} /s  {ratio:6.2f} x PyBullet{terrain}")
         else:
             click.echo(f"episode paths skipped: {data['episode_paths_skipped']}")
         click.echo(f"engine         {data['engine']}  (loops timed by {data['clock']} clock)")

@@ -258,6 +258,11 @@ def _v(values) -> str:
     return " ".join(_f(c) for c in values)
 
 
+def _exact(values) -> str:
+    """Numbers written in full (the terrain's geometry is PyBullet's to the last bit)."""
+    return " ".join(repr(float(c)) for c in values)
+
+
 def _inertial(ind: str, m: float, pos, inertia) -> str:
     return f'{ind}<inertial pos="{_v(pos)}" mass="{_f(m)}" diaginertia="{_v(inertia)}"/>\n'
 
@@ -370,12 +375,15 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
         out.append(f'    <actuatorfrc name="leg{leg}_cf_band" actuator="leg{leg}_cf_band"/>\n')
     for leg in range(N_LEGS):
         out.append(f'    <jointvel name="leg{leg}_cf_speed" joint="leg{leg}_cf"/>\n')
+    # the ground: its one geom on flat ground (as it always was), else the world body's
+    # geoms (a staircase's boxes; the robot is a body of its own)
+    ground_of = 'geom2="ground"' if parse_terrain(cfg.terrain).flat else 'body2="world"'
     for leg in range(N_LEGS):
         out.append(
-            f'    <contact name="leg{leg}_touch" body1="leg{leg}_tibia" geom2="ground" '
+            f'    <contact name="leg{leg}_touch" body1="leg{leg}_tibia" {ground_of} '
             'data="found pos" num="1"/>\n'
         )
-    out.append('    <contact name="robot_touch" subtree1="body" geom2="ground" data="found"/>\n')
+    out.append(f'    <contact name="robot_touch" subtree1="body" {ground_of} data="found"/>\n')
     out.append("  </sensor>\n</mujoco>\n")
     return "".join(out)
 
@@ -410,6 +418,12 @@ def _ground_geom(cfg: SimConfig) -> str:
         return (
             f'    <geom name="ground" type="hfield" hfield="terrain" '
             f'pos="{cx!r} {cy!r} {g.field.low!r}" {common}/>\n'
+        )
+    if g.boxes:  # a staircase: the floor box is "ground", the steps after it
+        return "".join(
+            f'    <geom name="{"ground" if k == 0 else f"step{k}"}" type="box" '
+            f'pos="{_exact(b.centre)}" size="{_exact(b.half_extents)}" {common}/>\n'
+            for k, b in enumerate(g.boxes)
         )
     if g.terrain.flat:
         return f'    <geom name="ground" type="plane" size="0 0 1" {common}/>\n'

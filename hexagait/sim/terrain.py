@@ -12,8 +12,9 @@ Forms of ``SimConfig.terrain`` (``VALID_FORMS``):
   downhill), exact in both engines (a tilted plane, not samples);
 * ``steps:H@D``: a staircase rising by H metres every D metres along +x, its first edge
   ``STEPS_START`` ahead of the body centre, beyond the feet of the standing robot, so no step
-  is under a foot at the start; sampled every ``STEPS_SPACING`` along x (an edge is a ramp one
-  sample wide).
+  is under a foot at the start: boxes (``Ground.boxes``), exact vertical risers in both
+  engines. (A heightfield would make each riser a ramp one sample wide, and its height range,
+  the whole staircase, would put every link of the robot in contact tests all the time.)
 
 A heightfield is the (ny, nx) array ``Heightfield.heights``: row j at y = y0 + j dy, column i
 at x = x0 + i dx. Both engines are given this one array (PyBullet's GEOM_HEIGHTFIELD, MuJoCo's
@@ -51,8 +52,8 @@ ROUGH_CORRELATION = 0.03
 #: Sample spacing of rough ground: a third of the correlation length (the foot's radius); a
 #: triangle between samples then departs from the smooth field by under 0.1 mm at 2 cm.
 ROUGH_SPACING = 0.01
-#: Steps vary along x only: a fine spacing along x (an edge is this wide), a coarse one along y.
-STEPS_SPACING = (0.002, 0.25)
+#: Depth of the boxes of a staircase below z = 0 (the floor before the first step is one).
+STEPS_BASE = 0.1
 #: The first step's edge, ahead of the body centre: beyond the reach of the standing robot's
 #: front feet (pivot 0.134 m + coxa + femur + tibia = 0.385 m fully stretched).
 STEPS_START = 0.45
@@ -87,8 +88,8 @@ class Terrain:
 
     @property
     def sampled(self) -> bool:
-        """Built from height samples (a heightfield), not a plane."""
-        return self.kind in ("rough", "steps")
+        """Built from height samples (a heightfield)."""
+        return self.kind == "rough"
 
     @property
     def seeded(self) -> bool:
@@ -203,13 +204,31 @@ class Heightfield:
         return float(self.heights[near].max()) if near.any() else 0.0
 
 
+#: A box of a staircase: x from ``x_low`` to ``x_high``, across the whole width, its top at
+#: ``top`` and its bottom at -STEPS_BASE.
+@dataclass(frozen=True)
+class Box:
+    x_low: float
+    x_high: float
+    top: float
+
+    @property
+    def centre(self) -> tuple[float, float, float]:
+        return (self.x_low + self.x_high) / 2, 0.0, (self.top - STEPS_BASE) / 2
+
+    @property
+    def half_extents(self) -> tuple[float, float, float]:
+        return (self.x_high - self.x_low) / 2, EXTENT_SIDE, (self.top + STEPS_BASE) / 2
+
+
 @dataclass(frozen=True, eq=False)
 class Ground:
-    """A terrain's geometry: a heightfield (rough, steps), or the plane through the origin
-    with ``normal`` (flat, slope)."""
+    """A terrain's geometry: a heightfield (rough), boxes (steps), or the plane through the
+    origin with ``normal`` (flat, slope)."""
 
     terrain: Terrain
     field: Heightfield | None = None
+    boxes: tuple[Box, ...] = ()
 
     @property
     def slope(self) -> float:
@@ -225,7 +244,13 @@ class Ground:
     def height_at(self, x: float | np.ndarray, y: float | np.ndarray) -> np.ndarray:
         if self.field is not None:
             return self.field.height_at(x, y)
-        return np.asarray(x, float) * math.tan(self.slope) + 0.0 * np.asarray(y, float)
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        if self.boxes:
+            h = np.full(x.shape, -np.inf)
+            for b in self.boxes:  # the highest box over (x, y): a riser belongs to its step
+                h = np.where((x >= b.x_low) & (x <= b.x_high), np.maximum(h, b.top), h)
+            return h
+        return x * math.tan(self.slope)
 
     def start_pose(
         self, start_height: float, reach: float
@@ -236,6 +261,9 @@ class Ground:
         sample within ``reach`` (the stretched legs' reach) of its centre."""
         if self.field is not None:
             return (0.0, 0.0, start_height + self.field.highest_within(reach)), (0, 0, 0, 1.0)
+        if self.boxes:
+            under = max(b.top for b in self.boxes if b.x_low <= reach and b.x_high >= -reach)
+            return (0.0, 0.0, start_height + under), (0, 0, 0, 1.0)
         a = self.slope
         # pitched nose-up by a: a rotation of -a about y
         quat = (0.0, math.sin(-a / 2), 0.0, math.cos(-a / 2))
@@ -262,13 +290,14 @@ def rough_heights(height: float, seed: int) -> np.ndarray:
     return height * (smooth - lo) / (hi - lo)
 
 
-def steps_heights(height: float, tread: float) -> np.ndarray:
-    """A staircase's samples: ``height`` per edge passed, edges every ``tread`` from
-    STEPS_START on."""
-    xs, ys = _grid(STEPS_SPACING)
-    # edges passed at each sample (rounded so an edge on a sample counts as passed)
-    passed = np.where(xs >= STEPS_START, np.floor(np.round((xs - STEPS_START) / tread, 9)) + 1, 0)
-    return np.broadcast_to(height * passed, (len(ys), len(xs))).copy()
+def steps_boxes(height: float, tread: float) -> tuple[Box, ...]:
+    """A staircase: the floor (top 0) up to STEPS_START, then a box per tread, each
+    ``height`` higher than the one before, the last one ending EXTENT_AHEAD ahead."""
+    edges = STEPS_START + tread * np.arange(int(np.ceil((EXTENT_AHEAD - STEPS_START) / tread)))
+    ends = [*edges[1:].tolist(), EXTENT_AHEAD]
+    floor = Box(-EXTENT_BACK, STEPS_START, 0.0)
+    treads = zip(edges.tolist(), ends, strict=True)
+    return (floor, *(Box(a, b, height * k) for k, (a, b) in enumerate(treads, 1)))
 
 
 def reach(morphology: Morphology) -> float:
@@ -295,8 +324,7 @@ def ground(spec: str, seed: int = 0) -> Ground:
         dx, dy = ROUGH_SPACING, ROUGH_SPACING
         heights = rough_heights(terrain.height, seed)
     elif terrain.kind == "steps":
-        dx, dy = STEPS_SPACING
-        heights = steps_heights(terrain.height, terrain.tread)
+        return Ground(terrain, boxes=steps_boxes(terrain.height, terrain.tread))
     else:
         return Ground(terrain)
     # float32, as both engines store heights: the array they are given is this one exactly

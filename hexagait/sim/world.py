@@ -81,22 +81,29 @@ class PyBulletSimulation(Engine):
     # -- world -------------------------------------------------------------------------
     def _new_world(self, start: np.ndarray) -> None:
         c, cfg = self.client, self.config
-        pybullet.resetSimulation(physicsClientId=c)
-        pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
-        pybullet.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.step_dt,
-            numSolverIterations=cfg.solver_iterations,
-            numSubSteps=cfg.engine_substeps if cfg.engine_substeps > 1 else 0,
-            deterministicOverlappingPairs=1,
-            physicsClientId=c,
-        )
+        flat = parse_terrain(cfg.terrain).flat
+        if flat or self.plane < 0:
+            pybullet.resetSimulation(physicsClientId=c)
+            pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
+            pybullet.setPhysicsEngineParameter(
+                fixedTimeStep=cfg.step_dt,
+                numSolverIterations=cfg.solver_iterations,
+                numSubSteps=cfg.engine_substeps if cfg.engine_substeps > 1 else 0,
+                deterministicOverlappingPairs=1,
+                physicsClientId=c,
+            )
         position: Sequence[float] = (0, 0, cfg.start_height)
         orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)
-        if parse_terrain(cfg.terrain).flat:
+        if flat:
             plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
             self.plane = pybullet.createMultiBody(0, plane_shape, physicsClientId=c)
         else:
-            self.plane = self._terrain()
+            # a terrain's ground is built once per object (a heightfield takes a second):
+            # later episodes replace the robot only, which tests hold to a fresh world
+            if self.plane < 0:
+                self.plane = self._terrain()
+            else:
+                pybullet.removeBody(self.robot, physicsClientId=c)
             position, orientation = spawn(
                 cfg.terrain, cfg.terrain_seed, cfg.start_height, self.morphology
             )
@@ -138,13 +145,48 @@ class PyBulletSimulation(Engine):
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
 
     def _terrain(self) -> int:
-        """The ground of a terrain other than flat (``sim.terrain``): a tilted plane, or a
-        GEOM_HEIGHTFIELD of the terrain's samples. Bullet's heightfield is centred on its
-        grid's middle and on the middle of its height range, with numHeightfieldRows samples
-        along x: data index i + nx j for column i (x) and row j (y)."""
+        """The ground of a terrain other than flat (``sim.terrain``): a tilted plane, the
+        boxes of a staircase, or a GEOM_HEIGHTFIELD of the terrain's samples. Bullet's
+        heightfield is centred on its grid's middle and on the middle of its height range,
+        with numHeightfieldRows samples along x: data index i + nx j for column i (x) and
+        row j (y)."""
         c, cfg = self.client, self.config
         ground = terrain_ground(cfg.terrain, cfg.terrain_seed)
         field = ground.field
+        if ground.boxes:  # a staircase: one static body, a box per link (a compound shape
+            # holds at most 16), so that the contact query with the ground is one call
+            shapes = [
+                pybullet.createCollisionShape(
+                    pybullet.GEOM_BOX, halfExtents=list(b.half_extents), physicsClientId=c
+                )
+                for b in ground.boxes
+            ]
+            n = len(shapes) - 1
+            body = pybullet.createMultiBody(
+                0,
+                shapes[0],
+                basePosition=list(ground.boxes[0].centre),
+                linkMasses=[0.0] * n,
+                linkCollisionShapeIndices=shapes[1:],
+                linkVisualShapeIndices=[-1] * n,
+                linkPositions=[
+                    [a - b for a, b in zip(box.centre, ground.boxes[0].centre, strict=True)]
+                    for box in ground.boxes[1:]
+                ],
+                linkOrientations=[[0.0, 0.0, 0.0, 1.0]] * n,
+                linkInertialFramePositions=[[0.0, 0.0, 0.0]] * n,
+                linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]] * n,
+                linkParentIndices=[0] * n,
+                linkJointTypes=[pybullet.JOINT_FIXED] * n,
+                linkJointAxis=[[0.0, 0.0, 1.0]] * n,
+                physicsClientId=c,
+            )
+            for link in range(n):  # the base's friction is set with the plane's
+                pybullet.changeDynamics(
+                    body, link, lateralFriction=cfg.ground_friction, restitution=0.0,
+                    physicsClientId=c,
+                )  # fmt: skip
+            return body
         if field is None:  # a slope: the plane through the origin with the slope's normal
             shape = pybullet.createCollisionShape(
                 pybullet.GEOM_PLANE, planeNormal=list(ground.normal), physicsClientId=c

@@ -33,6 +33,7 @@ from hexagait.methods.scoring import score_rhythm, score_rhythms
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
 from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import Setup, batched, play, score, simulation
+from hexagait.sim.terrain import parse_terrain
 
 #: The clocks of the loop timings: all the loops run in this process, on one thread.
 _CLOCK: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
@@ -189,7 +190,9 @@ def run_episode_bench(
     setup: Setup | None = None, episodes: int = 16, repeats: int = 3, threads: int | None = None
 ) -> dict[str, Any]:
     """Episodes per second of every path (``EPISODE_PATHS``) with ``setup``'s settings on each
-    engine; ``threads`` is "every core" (default: this process's cores)."""
+    engine; ``threads`` is "every core" (default: this process's cores). On a terrain other
+    than flat, ``terrain_cost`` is each path's median ratio of its time on the terrain over
+    its time on flat ground, timed in the same repeats (and ``terrain_cost_range``)."""
     from hexagait.sim.mujoco_batch import default_threads
 
     setup = setup or Setup()
@@ -197,14 +200,24 @@ def run_episode_bench(
     configs = {e: replace(setup.sim, engine=e) for e in ("pybullet", "mujoco")}
     paths = [(name, engine, cores if t < 0 else t) for name, engine, t in EPISODE_PATHS]
     times: dict[str, list[float]] = {name: [] for name, _, _ in paths}
+    # on a terrain, every timing has its twin on flat ground in the same repeat: the cost of
+    # the terrain as the ratio of the two (each timing after one untimed episode, as the
+    # process keeps one engine and one batcher: the world of the other ground is built then)
+    terrain = not parse_terrain(setup.sim.terrain).flat
+    flat_times: dict[str, list[float]] = {name: [] for name, _, _ in paths}
     for _name, engine, t in paths:  # warm-up: imports, models, pools
         _episodes(Setup(sim=configs[engine], morphology=setup.morphology), 2, t)
     for _ in range(repeats):
         for name, engine, t in paths:
             run = Setup(sim=configs[engine], morphology=setup.morphology)
+            if terrain:
+                flat = replace(run, sim=replace(run.sim, terrain="flat", terrain_seed=0))
+                _episodes(flat, 1, t)
+                flat_times[name].append(_episodes(flat, episodes, t))
+                _episodes(run, 1, t)
             times[name].append(_episodes(run, episodes, t))
     rate = {name: episodes / float(np.median(v)) for name, v in times.items()}
-    return {
+    out: dict[str, Any] = {
         "episodes": episodes,
         "repeats": repeats,
         "threads": cores,
@@ -212,3 +225,14 @@ def run_episode_bench(
         "ratio_to_pybullet": {name: r / rate["pybullet"] for name, r in rate.items()},
         "sim": {e: c.as_dict() for e, c in configs.items()},
     }
+    if terrain:
+        out["terrain_cost"] = {
+            name: float(np.median(np.array(times[name]) / np.array(flat_times[name])))
+            for name in times
+        }
+        out["terrain_cost_range"] = {
+            name: [float(r.min()), float(r.max())]
+            for name in times
+            for r in [np.array(times[name]) / np.array(flat_times[name])]
+        }
+    return out
