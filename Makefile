@@ -97,12 +97,18 @@ damage-study: install
 	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume
 	$(BIN)/hexagait plot runs/damage-study --out docs/figures/damage
 
-# Which of Table 1's findings survive other ground, body mass, a finer step and the thesis's
-# reward normalisers: a reduced study per condition (10 runs, 8 generations; about 15 minutes
-# on 2 cores), then the findings table against the full study (docs/robustness.md).
+# Which of Table 1's findings survive other ground (friction; rough ground, slopes and steps,
+# docs/terrain.md), body mass, a finer step and the thesis's reward normalisers: a reduced
+# study per condition (10 runs, 8 generations; about 15 minutes on 2 cores), then the findings
+# table against the full study (docs/robustness.md). A condition is NAME:SETTING, split at its
+# first ':' (a setting's value may hold more).
 ROBUST := $(BIN)/hexagait experiment --runs 10 --generations 8 --resume
 CONDITIONS := friction-0.6:ground_friction=0.6 friction-1.5:ground_friction=1.5 \
-  mass-0.8:model.body_mass=0.736 mass-1.2:model.body_mass=1.104 step-2.5ms:physics_dt=0.0025
+  mass-0.8:model.body_mass=0.736 mass-1.2:model.body_mass=1.104 step-2.5ms:physics_dt=0.0025 \
+  rough-1cm:terrain=rough:0.01 rough-2cm:terrain=rough:0.02 \
+  uphill-5deg:terrain=slope:5 downhill-5deg:terrain=slope:-5 \
+  uphill-10deg:terrain=slope:10 downhill-10deg:terrain=slope:-10 \
+  steps-1.5cm:terrain=steps:0.015@0.2
 robustness: install
 	$(ROBUST) --out runs/robustness/baseline
 	for c in $(CONDITIONS); do \
