@@ -127,7 +127,7 @@ def _pybullet_heights(spec: str, seed: int, x: np.ndarray, y: np.ndarray) -> np.
         [[a, b, -1.0] for a, b in zip(x, y, strict=True)],
         physicsClientId=sim.client,
     )
-    assert {h[0] for h in hits} == {sim.plane}
+    assert sim.robot not in {h[0] for h in hits} and -1 not in {h[0] for h in hits}
     return np.array([h[3][2] for h in hits])
 
 
@@ -200,6 +200,16 @@ def test_an_episode_on_terrain_does_not_depend_on_the_episodes_before(spec):
 
 
 @needs_mujoco
+def test_beyond_the_heightfield_both_engines_have_the_floor():
+    g = ground(ROUGH, 3)
+    x, y = np.array([-2.0, 6.0, 1.0]), np.array([0.0, 0.5, -2.0])
+    expected = np.full(3, g.floor)
+    np.testing.assert_array_equal(g.height_at(x, y), expected)
+    np.testing.assert_allclose(_pybullet_heights(ROUGH, 3, x, y), expected, atol=1e-7)
+    np.testing.assert_allclose(_mujoco_heights(ROUGH, 3, x, y), expected, atol=1e-7)
+
+
+@needs_mujoco
 def test_both_engines_slope_is_the_tilted_plane():
     x, y = np.array([-1.0, 0.7, 2.0]), np.array([0.8, -0.9, 1.0])
     expected = x * math.tan(math.radians(-10))
@@ -231,3 +241,13 @@ def test_mujocos_batched_walks_on_terrain_are_its_per_step_walks(spec):
     tr = fixed_rhythm(tripod, 5 * ITERATIONS_PER_MC, damage_vector(()), setup.mapping)
     rec = play(tr, setup, False, per_step=True)
     np.testing.assert_array_equal(batched.recording.position, rec.position)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_robot_lying_on_rough_ground_is_simulated(engine):
+    """Joint targets of zero fold no leg under the body: it lies on the bumps, touching them
+    in hundreds of points (MuJoCo's default arena overflowed)."""
+    sim = simulation(Setup(sim=SimConfig(engine=engine, terrain="rough:0.05", terrain_seed=1)))
+    sim.reset(np.zeros(18), full=True)
+    sim.advance(np.zeros((ITERATIONS_PER_MC, 18)))
+    assert sim.recording().body_contact.any()

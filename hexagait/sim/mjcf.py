@@ -390,6 +390,9 @@ def to_mjcf(morphology: Morphology | None = None, config: SimConfig | None = Non
 
 #: Thickness of a heightfield's base below its lowest sample (MuJoCo's z_bottom).
 HFIELD_BASE = 0.1
+#: MuJoCo's arena on a heightfield (the default, about 14 MB, overflows when the robot lies
+#: on it: tests/test_terrain.py).
+HFIELD_MEMORY = "64M"
 
 
 def _terrain_asset(cfg: SimConfig) -> list[str]:
@@ -401,6 +404,9 @@ def _terrain_asset(cfg: SimConfig) -> list[str]:
     rx, ry = field.half_size
     top = field.high - field.low
     return [
+        # a body or thigh lying on a heightfield touches it in up to 50 points per geom, and
+        # the noslip pass's dense matrix grows with their square: room for ~700 contacts
+        f'  <size memory="{HFIELD_MEMORY}"/>\n',
         "  <asset>\n",
         f'    <hfield name="terrain" nrow="{field.ny}" ncol="{field.nx}" '
         f'size="{_f(rx)} {_f(ry)} {top!r} {_f(HFIELD_BASE)}"/>\n',
@@ -413,14 +419,19 @@ def _ground_geom(cfg: SimConfig) -> str:
     centred on its grid with its lowest sample at its position's z."""
     common = f'{_GROUND_BITS} priority="0" friction="{_f(cfg.ground_friction)} 0 0"'
     g = ground(cfg.terrain, cfg.terrain_seed)
+    floor = (
+        f'    <geom name="floor" type="plane" size="0 0 1" pos="0 0 {g.floor!r}" {common}/>\n'
+        if g.floor is not None
+        else ""
+    )
     if g.field is not None:
         cx, cy = g.field.centre
-        return (
+        return floor + (
             f'    <geom name="ground" type="hfield" hfield="terrain" '
             f'pos="{cx!r} {cy!r} {g.field.low!r}" {common}/>\n'
         )
-    if g.boxes:  # a staircase: the floor box is "ground", the steps after it
-        return "".join(
+    if g.boxes:  # a staircase: the first step is "ground"
+        return floor + "".join(
             f'    <geom name="{"ground" if k == 0 else f"step{k}"}" type="box" '
             f'pos="{_exact(b.centre)}" size="{_exact(b.half_extents)}" {common}/>\n'
             for k, b in enumerate(g.boxes)

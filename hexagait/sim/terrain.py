@@ -52,8 +52,11 @@ ROUGH_CORRELATION = 0.03
 #: Sample spacing of rough ground: a third of the correlation length (the foot's radius); a
 #: triangle between samples then departs from the smooth field by under 0.1 mm at 2 cm.
 ROUGH_SPACING = 0.01
-#: Depth of the boxes of a staircase below z = 0 (the floor before the first step is one).
+#: Depth of the boxes of a staircase below z = 0.
 STEPS_BASE = 0.1
+#: Rough ground lies on a floor this far below its lowest sample: a robot that walks off the
+#: heightfield (a long run that turns) steps down onto flat ground instead of falling through.
+FLOOR_BELOW = 0.001
 #: The first step's edge, ahead of the body centre: beyond the reach of the standing robot's
 #: front feet (pivot 0.134 m + coxa + femur + tibia = 0.385 m fully stretched).
 STEPS_START = 0.45
@@ -205,7 +208,7 @@ class Heightfield:
 
 
 #: A box of a staircase: x from ``x_low`` to ``x_high``, across the whole width, its top at
-#: ``top`` and its bottom at -STEPS_BASE.
+#: ``top`` and its bottom at -STEPS_BASE (it stands on the floor, z = 0).
 @dataclass(frozen=True)
 class Box:
     x_low: float
@@ -223,12 +226,14 @@ class Box:
 
 @dataclass(frozen=True, eq=False)
 class Ground:
-    """A terrain's geometry: a heightfield (rough), boxes (steps), or the plane through the
-    origin with ``normal`` (flat, slope)."""
+    """A terrain's geometry: a heightfield (rough) or boxes (steps) on the horizontal plane
+    z = ``floor``, or the plane through the origin with ``normal`` (flat, slope; ``floor``
+    None)."""
 
     terrain: Terrain
     field: Heightfield | None = None
     boxes: tuple[Box, ...] = ()
+    floor: float | None = None
 
     @property
     def slope(self) -> float:
@@ -242,15 +247,20 @@ class Ground:
         return (-math.sin(a), 0.0, math.cos(a))
 
     def height_at(self, x: float | np.ndarray, y: float | np.ndarray) -> np.ndarray:
-        if self.field is not None:
-            return self.field.height_at(x, y)
         x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
-        if self.boxes:
-            h = np.full(x.shape, -np.inf)
-            for b in self.boxes:  # the highest box over (x, y): a riser belongs to its step
-                h = np.where((x >= b.x_low) & (x <= b.x_high), np.maximum(h, b.top), h)
-            return h
-        return x * math.tan(self.slope)
+        if self.floor is None:
+            return x * math.tan(self.slope)
+        h = np.full(x.shape, self.floor)
+        f = self.field
+        if f is not None:
+            rx, ry = f.half_size
+            cx, cy = f.centre
+            inside = (np.abs(x - cx) <= rx) & (np.abs(y - cy) <= ry)
+            h = np.where(inside, f.height_at(x, y), h)
+        for b in self.boxes:  # the highest box over (x, y): a riser belongs to its step
+            inside = (x >= b.x_low) & (x <= b.x_high) & (np.abs(y) <= EXTENT_SIDE)
+            h = np.where(inside, np.maximum(h, b.top), h)
+        return h
 
     def start_pose(
         self, start_height: float, reach: float
@@ -262,8 +272,8 @@ class Ground:
         if self.field is not None:
             return (0.0, 0.0, start_height + self.field.highest_within(reach)), (0, 0, 0, 1.0)
         if self.boxes:
-            under = max(b.top for b in self.boxes if b.x_low <= reach and b.x_high >= -reach)
-            return (0.0, 0.0, start_height + under), (0, 0, 0, 1.0)
+            tops = [b.top for b in self.boxes if b.x_low <= reach and b.x_high >= -reach]
+            return (0.0, 0.0, start_height + max(tops, default=0.0)), (0, 0, 0, 1.0)
         a = self.slope
         # pitched nose-up by a: a rotation of -a about y
         quat = (0.0, math.sin(-a / 2), 0.0, math.cos(-a / 2))
@@ -291,13 +301,12 @@ def rough_heights(height: float, seed: int) -> np.ndarray:
 
 
 def steps_boxes(height: float, tread: float) -> tuple[Box, ...]:
-    """A staircase: the floor (top 0) up to STEPS_START, then a box per tread, each
-    ``height`` higher than the one before, the last one ending EXTENT_AHEAD ahead."""
+    """A staircase on the floor z = 0: a box per tread from STEPS_START on, each ``height``
+    higher than the one before, the last one ending EXTENT_AHEAD ahead."""
     edges = STEPS_START + tread * np.arange(int(np.ceil((EXTENT_AHEAD - STEPS_START) / tread)))
     ends = [*edges[1:].tolist(), EXTENT_AHEAD]
-    floor = Box(-EXTENT_BACK, STEPS_START, 0.0)
     treads = zip(edges.tolist(), ends, strict=True)
-    return (floor, *(Box(a, b, height * k) for k, (a, b) in enumerate(treads, 1)))
+    return tuple(Box(a, b, height * k) for k, (a, b) in enumerate(treads, 1))
 
 
 def reach(morphology: Morphology) -> float:
@@ -324,10 +333,11 @@ def ground(spec: str, seed: int = 0) -> Ground:
         dx, dy = ROUGH_SPACING, ROUGH_SPACING
         heights = rough_heights(terrain.height, seed)
     elif terrain.kind == "steps":
-        return Ground(terrain, boxes=steps_boxes(terrain.height, terrain.tread))
+        return Ground(terrain, boxes=steps_boxes(terrain.height, terrain.tread), floor=0.0)
     else:
         return Ground(terrain)
     # float32, as both engines store heights: the array they are given is this one exactly
     heights = heights.astype(np.float32).astype(np.float64)
     heights.setflags(write=False)
-    return Ground(terrain, Heightfield(heights, -EXTENT_BACK, -EXTENT_SIDE, dx, dy))
+    field = Heightfield(heights, -EXTENT_BACK, -EXTENT_SIDE, dx, dy)
+    return Ground(terrain, field, floor=field.low - FLOOR_BELOW)

@@ -66,7 +66,8 @@ class PyBulletSimulation(Engine):
         self._urdf = str(urdf_path(self.morphology))
         self._joints = list(range(N_JOINTS))
         self.robot = -1
-        self.plane = -1  # the ground's body (a plane or a heightfield)
+        self.plane = -1  # the ground's body (a plane, a heightfield, a staircase's boxes)
+        self._touching = -1  # the body the contacts are read with: the plane on flat ground
         self._field_data: tuple[Any, list[float]] | None = None  # a heightfield's list, kept
         # the hot loop's buffers, built once: a Gymnasium step is one ``_drive`` call
         self._angle = np.empty(N_JOINTS)
@@ -96,12 +97,15 @@ class PyBulletSimulation(Engine):
         orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)
         if flat:
             plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
-            self.plane = pybullet.createMultiBody(0, plane_shape, physicsClientId=c)
+            self.plane = self._touching = pybullet.createMultiBody(
+                0, plane_shape, physicsClientId=c
+            )
         else:
             # a terrain's ground is built once per object (a heightfield takes a second):
             # later episodes replace the robot only, which tests hold to a fresh world
             if self.plane < 0:
                 self.plane = self._terrain()
+                self._touching = -1  # contacts with any body: the ground may be two
             else:
                 pybullet.removeBody(self.robot, physicsClientId=c)
             position, orientation = spawn(
@@ -146,13 +150,22 @@ class PyBulletSimulation(Engine):
 
     def _terrain(self) -> int:
         """The ground of a terrain other than flat (``sim.terrain``): a tilted plane, the
-        boxes of a staircase, or a GEOM_HEIGHTFIELD of the terrain's samples. Bullet's
+        boxes of a staircase, or a GEOM_HEIGHTFIELD of the terrain's samples (the last two
+        on a horizontal plane, the floor). Bullet's
         heightfield is centred on its grid's middle and on the middle of its height range,
         with numHeightfieldRows samples along x: data index i + nx j for column i (x) and
         row j (y)."""
         c, cfg = self.client, self.config
         ground = terrain_ground(cfg.terrain, cfg.terrain_seed)
         field = ground.field
+        if ground.floor is not None:  # the horizontal plane under a heightfield or boxes
+            floor = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
+            body = pybullet.createMultiBody(
+                0, floor, basePosition=[0, 0, ground.floor], physicsClientId=c
+            )
+            pybullet.changeDynamics(
+                body, -1, lateralFriction=cfg.ground_friction, restitution=0.0, physicsClientId=c
+            )
         if ground.boxes:  # a staircase: one static body, a box per link (a compound shape
             # holds at most 16), so that the contact query with the ground is one call
             shapes = [
@@ -257,7 +270,7 @@ class PyBulletSimulation(Engine):
     def _drive(self, rows: np.ndarray, buf: dict[str, list]) -> None:
         """The hot loop: per physics step read the joints, apply the servo torques, step;
         per control iteration sense. ``rows`` are the servos' targets, shape (k, 18)."""
-        c, robot, plane = self.client, self.robot, self.plane
+        c, robot, plane = self.client, self.robot, self._touching
         joints, servos = self._joints, self.servos
         steps = self.config.steps_per_iteration
         inv_steps = 1.0 / steps
