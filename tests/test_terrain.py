@@ -251,3 +251,32 @@ def test_a_robot_lying_on_rough_ground_is_simulated(engine):
     sim.reset(np.zeros(18), full=True)
     sim.advance(np.zeros((ITERATIONS_PER_MC, 18)))
     assert sim.recording().body_contact.any()
+
+
+# -- Gymnasium ----------------------------------------------------------------------------
+def test_terrain_is_a_reset_option_of_both_environments():
+    gymnasium = pytest.importorskip("gymnasium")
+    from hexagait.gym import HEXAPOD_ID, RHYTHM_ID
+
+    ground = {"terrain": "rough:0.01", "terrain_seed": 3}
+    told = gymnasium.make(RHYTHM_ID, max_trials=1)
+    told.reset(options=ground)
+    action = np.zeros(told.action_space.shape)
+    _, by_option, *_ = told.step(action)
+    built = gymnasium.make(RHYTHM_ID, max_trials=1, sim=["terrain=rough:0.01", "terrain_seed=3"])
+    built.reset()
+    _, by_setting, *_ = built.step(action)
+    flat = gymnasium.make(RHYTHM_ID, max_trials=1)
+    flat.reset()
+    _, on_flat, *_ = flat.step(action)
+    assert by_option == by_setting != on_flat
+
+    env = gymnasium.make(HEXAPOD_ID, max_cycles=1)
+    env.reset(options=ground)
+    assert env.unwrapped._sim.config.terrain == "rough:0.01"
+    env.reset()  # the next episode is on the environment's own ground again
+    assert env.unwrapped._sim.config.terrain == "flat"
+    with pytest.raises(ValueError, match="valid forms"):
+        env.reset(options={"terrain": "slope:95"})
+    with pytest.raises(ValueError, match="terrain_seed"):
+        env.reset(options={"terrain": "rough:0.01", "terrain_seed": -2})

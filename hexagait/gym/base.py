@@ -24,6 +24,8 @@ from hexagait.sim.reward import RewardWeights, load_weights
 #: Which environment last reset each engine instance (by the instance's id): two
 #: environments in one process share the engine, so only the last one to reset may step.
 _CLAIMS: dict[int, object] = {}
+#: What ``reset(options=...)`` takes.
+RESET_OPTIONS = ("damage", "damage_at", "terrain", "terrain_seed")
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,8 @@ class HexapodBase(gymnasium.Env):
     the commands' simulation settings), ``weights`` and ``setup`` make the world
     (``make_setup``); ``damage`` (damage specs) and ``damage_at`` are the defaults of every
     episode, and ``reset(options={"damage": [...], "damage_at": k})`` overrides them for one
-    episode. The environments take these as keywords (``**world``).
+    episode, as ``"terrain"`` and ``"terrain_seed"`` override the ground (``sim.terrain``).
+    The environments take these as keywords (``**world``).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -111,16 +114,35 @@ class HexapodBase(gymnasium.Env):
     def episode_damage(self, options: Mapping[str, Any] | None) -> EpisodeDamage:
         """The damage of the episode ``reset`` starts: ``options`` over the defaults."""
         options = dict(options or {})
-        unknown = sorted(set(options) - {"damage", "damage_at"})
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
-            raise ValueError(f"reset options are damage and damage_at, got {', '.join(unknown)}")
+            raise ValueError(
+                f"reset options are {', '.join(RESET_OPTIONS)}, got {', '.join(unknown)}"
+            )
         damage = parse_damage(options["damage"]) if "damage" in options else self.default_damage
         at = self._check_at(options.get("damage_at", self.default_damage_at))
         return EpisodeDamage(damage, at)
 
-    def world(self, damage: Damage) -> Setup:
-        """The episode's setup: a shortened leg is another robot, so it acts from the start."""
-        return damaged_setup(self.setup, damage)
+    def episode_ground(self, options: Mapping[str, Any] | None) -> Setup:
+        """The setup of the episode ``reset`` starts: the environment's, on the ground that
+        ``options``' terrain and terrain_seed give (``sim.terrain``; default the
+        environment's). Another ground is another world: the process's engine instance is
+        rebuilt for it, once per change of ground."""
+        options = dict(options or {})
+        changes = {k: options[k] for k in ("terrain", "terrain_seed") if k in options}
+        if not changes:
+            return self.setup
+        if "terrain" in changes and not isinstance(changes["terrain"], str):
+            raise ValueError(f"terrain must be a terrain spec string, got {changes['terrain']!r}")
+        seed = changes.get("terrain_seed", 0)
+        if isinstance(seed, np.integer):
+            changes["terrain_seed"] = int(seed)
+        return replace(self.setup, sim=replace(self.setup.sim, **changes))
+
+    def world(self, damage: Damage, ground: Setup | None = None) -> Setup:
+        """The episode's setup (``ground``, default the environment's): a shortened leg is
+        another robot, so it acts from the start."""
+        return damaged_setup(self.setup if ground is None else ground, damage)
 
     def claim(self, setup: Setup) -> Any:
         """The process's engine instance for ``setup``, claimed by this environment."""

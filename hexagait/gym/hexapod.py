@@ -129,7 +129,7 @@ class HexapodEnv(HexapodBase):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         ep = self.episode_damage(options)
-        setup = self.world(ep.damage)
+        setup = self.world(ep.damage, self.episode_ground(options))
         n, at = self.iterations, ep.at
         lost = damage_vector(ep.lost)
         amputated = np.zeros((n, N_LEGS), bool)

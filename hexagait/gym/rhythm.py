@@ -91,6 +91,7 @@ class HexapodRhythmEnv(HexapodBase):
             -np.inf, np.inf, (len(SUMMARY_PARTS),), dtype=np.float64
         )
         self._trial = -1
+        self._ground = self.setup  # the episode's ground (reset's terrain options)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -98,6 +99,7 @@ class HexapodRhythmEnv(HexapodBase):
         super().reset(seed=seed)
         ep = self.episode_damage(options)
         self._damage, self._at = ep.damage, ep.at
+        self._ground = self.episode_ground(options)
         self._trial = 0
         return np.zeros(len(SUMMARY_PARTS)), {"trial": 0, "damage": ep.damage.spec}
 
@@ -106,8 +108,8 @@ class HexapodRhythmEnv(HexapodBase):
             raise RuntimeError("the episode is over (or never started): call reset()")
         gait = gait_of(action, self.amplitudes)
         damage = self._damage if self._trial >= self._at else Damage()
-        self.claim(self.world(damage))  # the trial resets the process's engine instance
-        result = score_gait(gait, (), self.setup, damage)
+        self.claim(self.world(damage, self._ground))  # the trial resets the engine instance
+        result = score_gait(gait, (), self._ground, damage)
         self._trial += 1
         r_gp = result.r_gp
         failed = r_gp is None
