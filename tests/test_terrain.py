@@ -280,3 +280,13 @@ def test_terrain_is_a_reset_option_of_both_environments():
         env.reset(options={"terrain": "slope:95"})
     with pytest.raises(ValueError, match="terrain_seed"):
         env.reset(options={"terrain": "rough:0.01", "terrain_seed": -2})
+
+
+@needs_mujoco
+def test_bench_times_every_path_on_the_terrain_against_flat_ground():
+    from hexagait.study.bench import EPISODE_PATHS, run_episode_bench
+
+    data = run_episode_bench(Setup(sim=SimConfig(terrain="slope:5")), episodes=1, repeats=1)
+    assert set(data["terrain_cost"]) == {name for name, _, _ in EPISODE_PATHS}
+    assert all(v > 0 for v in data["terrain_cost"].values())
+    assert "terrain_cost" not in run_episode_bench(Setup(), episodes=1, repeats=1)
