@@ -290,3 +290,21 @@ def test_bench_times_every_path_on_the_terrain_against_flat_ground():
     assert set(data["terrain_cost"]) == {name for name, _, _ in EPISODE_PATHS}
     assert all(v > 0 for v in data["terrain_cost"].values())
     assert "terrain_cost" not in run_episode_bench(Setup(), episodes=1, repeats=1)
+
+
+def test_the_benchmarks_rough_split_is_a_split_of_its_own():
+    from hexagait.study.protocol import (
+        SPLITS,
+        TEST_DAMAGES,
+        BenchmarkConfig,
+        split_setup,
+    )
+
+    assert SPLITS["test"] == TEST_DAMAGES  # the old split, unchanged
+    assert BenchmarkConfig(split="test-rough").split == "test-rough"
+    rough = split_setup(Setup(), "test-rough")
+    assert (rough.sim.terrain, rough.sim.terrain_seed) == ("rough:0.01", 0)
+    assert split_setup(Setup(), "test") == Setup()
+    assert split_setup(rough, "test-rough") == rough
+    with pytest.raises(ValueError, match="test-rough"):
+        split_setup(Setup(sim=SimConfig(terrain="slope:5")), "test-rough")

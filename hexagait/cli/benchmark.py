@@ -98,6 +98,10 @@ def benchmark(
     runs, budget = config.runs, config.budget
     chosen = damages_of(damages or SPLITS[config.split])
     setup = setup_from("calibrated", sim)
+    if not damages:  # a split's damages on its ground
+        from hexagait.study.protocol import split_setup
+
+        setup = split_setup(setup, config.split)
     bar = tqdm(
         total=len(methods) * len(chosen) * runs,
         unit="run",

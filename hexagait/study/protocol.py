@@ -7,9 +7,11 @@ needs the gym extra and the command's options are made before it is imported.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from hexagait.infra.params import check_ranges, param
+from hexagait.sim.episode import Setup
+from hexagait.sim.terrain import parse_terrain
 
 #: Damages an agent may be tuned on: legs 0, 4 and 2 (the thesis's scenarios) lost or weak.
 TRAIN_DAMAGES = ("lost:0", "lost:4", "lost:2", "weak:0=0.3", "weak:4=0.3", "weak:2=0.3")
@@ -24,7 +26,13 @@ TEST_DAMAGES = (
     "lost:0+lost:3",
     "lost:0+lost:5",
 )
-SPLITS = {"train": TRAIN_DAMAGES, "test": TEST_DAMAGES}
+#: Held-out damage on rough ground (docs/terrain.md): the test split's losses of one and of two
+#: legs on 1 cm rough ground. A split of its own, so that the test split's scores stay
+#: comparable with earlier ones.
+ROUGH_TEST_DAMAGES = ("lost:1", "lost:5", "lost:3", "lost:0+lost:3", "lost:0+lost:5")
+SPLITS = {"train": TRAIN_DAMAGES, "test": TEST_DAMAGES, "test-rough": ROUGH_TEST_DAMAGES}
+#: The ground of each split not on flat ground: (terrain, terrain_seed) (``sim.terrain``).
+SPLIT_GROUNDS = {"test-rough": ("rough:0.01", 0)}
 #: The tracks: the rhythm environment (one trial per step) and the joint-level one.
 TRACK_NAMES = ("rhythm", "joint")
 #: Trials per run on the rhythm track: a few dozen, the scale of IT&E's adaptations.
@@ -36,7 +44,10 @@ class BenchmarkConfig:
     """What a benchmark runs: the split, runs per damage, the budget, the track, the seed."""
 
     split: str = param(
-        "test", "The damages to evaluate on (docs/benchmark.md).", choices=("test", "train")
+        "test",
+        "The damages to evaluate on (docs/benchmark.md); test-rough: held-out damage on 1 cm "
+        "rough ground.",
+        choices=("test", "train", "test-rough"),
     )
     runs: int = param(3, "Runs per damage.", low=1)
     budget: int = param(BUDGET, "Trials per run on the rhythm track.", low=1)
@@ -49,3 +60,18 @@ class BenchmarkConfig:
 
     def __post_init__(self) -> None:
         check_ranges(self)
+
+
+def split_setup(setup: Setup, split: str) -> Setup:
+    """``setup`` on the ground of ``split`` (``SPLIT_GROUNDS``; flat ground for the others). A
+    ``setup`` already on another terrain than the split's is refused (a one-line ValueError)."""
+    if split not in SPLIT_GROUNDS:
+        return setup
+    terrain, seed = SPLIT_GROUNDS[split]
+    here = (setup.sim.terrain, setup.sim.terrain_seed)
+    if here != (terrain, seed) and not parse_terrain(setup.sim.terrain).flat:
+        raise ValueError(
+            f"split {split} walks on terrain {terrain} (seed {seed}), not on {here[0]}: drop the "
+            "terrain setting or evaluate with --damage"
+        )
+    return replace(setup, sim=replace(setup.sim, terrain=terrain, terrain_seed=seed))
