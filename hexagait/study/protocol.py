@@ -72,6 +72,6 @@ def split_setup(setup: Setup, split: str) -> Setup:
     if here != (terrain, seed) and not parse_terrain(setup.sim.terrain).flat:
         raise ValueError(
             f"split {split} walks on terrain {terrain} (seed {seed}), not on {here[0]}: drop the "
-            "terrain setting or evaluate with --damage"
+            "terrain setting or evaluate on damages of your own"
         )
     return replace(setup, sim=replace(setup.sim, terrain=terrain, terrain_seed=seed))
