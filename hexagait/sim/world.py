@@ -21,6 +21,7 @@ saved states is not.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,8 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.robot import urdf_path
 from hexagait.sim._pybullet import pybullet
 from hexagait.sim.engine import CF_JOINTS, LOCK_TORQUE, N_JOINTS, Engine
+from hexagait.sim.terrain import ground as terrain_ground
+from hexagait.sim.terrain import parse_terrain, spawn
 
 TIBIA_LINKS = tuple(3 * leg + 2 for leg in range(N_LEGS))
 #: Link index -> foot slot; the body (-1) and every other link count as body contact. Built
@@ -63,7 +66,9 @@ class PyBulletSimulation(Engine):
         self._urdf = str(urdf_path(self.morphology))
         self._joints = list(range(N_JOINTS))
         self.robot = -1
-        self.plane = -1
+        self.plane = -1  # the ground's body (a plane, a heightfield, a staircase's boxes)
+        self._touching = -1  # the body the contacts are read with: the plane on flat ground
+        self._field_data: tuple[Any, list[float]] | None = None  # a heightfield's list, kept
         # the hot loop's buffers, built once: a Gymnasium step is one ``_drive`` call
         self._angle = np.empty(N_JOINTS)
         self._speed = np.empty(N_JOINTS)
@@ -77,17 +82,35 @@ class PyBulletSimulation(Engine):
     # -- world -------------------------------------------------------------------------
     def _new_world(self, start: np.ndarray) -> None:
         c, cfg = self.client, self.config
-        pybullet.resetSimulation(physicsClientId=c)
-        pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
-        pybullet.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.step_dt,
-            numSolverIterations=cfg.solver_iterations,
-            numSubSteps=cfg.engine_substeps if cfg.engine_substeps > 1 else 0,
-            deterministicOverlappingPairs=1,
-            physicsClientId=c,
-        )
-        plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
-        self.plane = pybullet.createMultiBody(0, plane_shape, physicsClientId=c)
+        flat = parse_terrain(cfg.terrain).flat
+        if flat or self.plane < 0:
+            pybullet.resetSimulation(physicsClientId=c)
+            pybullet.setGravity(0, 0, -cfg.gravity, physicsClientId=c)
+            pybullet.setPhysicsEngineParameter(
+                fixedTimeStep=cfg.step_dt,
+                numSolverIterations=cfg.solver_iterations,
+                numSubSteps=cfg.engine_substeps if cfg.engine_substeps > 1 else 0,
+                deterministicOverlappingPairs=1,
+                physicsClientId=c,
+            )
+        position: Sequence[float] = (0, 0, cfg.start_height)
+        orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)
+        if flat:
+            plane_shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
+            self.plane = self._touching = pybullet.createMultiBody(
+                0, plane_shape, physicsClientId=c
+            )
+        else:
+            # a terrain's ground is built once per object (a heightfield takes a second):
+            # later episodes replace the robot only, which tests hold to a fresh world
+            if self.plane < 0:
+                self.plane = self._terrain()
+                self._touching = -1  # contacts with any body: the ground may be two
+            else:
+                pybullet.removeBody(self.robot, physicsClientId=c)
+            position, orientation = spawn(
+                cfg.terrain, cfg.terrain_seed, cfg.start_height, self.morphology
+            )
         pybullet.changeDynamics(
             self.plane,
             -1,
@@ -97,7 +120,8 @@ class PyBulletSimulation(Engine):
         )
         self.robot = pybullet.loadURDF(
             self._urdf,
-            basePosition=[0, 0, cfg.start_height],
+            basePosition=list(position),
+            baseOrientation=list(orientation),
             flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
             physicsClientId=c,
         )
@@ -123,6 +147,77 @@ class PyBulletSimulation(Engine):
         )
         for j in self._joints:
             pybullet.resetJointState(self.robot, j, float(start[j]), physicsClientId=c)
+
+    def _terrain(self) -> int:
+        """The ground of a terrain other than flat (``sim.terrain``): a tilted plane, the
+        boxes of a staircase, or a GEOM_HEIGHTFIELD of the terrain's samples (the last two
+        on a horizontal plane, the floor). Bullet's
+        heightfield is centred on its grid's middle and on the middle of its height range,
+        with numHeightfieldRows samples along x: data index i + nx j for column i (x) and
+        row j (y)."""
+        c, cfg = self.client, self.config
+        ground = terrain_ground(cfg.terrain, cfg.terrain_seed)
+        field = ground.field
+        if ground.floor is not None:  # the horizontal plane under a heightfield or boxes
+            floor = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
+            body = pybullet.createMultiBody(
+                0, floor, basePosition=[0, 0, ground.floor], physicsClientId=c
+            )
+            pybullet.changeDynamics(
+                body, -1, lateralFriction=cfg.ground_friction, restitution=0.0, physicsClientId=c
+            )
+        if ground.boxes:  # a staircase: one static body, a box per link (a compound shape
+            # holds at most 16), so that the contact query with the ground is one call
+            shapes = [
+                pybullet.createCollisionShape(
+                    pybullet.GEOM_BOX, halfExtents=list(b.half_extents), physicsClientId=c
+                )
+                for b in ground.boxes
+            ]
+            n = len(shapes) - 1
+            body = pybullet.createMultiBody(
+                0,
+                shapes[0],
+                basePosition=list(ground.boxes[0].centre),
+                linkMasses=[0.0] * n,
+                linkCollisionShapeIndices=shapes[1:],
+                linkVisualShapeIndices=[-1] * n,
+                linkPositions=[
+                    [a - b for a, b in zip(box.centre, ground.boxes[0].centre, strict=True)]
+                    for box in ground.boxes[1:]
+                ],
+                linkOrientations=[[0.0, 0.0, 0.0, 1.0]] * n,
+                linkInertialFramePositions=[[0.0, 0.0, 0.0]] * n,
+                linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]] * n,
+                linkParentIndices=[0] * n,
+                linkJointTypes=[pybullet.JOINT_FIXED] * n,
+                linkJointAxis=[[0.0, 0.0, 1.0]] * n,
+                physicsClientId=c,
+            )
+            for link in range(n):  # the base's friction is set with the plane's
+                pybullet.changeDynamics(
+                    body, link, lateralFriction=cfg.ground_friction, restitution=0.0,
+                    physicsClientId=c,
+                )  # fmt: skip
+            return body
+        if field is None:  # a slope: the plane through the origin with the slope's normal
+            shape = pybullet.createCollisionShape(
+                pybullet.GEOM_PLANE, planeNormal=list(ground.normal), physicsClientId=c
+            )
+            return pybullet.createMultiBody(0, shape, physicsClientId=c)
+        if self._field_data is None or self._field_data[0] is not field:
+            self._field_data = (field, field.heights.ravel().tolist())
+        shape = pybullet.createCollisionShape(
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[field.dx, field.dy, 1.0],
+            heightfieldData=self._field_data[1],
+            numHeightfieldRows=field.nx,
+            numHeightfieldColumns=field.ny,
+            physicsClientId=c,
+        )
+        cx, cy = field.centre
+        middle = (field.low + field.high) / 2
+        return pybullet.createMultiBody(0, shape, basePosition=[cx, cy, middle], physicsClientId=c)
 
     def _pose(self) -> tuple[Any, Any]:
         return pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
@@ -175,7 +270,7 @@ class PyBulletSimulation(Engine):
     def _drive(self, rows: np.ndarray, buf: dict[str, list]) -> None:
         """The hot loop: per physics step read the joints, apply the servo torques, step;
         per control iteration sense. ``rows`` are the servos' targets, shape (k, 18)."""
-        c, robot, plane = self.client, self.robot, self.plane
+        c, robot, plane = self.client, self.robot, self._touching
         joints, servos = self._joints, self.servos
         steps = self.config.steps_per_iteration
         inv_steps = 1.0 / steps
