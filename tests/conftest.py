@@ -33,6 +33,12 @@ def scored():
     return _scored
 
 
+#: A test that needs the mujoco extra.
+needs_mujoco = pytest.mark.skipif(
+    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
+)
+
+
 # -- the tiny study --------------------------------------------------------------------------
 def tiny_study_config(**overrides):
     """The smallest study worth running: leg 4 lost, one run of each online method, a

@@ -13,6 +13,7 @@ import sys
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import needs_mujoco
 
 from hexagait.cli import main
 from hexagait.methods.scoring import score_rhythm
@@ -28,9 +29,6 @@ from hexagait.sim.episode import Setup, simulation
 from hexagait.sim.mjcf import REPO_MJCF, RowReader, cf_torque, contacts, native_servo, to_mjcf
 
 MUJOCO = Setup(sim=SimConfig(engine="mujoco"))
-needs_mujoco = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
-)
 
 
 def test_committed_mjcf_is_the_generator_output():

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import needs_mujoco
 
 from hexagait.methods.scoring import score_rhythms
 from hexagait.model.condition import Condition
@@ -15,9 +16,6 @@ from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.config import SimConfig
 from hexagait.sim.episode import Setup, damaged_setup, play, play_batch, score
 
-needs_mujoco = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
-)
 #: The bound the batched path keeps against the per-step path: r_GP's relative difference.
 #: (Measured: 0, the recordings are bit for bit the same.)
 R_GP_BOUND = 1e-9

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import needs_mujoco
 from scipy import stats
 
 from hexagait.analysis.evidence import seeded, spearman_ci, top_overlap
@@ -23,10 +24,6 @@ from hexagait.study.ranking import (
     recommended,
     run_ranking,
     write_ranking,
-)
-
-needs_mujoco = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
 )
 
 

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import needs_mujoco
 
 from hexagait.cli import main
 from hexagait.infra.parallel import make_executor
@@ -22,10 +23,6 @@ from hexagait.sim.config import (
     search_options,
 )
 from hexagait.sim.episode import Setup, simulation
-
-needs_mujoco = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
-)
 
 TINY = ["--leg", "0", "--generations", "2", "--population", "6", "--min-population", "3"]
 TINY += ["--executor", "inline"]

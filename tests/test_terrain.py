@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import needs_mujoco
 
 from hexagait.methods.scoring import score_rhythm, score_rhythms
 from hexagait.model.legs import damage_vector
@@ -27,9 +28,6 @@ from hexagait.sim.terrain import (
     spawn,
 )
 
-needs_mujoco = pytest.mark.skipif(
-    __import__("importlib").util.find_spec("mujoco") is None, reason="hexagait[mujoco] missing"
-)
 ENGINES = ["pybullet", pytest.param("mujoco", marks=needs_mujoco)]
 ROUGH = "rough:0.02"
 

@@ -412,13 +412,30 @@ def run_adapt(
         trajectory = limp_trajectory(trajectory, damage, at, design)
     recording = play(trajectory, setup, True, damage, at)
     result = score(trajectory, recording, setup, log_columns(rhythm))
+    data = {
+        **rhythm_summary(result, rhythm, seed, setup, rhythm.amputation_phase, at),
+        "damage": condition.spec,
+        "policy": policy,
+        "damage_from_start": bool(damage is not None and damage.changes_geometry),
+    }
+    return result, data
+
+
+def rhythm_summary(
+    result: RunResult, rhythm: RhythmRun, seed: int, setup: Setup, phase: float, at: int
+) -> dict[str, Any]:
+    """A rule-method run's summary: the scored episode's (``scoring.summary``), the final
+    rhythm, the damage's instant (its MC ``phase`` and iteration ``at``) and how the
+    adaptation went (settling, rule violations, conflicts and support over the scored
+    window)."""
+    amp = rhythm.amputated
     phases, swing = rhythm.final_rhythm()
     tail = slice(window_start(rhythm.n), rhythm.n)
     rel = relations(amp)
-    data = {
+    return {
         **summary(result, amp, rhythm.cycles, seed, setup.morphology),
         "swing": swing,  # the final rhythm's (summary's is the last iteration's)
-        "amputation_phase": rhythm.amputation_phase,
+        "amputation_phase": phase,
         "amputation_iteration": at,
         "adaptation_cycles": rhythm.adaptation_cycles,
         "settled": rhythm.settled,
@@ -427,11 +444,7 @@ def run_adapt(
         "violation_fraction": float(rhythm.violation[tail].any(axis=1).mean()),
         "conflict_overlap": conflict_overlap(rhythm.s_sw[tail], rel),
         "support_fraction": float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
-        "damage": condition.spec,
-        "policy": policy,
-        "damage_from_start": bool(damage is not None and damage.changes_geometry),
     }
-    return result, data
 
 
 def limp_trajectory(trajectory: Trajectory, damage: Damage, at: int, design: Setup) -> Trajectory:

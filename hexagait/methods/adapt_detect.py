@@ -26,14 +26,12 @@ from hexagait.methods.diagnosis import diagnoser as dg
 from hexagait.methods.diagnosis.episodes import play_untold
 from hexagait.methods.diagnosis.observation import observations
 from hexagait.methods.diagnosis.offline import Diagnoser, diagnose
-from hexagait.methods.scoring import summary
 from hexagait.model.condition import DIAGNOSED, Condition
 from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS, damage_vector
+from hexagait.model.legs import N_LEGS
 from hexagait.model.limp import LIMP
-from hexagait.model.rhythm import ITERATIONS_PER_MC, aligned
-from hexagait.model.rules import relations
-from hexagait.sim.episode import RunResult, Setup, log_columns, phases_json, window_start
+from hexagait.model.rhythm import ITERATIONS_PER_MC
+from hexagait.sim.episode import RunResult, Setup, log_columns
 
 
 def diagnosis_columns(timeline: list[dg.Diagnosis]) -> dict[str, np.ndarray]:
@@ -117,10 +115,6 @@ def run_detect(
     result = RunResult(
         result.trajectory, result.recording, result.terms, result.weights, result.r_gp, extra
     )
-    amp = rhythm.amputated
-    phases, swing = rhythm.final_rhythm()
-    tail = slice(window_start(rhythm.n), rhythm.n)
-    rel = relations(amp)
     latency = None if alarm is None else alarm.iteration - strike_at + 1
     detect = {
         "diagnosis": alarm.as_dict() if alarm is not None else None,
@@ -134,18 +128,9 @@ def run_detect(
         "latency_s": None if latency is None else latency * dt,
         "diagnoser": diagnoser.params.as_dict(),
     }
+    phase = (at % ITERATIONS_PER_MC) * (2 * np.pi / ITERATIONS_PER_MC)
     data = {
-        **summary(result, amp, rhythm.cycles, seed, design.morphology),
-        "swing": swing,
-        "amputation_phase": (at % ITERATIONS_PER_MC) * (2 * np.pi / ITERATIONS_PER_MC),
-        "amputation_iteration": at,
-        "adaptation_cycles": rhythm.adaptation_cycles,
-        "settled": rhythm.settled,
-        "settled_at_mc": rhythm.settled_at_mc,
-        "phases_aligned": phases_json(aligned(phases, amp), damage_vector(amp)),
-        "violation_fraction": float(rhythm.violation[tail].any(axis=1).mean()),
-        "conflict_overlap": adapt.conflict_overlap(rhythm.s_sw[tail], rel),
-        "support_fraction": float((((~rhythm.s_sw[tail]) & rel.functional).sum(1) >= 3).mean()),
+        **adapt.rhythm_summary(result, rhythm, seed, design, phase, at),
         "damage": (damage or Damage()).spec,
         "policy": "detect",
         "damage_from_start": bool(damage is not None and damage.changes_geometry),
