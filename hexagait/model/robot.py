@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import tempfile
+import threading
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -249,7 +251,8 @@ def urdf_path(morphology: Morphology | None = None) -> Path:
     cache.mkdir(parents=True, exist_ok=True)
     path = cache / f"hexapod-{m.digest()}.urdf"
     if not path.is_file() or path.read_text() != text:
-        tmp = path.with_suffix(f".{id(text)}.tmp")
+        # processes and threads may write it at once: each its own temporary file
+        tmp = path.with_suffix(f".{os.getpid()}-{threading.get_ident()}.tmp")
         tmp.write_text(text)
         tmp.replace(path)
     return path
