@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import signal
@@ -169,10 +170,10 @@ def kill_9_when(args: list[str], ready, timeout: float) -> None:
 
 
 # -- a Dask cluster --------------------------------------------------------------------------
-@pytest.fixture
-def dask_cluster():
-    """A local Dask cluster of two single-threaded worker processes (skipped without the
-    dask extra)."""
+@contextlib.contextmanager
+def _local_cluster():
+    """A local Dask cluster of two single-threaded worker processes on 127.0.0.1 (free
+    ports: safe beside other pytest-xdist workers; skipped without the dask extra)."""
     pytest.importorskip("distributed")
     from distributed import LocalCluster
 
@@ -181,6 +182,21 @@ def dask_cluster():
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
+        scheduler_port=0,
         dashboard_address=None,
     ) as cluster:
+        yield cluster
+
+
+@pytest.fixture
+def dask_cluster():
+    """A cluster of its own for the test (which may kill its workers)."""
+    with _local_cluster() as cluster:
+        yield cluster
+
+
+@pytest.fixture(scope="module")
+def shared_dask_cluster():
+    """One cluster for a module's tests, which must leave its workers alone."""
+    with _local_cluster() as cluster:
         yield cluster

@@ -9,6 +9,7 @@ import time
 import pytest
 
 from hexagait.infra.parallel import (
+    DaskExecutor,
     InlineExecutor,
     auto_batch_count,
     batches,
@@ -86,3 +87,101 @@ def test_process_pool_keeps_item_order_whatever_finishes_first():
 def test_make_executor_refuses_bad_combinations(kwargs, needle):
     with pytest.raises(ValueError, match=needle):
         make_executor(**kwargs)
+
+
+# -- a tls:// scheduler ----------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def certificate(tmp_path_factory):
+    """A self-signed certificate and its key (PEM files) for 127.0.0.1, by ``openssl``."""
+    import shutil
+    import subprocess
+
+    if shutil.which("openssl") is None:
+        pytest.skip("needs the openssl command")
+    tmp_path = tmp_path_factory.mktemp("tls")
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1"]
+        + ["-subj", "/CN=127.0.0.1", "-keyout", str(key), "-out", str(cert)],
+        check=True,
+        capture_output=True,
+    )
+    return str(cert), str(key)
+
+
+def test_tls_options_build_a_security_that_requires_encryption(certificate):
+    pytest.importorskip("distributed")
+    from hexagait.cli.base import Workers
+    from hexagait.infra.parallel import Tls
+
+    cert, key = certificate
+    pool = Workers("dask", None, "tls://127.0.0.1:1", cert, cert, key)
+    tls = pool.tls()
+    assert tls == Tls(cert, cert, key)
+    security = tls.security()
+    assert security.require_encryption
+    assert (security.tls_ca_file, security.tls_client_cert, security.tls_client_key) == (
+        cert,
+        cert,
+        key,
+    )
+    assert Workers().tls() is None
+    with pytest.raises(ValueError, match="`tls_ca_file` and `tls_cert` go together"):
+        Workers("dask", None, "tls://127.0.0.1:1", None, None, key).tls()
+
+
+@pytest.mark.parametrize(
+    "scheduler,tls,needle",
+    [
+        ("tls://127.0.0.1:1", None, "^scheduler: a tls:// address needs"),
+        ("tcp://127.0.0.1:1", ("ca", "cert", None), "go with a tls:// scheduler"),
+    ],
+)
+def test_tls_goes_with_a_tls_scheduler_and_back(scheduler, tls, needle):
+    pytest.importorskip("distributed")
+    from hexagait.infra.parallel import Tls
+
+    with pytest.raises(ValueError, match=needle):
+        make_executor("dask", scheduler=scheduler, tls=None if tls is None else Tls(*tls))
+    with pytest.raises(ValueError, match="go with `kind` dask"):
+        make_executor("inline", tls=Tls("ca", "cert"))
+
+
+def test_a_tls_cluster_runs_the_batches_and_refuses_a_client_without_certificates(certificate):
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    from hexagait.infra.parallel import Tls
+
+    cert, key = certificate
+    cluster_security = Security(
+        tls_ca_file=cert,
+        tls_scheduler_cert=cert,
+        tls_scheduler_key=key,
+        tls_worker_cert=cert,
+        tls_worker_key=key,
+        tls_client_cert=cert,
+        tls_client_key=key,
+        require_encryption=True,
+    )
+    with LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tls://",
+        host="127.0.0.1",
+        dashboard_address=None,
+        security=cluster_security,
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tls://127.0.0.1:")
+        with make_executor("dask", scheduler=address, tls=Tls(cert, cert, key)) as ex:
+            assert map_batches(ex, square_all, list(range(5)), 2) == [
+                (x * x, os.getpid()) for x in range(5)
+            ]
+        with pytest.raises(ValueError, match="^scheduler: a tls:// address needs"):
+            make_executor("dask", scheduler=address)
+        plain = address.replace("tls://", "tcp://")  # no handshake: refused in 2 s
+        with pytest.raises(ValueError, match="cannot reach the Dask scheduler"):
+            DaskExecutor(plain, timeout=2.0)

@@ -197,11 +197,28 @@ gui_option = click.option(
 
 @dataclasses.dataclass(frozen=True)
 class Workers:
-    """Where the simulations of a command run (--executor, --workers, --scheduler)."""
+    """Where the simulations of a command run (--executor, --workers, --scheduler and a
+    tls:// scheduler's --tls-ca-file, --tls-cert, --tls-key)."""
 
     kind: str = "local"
     workers: int | None = None
     scheduler: str | None = None
+    tls_ca_file: str | None = None
+    tls_cert: str | None = None
+    tls_key: str | None = None
+
+    def tls(self) -> Any:
+        """The certificate files as one ``infra.parallel.Tls`` (None without any)."""
+        from hexagait.infra.parallel import Tls
+
+        if self.tls_ca_file is None and self.tls_cert is None and self.tls_key is None:
+            return None
+        if self.tls_ca_file is None or self.tls_cert is None:
+            raise ValueError(
+                "`tls_ca_file` and `tls_cert` go together (and `tls_key` unless the "
+                "certificate file holds the key)"
+            )
+        return Tls(self.tls_ca_file, self.tls_cert, self.tls_key)
 
     @property
     def chosen(self) -> bool:
@@ -214,18 +231,30 @@ class Workers:
         from hexagait.infra.parallel import make_executor
         from hexagait.sim.episode import simulation
 
-        return make_executor(self.kind, self.workers, self.scheduler, simulation, (setup,))
+        return make_executor(
+            self.kind, self.workers, self.scheduler, simulation, (setup,), tls=self.tls()
+        )
 
 
 def executor_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """--workers, --executor, --scheduler: where the simulations of a command run, given to
-    the command as one ``pool``, a ``Workers``."""
+    """--workers, --executor, --scheduler and a tls:// scheduler's certificate files: where
+    the simulations of a command run, given to the command as one ``pool``, a ``Workers``."""
 
     @functools.wraps(fn)
     def command(
-        *args: Any, workers: int | None, executor: str, scheduler: str | None, **kwargs: Any
+        *args: Any,
+        workers: int | None,
+        executor: str,
+        scheduler: str | None,
+        tls_ca_file: str | None,
+        tls_cert: str | None,
+        tls_key: str | None,
+        **kwargs: Any,
     ) -> Any:
-        return fn(*args, pool=Workers(executor, workers, scheduler), **kwargs)
+        pool = Workers(executor, workers, scheduler, tls_ca_file, tls_cert, tls_key)
+        return fn(*args, pool=pool, **kwargs)
+
+    pem = click.Path(exists=True, dir_okay=False)
 
     options = (
         click.option(
@@ -246,7 +275,26 @@ def executor_options(fn: Callable[..., Any]) -> Callable[..., Any]:
             "--scheduler",
             default=None,
             metavar="ADDRESS",
-            help="Dask scheduler address, e.g. tcp://HOST:8786 (with --executor dask).",
+            help="Dask scheduler address, e.g. tcp://HOST:8786, or tls://HOST:8786 with the "
+            "certificate files below (with --executor dask; docs/scale.md).",
+        ),
+        click.option(
+            "--tls-ca-file",
+            type=pem,
+            default=None,
+            help="tls:// scheduler: the certificate authority's certificate (PEM).",
+        ),
+        click.option(
+            "--tls-cert",
+            type=pem,
+            default=None,
+            help="tls:// scheduler: this client's certificate (PEM; may hold the key too).",
+        ),
+        click.option(
+            "--tls-key",
+            type=pem,
+            default=None,
+            help="tls:// scheduler: this client's private key (PEM).",
         ),
     )
     for option in reversed(options):

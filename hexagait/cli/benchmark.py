@@ -9,6 +9,7 @@ import click
 
 from hexagait.cli.base import (
     emit,
+    executor_options,
     json_option,
     main,
     map_option,
@@ -51,6 +52,7 @@ from hexagait.study.protocol import BenchmarkConfig
     is_flag=True,
     help="Keep the runs of an earlier scores.csv in --out and run only the missing ones.",
 )
+@executor_options
 @json_option
 @sim_option
 @user_errors
@@ -61,12 +63,16 @@ def benchmark(
     damages,
     out,
     resume,
+    pool,
     as_json,
     sim,
     **settings,
 ) -> None:
     """Evaluate agents (callables agent(env, seed), given as MODULE:FUNCTION) and the
-    reference rows on the held-out damages: median r_GP with its 95 % bootstrap interval."""
+    reference rows on the held-out damages: median r_GP with its 95 % bootstrap interval.
+
+    Each run is one task of the executor (local processes, or a Dask cluster whose workers
+    can import the agents' modules); the files do not depend on which."""
     from tqdm import tqdm
 
     from hexagait.gym.benchmark import (
@@ -105,7 +111,7 @@ def benchmark(
         file=sys.stderr,
         disable=as_json or None,
     )
-    with bar:
+    with bar, pool.start(setup) as ex:
         scores = run_benchmark(
             methods,
             out,
@@ -117,6 +123,7 @@ def benchmark(
             setup,
             resume,
             lambda: bar.update(),
+            ex,
         )
     rows = summary_table(scores)
     data = {

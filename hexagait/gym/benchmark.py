@@ -19,8 +19,11 @@ Reference rows: ``adapt`` and ``miguel`` run through the study's runners
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import csv
+import functools
 import importlib
+import itertools
 import math
 import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -34,6 +37,7 @@ import numpy as np
 from hexagait.analysis.evidence import median_ci, seeded
 from hexagait.gym import HEXAPOD_ID, RHYTHM_ID
 from hexagait.infra import logs
+from hexagait.infra.parallel import InlineExecutor, capacity
 from hexagait.model.damage import Damage
 from hexagait.sim.episode import Setup, environment
 from hexagait.study.config import StudyConfig, run_seed
@@ -144,31 +148,52 @@ def evaluate(
     progress: Callable[[], None] | None = None,
 ) -> list[RunScore]:
     """Run ``agent`` ``runs`` times on every damage; one ``RunScore`` per run."""
+    _check_track(track, runs, budget)
+    out = []
+    for damage in damages:
+        for run in range(runs):
+            out.append(evaluate_run(agent, name, damage, run, track, budget, seed, env_kwargs))
+            if progress:
+                progress()
+    return out
+
+
+def _check_track(track: str, runs: int, budget: int) -> None:
     if track not in TRACKS:
         raise ValueError(f"track must be one of {', '.join(TRACKS)}, got {track!r}")
     if runs < 1 or budget < 1:
         raise ValueError("runs and budget must be at least 1")
+
+
+def evaluate_run(
+    agent: Agent,
+    name: str,
+    damage: str,
+    run: int,
+    track: str = "rhythm",
+    budget: int = BUDGET,
+    seed: int = 0,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> RunScore:
+    """Run ``run`` of ``agent`` on ``damage``: its own environment, seeded by
+    ``run_seed_of``, so that it depends on nothing but its arguments."""
     kwargs = dict(env_kwargs or {})
     if track == "rhythm":
         kwargs.setdefault("max_trials", budget)
     else:
         kwargs.setdefault("max_cycles", JOINT_CYCLES)
-    out = []
-    for damage in damages:
-        for run in range(runs):
-            s = run_seed_of(damage, run, seed)
-            env = Protocol(
-                gymnasium.make(TRACKS[track], **kwargs),
-                damage,
-                s,
-                budget if track == "rhythm" else None,
-            )
-            agent(env, s)
-            out.append(RunScore(name, damage, run, s, _score(env, track), len(env.rewards)))
-            env.close()
-            if progress:
-                progress()
-    return out
+    s = run_seed_of(damage, run, seed)
+    env = Protocol(
+        gymnasium.make(TRACKS[track], **kwargs),
+        damage,
+        s,
+        budget if track == "rhythm" else None,
+    )
+    try:
+        agent(env, s)
+        return RunScore(name, damage, run, s, _score(env, track), len(env.rewards))
+    finally:
+        env.close()
 
 
 def _score(env: Protocol, track: str) -> float:
@@ -193,25 +218,29 @@ def reference_runs(
     if method not in RUNNER_METHODS:
         raise ValueError(f"method must be one of {', '.join(RUNNER_METHODS)}, got {method!r}")
     setup = setup or Setup()
-    config = StudyConfig()
-    params = {"adapt": config.adapt, "miguel_cycles": config.miguel_cycles, "miguel": config.miguel}
     out = []
     for damage in damages:
-        d = Damage.parse([damage])
-        amputation = all(i.kind == "lost" for i in d.injuries)
         for run in range(runs):
-            if amputation:
-                s = run_seed(seed, method, d.lost, run)
-                task = Task(method, d.lost, run, s)
-            else:
-                s = run_seed(seed, method, (), run, d.site)
-                task = Task(method, (), run, s, damage=d.spec, policy="keep")
-            row = run_task(setup, params, task).row or {}
-            r = row.get("r_gp")
-            out.append(RunScore(method, d.spec, run, s, math.nan if r is None else float(r), 0))
+            out.append(reference_run(method, damage, run, seed, setup))
             if progress:
                 progress()
     return out
+
+
+def reference_run(method: str, damage: str, run: int, seed: int, setup: Setup) -> RunScore:
+    """Run ``run`` of ``adapt`` or ``miguel`` on ``damage`` (see ``reference_runs``)."""
+    config = StudyConfig()
+    params = {"adapt": config.adapt, "miguel_cycles": config.miguel_cycles, "miguel": config.miguel}
+    d = Damage.parse([damage])
+    if all(i.kind == "lost" for i in d.injuries):
+        s = run_seed(seed, method, d.lost, run)
+        task = Task(method, d.lost, run, s)
+    else:
+        s = run_seed(seed, method, (), run, d.site)
+        task = Task(method, (), run, s, damage=d.spec, policy="keep")
+    row = run_task(setup, params, task).row or {}
+    r = row.get("r_gp")
+    return RunScore(method, d.spec, run, s, math.nan if r is None else float(r), 0)
 
 
 def write_scores(path: Path, scores: Sequence[RunScore]) -> Path:
@@ -329,6 +358,17 @@ def described(agent: Agent | None) -> dict[str, Any]:
     return dict(describe()) if callable(describe) else {}
 
 
+def run_one(
+    setup: Setup, track: str, budget: int, seed: int, unit: tuple[str, Agent | None, str, int]
+) -> RunScore:
+    """One run of the benchmark, ``unit = (name, agent, damage, run)``: a reference row of
+    the study's runners (agent None) or an agent's run (top level: an executor pickles it)."""
+    name, agent, damage, run = unit
+    if agent is None:
+        return reference_run(name, damage, run, seed, setup)
+    return evaluate_run(agent, name, damage, run, track, budget, seed, {"setup": setup})
+
+
 def run_benchmark(
     methods: Sequence[tuple[str, Agent | None]],
     out: Path,
@@ -340,31 +380,58 @@ def run_benchmark(
     setup: Setup | None = None,
     resume: bool = False,
     progress: Callable[[], None] | None = None,
+    executor: cf.Executor | None = None,
 ) -> list[RunScore]:
     """Every method on every damage, ``runs`` times; ``methods`` pairs a row's name with its
-    agent (None: ``adapt`` or ``miguel``, run by the study's runner). Writes ``scores.csv``
-    after each method and ``table.md`` at the end into ``out``; ``resume`` keeps the rows of
-    an earlier ``scores.csv`` and runs only the missing (method, damage, run)."""
+    agent (None: ``adapt`` or ``miguel``, run by the study's runner). Each run is one task
+    of ``executor`` (default: inline, in this process); an agent must pickle (a top-level
+    callable) to run elsewhere. Writes ``scores.csv`` after each finished run and
+    ``table.md`` at the end into ``out``; ``resume`` keeps the rows of an earlier
+    ``scores.csv`` and runs only the missing (method, damage, run). The rows are in the
+    order of ``methods``, ``damages`` and runs (an earlier file's first) whatever the order
+    in which the runs finish, so that the files do not depend on the executor."""
     setup = setup or Setup()
+    _check_track(track, runs, budget)
+    for name, agent in methods:
+        if agent is None and name not in RUNNER_METHODS:
+            raise ValueError(f"method must be one of {', '.join(RUNNER_METHODS)}, got {name!r}")
     out = logs.ensure_dir(out)
     if (out / SCORES).exists() and not resume:
         raise ValueError(f"{out / SCORES} exists: resume to continue it, or another out")
     kept = read_scores(out / SCORES) if resume and (out / SCORES).exists() else []
     done = {(x.method, x.damage, x.run) for x in kept}
-    scores = list(kept)
-    for name, agent in methods:
-        for damage in damages:
-            missing = [r for r in range(runs) if (name, damage, r) not in done]
-            if not missing:
-                continue
-            if agent is None:
-                new = reference_runs(name, (damage,), runs, seed, setup, progress)
-            else:
-                new = evaluate(
-                    agent, name, (damage,), runs, track, budget, seed, {"setup": setup}, progress
-                )
-            scores += [x for x in new if x.run in missing]
-            write_scores(out / SCORES, scores)
+    units = [
+        (name, agent, damage, run)
+        for name, agent in methods
+        for damage in damages
+        for run in range(runs)
+        if (name, damage, run) not in done
+    ]
+    finished: list[RunScore | None] = [None] * len(units)
+    ex = executor if executor is not None else InlineExecutor()
+    task = functools.partial(run_one, setup, track, budget, seed)
+    # at most two runs per worker in flight: an inline executor runs one at a time, and a
+    # failed run stops the submission of the rest
+    window = 2 * capacity(ex)
+    pending: dict[cf.Future[RunScore], int] = {}
+    queued = iter(enumerate(units))
+    try:
+        while True:
+            for i, unit in itertools.islice(queued, max(0, window - len(pending))):
+                pending[ex.submit(task, unit)] = i
+            if not pending:
+                break
+            ready, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for future in ready:
+                finished[pending.pop(future)] = future.result()
+                write_scores(out / SCORES, [*kept, *(x for x in finished if x is not None)])
+                if progress:
+                    progress()
+    except BaseException:
+        for future in pending:
+            future.cancel()
+        raise
+    scores = [*kept, *(x for x in finished if x is not None)]
     logs.write_text(out / TABLE, table_markdown(summary_table(scores)))
     config = {
         "methods": [name for name, _ in methods],

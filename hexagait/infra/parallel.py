@@ -11,7 +11,10 @@ Everything goes through a ``concurrent.futures.Executor``:
   run there; a task creates what it needs on first use (``episode.simulation`` caches one
   client per process). Start workers with one thread each (Dask's ``nthreads=1``): a
   process's PyBullet client is used by one task at a time (the executor runs each task
-  under ``exclusive``), so extra threads add nothing.
+  under ``exclusive``), so extra threads add nothing. A ``tls://`` scheduler takes the
+  client's certificate files (``tls=Tls(ca_file, cert, key)``, Dask's TLS security): a
+  scheduler runs whatever its clients send, so bind it to localhost or a private network,
+  or require TLS (docs/scale.md).
 * ``make_executor("inline")``: runs every task in the calling process (tests, profiling).
 
 Local workers die with their parent however it ends (``kill -9`` included): each watches its
@@ -38,6 +41,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any, Literal, TypeVar
 
 T = TypeVar("T")
@@ -164,18 +168,51 @@ class LocalExecutor(cf.ProcessPoolExecutor):
         return False
 
 
+@dataclass(frozen=True)
+class Tls:
+    """The certificate files of a ``tls://`` scheduler's client (Dask's TLS security): the
+    certificate authority that signed the cluster's certificates, this client's certificate
+    and its private key (None: the key is in the certificate file)."""
+
+    ca_file: str
+    cert: str
+    key: str | None = None
+
+    def security(self) -> Any:
+        """The ``distributed.security.Security`` of a client that accepts only TLS."""
+        from distributed.security import Security
+
+        return Security(
+            tls_ca_file=self.ca_file,
+            tls_client_cert=self.cert,
+            tls_client_key=self.key,
+            require_encryption=True,
+        )
+
+
+def _check_tls(scheduler: str, tls: Tls | None) -> None:
+    if scheduler.startswith("tls://") and tls is None:
+        raise ValueError("scheduler: a tls:// address needs `tls_ca_file` and `tls_cert`")
+    if tls is not None and not scheduler.startswith("tls://"):
+        raise ValueError(
+            f"`tls_ca_file`, `tls_cert` and `tls_key` go with a tls:// scheduler, got {scheduler}"
+        )
+
+
 class DaskExecutor(cf.Executor):
     """``distributed.Client(...).get_executor()`` that also closes its client."""
 
-    def __init__(self, scheduler: str, timeout: float = 10.0) -> None:
+    def __init__(self, scheduler: str, timeout: float = 10.0, tls: Tls | None = None) -> None:
         try:
             from distributed import Client
         except ImportError:
             raise ValueError(
                 "kind: dask needs the optional extra: pip install 'hexagait[dask]'"
             ) from None
+        _check_tls(scheduler, tls)
+        security = None if tls is None else tls.security()
         try:
-            self.client = Client(scheduler, timeout=timeout)
+            self.client = Client(scheduler, timeout=timeout, security=security)
         except (OSError, TimeoutError, ValueError) as e:
             msg = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise ValueError(f"cannot reach the Dask scheduler at {scheduler}: {msg}") from None
@@ -207,9 +244,11 @@ def make_executor(
     scheduler: str | None = None,
     initializer: Callable[..., Any] | None = None,
     initargs: tuple = (),
+    tls: Tls | None = None,
 ) -> cf.Executor:
-    """An executor of the given kind; see the module docstring. Raises ValueError on bad
-    input (a message for the user)."""
+    """An executor of the given kind; see the module docstring. ``tls``: the certificate
+    files of a ``tls://`` scheduler. Raises ValueError on bad input (a message for the
+    user)."""
     if kind not in KINDS:
         raise ValueError(f"kind: must be one of {', '.join(KINDS)}, got {kind!r}")
     if kind == "dask":
@@ -217,9 +256,13 @@ def make_executor(
             raise ValueError("kind: dask needs a `scheduler` ADDRESS (e.g. tcp://host:8786)")
         if workers is not None:
             raise ValueError("workers: go with `kind` local; a Dask cluster has its own")
-        return DaskExecutor(scheduler)
+        return DaskExecutor(scheduler, tls=tls)
     if scheduler:
         raise ValueError("scheduler: goes with `kind` dask")
+    if tls is not None:
+        raise ValueError(
+            "`tls_ca_file`, `tls_cert` and `tls_key` go with `kind` dask and a tls:// scheduler"
+        )
     if kind == "inline":
         if initializer is not None:
             initializer(*initargs)
