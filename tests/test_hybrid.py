@@ -11,6 +11,7 @@ from hexagait.methods.ite import mboa
 from hexagait.methods.ite.hybrid import ENTRIES, run_hybrid
 from hexagait.methods.ite.map_file import read_map
 from hexagait.methods.ite.mboa import IteParams
+from hexagait.model.condition import Condition
 from hexagait.study import METHODS, read_record, read_results
 from hexagait.study.files import record_file
 
@@ -58,7 +59,7 @@ def test_a_good_enough_observation_stops_mboa_before_any_trial():
 
 
 def test_the_hybrid_is_appended_last():
-    assert METHODS[-1] == "ite+rules" and METHODS[:4] == ("adapt", "miguel", "evolve", "ite")
+    assert list(METHODS) == ["adapt", "miguel", "evolve", "ite", "ite+rules"]  # seed order
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +75,9 @@ def test_the_rule_gait_is_in_the_gp_at_its_measured_behaviour(entry, tiny_map):
 
     bmap = read_map(tiny_map)
     params = IteParams(max_trials=2)
-    s, history, episode = run_hybrid(bmap, (4,), 7, None, params, AdaptParams(max_cycles=9), entry)
+    s, history, episode = run_hybrid(
+        bmap, Condition.of((4,)), 7, None, params, AdaptParams(max_cycles=9), entry
+    )
     rules = s["rules"]
     assert rules["entry"] == entry and episode.r_gp == rules["r_gp"]
     if entry != "trial":  # the adapt run's own r_GP, zero trials

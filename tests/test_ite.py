@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import kill_9_when
+from conftest import end_command, kill_9_when, start_command, wait_for
 
 pytest.importorskip("ribs")
 pytest.importorskip("sklearn")
@@ -40,6 +42,7 @@ from hexagait.methods.ite.mboa import (  # noqa: E402
     tell,
 )
 from hexagait.methods.scoring import score_rhythm  # noqa: E402
+from hexagait.model.condition import Condition  # noqa: E402
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
 
 
@@ -66,7 +69,7 @@ def test_genome_decoding_and_unit_scales_change_nothing():
     assert g.rhythm.phases[3] == 0.0 and g.stride == (1.0,) * 6 and g.lift == (1.0,) * 6
     g = decode(np.zeros(genome_dim("rhythm+amplitudes")), "rhythm+amplitudes")
     assert g.rhythm.swing == pytest.approx(math.pi / 3) and g.stride == (0.25,) * 6
-    assert score_gait(Gait(TRIPOD), (0,)).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
+    assert score_gait(Gait(TRIPOD), Condition.of((0,))).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
 
 
 # -- the GP -----------------------------------------------------------------------------------
@@ -171,7 +174,7 @@ def test_stops_when_the_best_trial_reaches_90_percent_of_the_best_prediction():
         calls.append(j)
         return Outcome(float(truth[j]), speed=0.1)
 
-    summary, history = run_ite(bmap, (0,), 0, params=IteParams(), evaluate=evaluate)
+    summary, history = run_ite(bmap, Condition.of((0,)), 0, params=IteParams(), evaluate=evaluate)
     assert summary["stop"] == "target" and summary["trials"] == len(history) == len(calls)
     assert len(set(calls)) == len(calls)  # never the same elite twice
     last = history[-1]
@@ -183,7 +186,11 @@ def test_stops_when_the_best_trial_reaches_90_percent_of_the_best_prediction():
 
     # a robot on which everything fails: the cap ends it
     summary, history = run_ite(
-        bmap, (0,), 0, params=IteParams(max_trials=4), evaluate=lambda j: Outcome(None, None, "x")
+        bmap,
+        Condition.of((0,)),
+        0,
+        params=IteParams(max_trials=4),
+        evaluate=lambda j: Outcome(None, None, "x"),
     )
     assert summary["stop"] == "cap" and summary["trials"] == 4 and summary["r_gp"] is None
 
@@ -261,6 +268,32 @@ def test_kill_9_and_resume_gives_the_uninterrupted_map(reference, tmp_path):
     assert r.exit_code == 2 and "seed" in r.stderr
 
 
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_during_map_exits_128_plus_it_and_resumes_to_the_same_map(
+    sig, reference, tmp_path
+):
+    """map stops as every long command does: 143 on SIGTERM, 130 on SIGINT, one line naming
+    the signal and --resume, the checkpoint intact."""
+    ref, _ = reference
+    out = tmp_path / "signalled"
+    proc = start_command(["map", *TINY, "--workers", "1", "--out", str(out)])
+    try:
+        assert wait_for(lambda: _evaluated(out) >= 10, 180, proc)
+        os.kill(proc.pid, sig)
+        assert proc.wait(timeout=60) == 128 + sig
+        last = proc.stderr.read().decode().strip().splitlines()[-1]  # type: ignore[union-attr]
+        assert last == (
+            f"hexagait: interrupted by {sig.name}; continue with the same options and --resume"
+        )
+    finally:
+        end_command(proc)
+    assert 10 <= _evaluated(out) < 30
+    r = cli("map", *TINY, "--executor", "inline", "--out", str(out), "--resume")
+    assert r.exit_code == 0, r.stderr
+    assert _files(out) == _files(ref)
+
+
 def _kill_9_and_resume(args: list[str], out: Path, stop_at: int, total: int) -> None:
     """A map run of ``args`` into ``out`` killed with -9 after ``stop_at`` episodes, then
     resumed inline to its ``total``."""
@@ -294,7 +327,7 @@ def test_ite_is_deterministic_for_a_seed(reference, tmp_path):
     # the best trial scores the same when its gait is walked alone
     bmap = read_map(ref)
     j = s["best"]["map_row"]
-    assert score_gait(bmap.gaits[j], (4,)).r_gp == s["r_gp"]
+    assert score_gait(bmap.gaits[j], Condition.of((4,))).r_gp == s["r_gp"]
 
 
 def test_ite_user_errors(reference, tmp_path):
@@ -491,7 +524,7 @@ def test_rewalk_finds_each_scenarios_best_elite(reference, tmp_path):
     sampled = elite_sample(bmap, 3, 2)
     assert len(sampled) == 3 == rows[0]["walked"] and len(set(sampled)) == 3
     for row, legs in zip(rows, ((4,), (0, 3)), strict=True):
-        walked = {int(j): score_gait(bmap.gaits[j], legs).r_gp for j in sampled}
+        walked = {int(j): score_gait(bmap.gaits[j], Condition.of(legs)).r_gp for j in sampled}
         ok = {j: v for j, v in walked.items() if v is not None}
         assert row["best_r_gp"] == max(ok.values())
         assert row["best_row"] == max(ok, key=ok.get)

@@ -14,6 +14,7 @@ from hexagait.cli import main
 from hexagait.methods.ite.genome import score_gait
 from hexagait.methods.ite.map_file import read_map
 from hexagait.methods.ite.mboa import IteParams
+from hexagait.model.condition import Condition
 from hexagait.model.damage import KINDS, Damage
 from hexagait.sim.episode import Setup
 from hexagait.study import StudyRun, files, read_results
@@ -49,14 +50,17 @@ def test_ite_takes_every_damage_under_both_policies(kind, policy, tiny_map, tmp_
     s = json.loads(r.stdout)
     lost = keep_lost if policy == "keep" else drop_lost
     assert s["amputated"] == list(lost)
-    assert s["damage"] == spec and s["policy"] == policy
+    if kind == "lost":  # a damage that only loses a leg is that amputation
+        assert "damage" not in s and "policy" not in s
+    else:
+        assert s["damage"] == spec and s["policy"] == policy
     # the trial is the elite walked on the damaged robot, the policy's legs lifted
     (trial,) = s["history_r_gp"]
     j = s["best"]["map_row"] if s["best"] else 0
-    damage = Damage.parse([spec])
-    assert score_gait(read_map(tiny_map).gaits[j], lost, Setup(), damage).r_gp == trial
+    condition = Condition(Damage.parse([spec]), policy)
+    assert score_gait(read_map(tiny_map).gaits[j], condition, Setup()).r_gp == trial
     saved = json.loads((out / "ite.json").read_text())["config"]
-    assert saved["damage"] == spec and saved["policy"] == policy
+    assert kind == "lost" or (saved["damage"] == spec and saved["policy"] == policy)
 
 
 def test_ite_damage_changes_the_trial_and_the_default_out_names_the_point(
@@ -86,12 +90,12 @@ def test_the_severity_study_runs_ite_under_keep_and_drop_on_paired_seeds(tiny_ma
         for t in StudyRun(_with_ite(tiny_map), Setup(), tmp_path).tasks()
         if t.kind == "ite" and t.damage
     ]
-    assert [(t.damage, t.policy, t.run) for t in got] == [
+    assert [(t.damage.spec, t.policy, t.run) for t in got] == [
         (point, policy, 0) for point in ("weak:4=1", "weak:4=0.5") for policy in ("keep", "drop")
     ]
     assert len({t.seed for t in got}) == 1  # the site's stream: every point and policy
     assert next(
-        t for t in got if t.damage == "weak:4=0.5" and t.policy == "drop"
+        t for t in got if t.damage.spec == "weak:4=0.5" and t.policy == "drop"
     ).scenario.lost == (4,)
 
 
@@ -104,7 +108,7 @@ def test_adding_ite_to_a_finished_severity_study_runs_only_ite(tiny_map, tmp_pat
     ran = only_runner(monkeypatch, "ite")
     run_tiny_study(_with_ite(tiny_map), out, resume=True)
     # the amputation scenario's ite run and one per damage point and policy
-    assert sorted((t.damage, t.policy) for t in ran) == sorted(
+    assert sorted((t.damage.spec if t.damage else "", t.policy) for t in ran) == sorted(
         [("", "")] + [(p, q) for p in ("weak:4=1", "weak:4=0.5") for q in ("keep", "drop")]
     )
     assert {p.name: p.read_bytes() for p in (out / "runs").glob("*.json") if p.name in kept} == kept

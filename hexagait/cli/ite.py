@@ -96,13 +96,8 @@ def map_command(
     ex = pool.start(setup)
     show = not target.as_json and sys.stderr.isatty()
     t0 = time.perf_counter()
-    try:
+    with ex:  # an interrupt (SIGINT 130, SIGTERM 143) or error stops the workers on the way out
         summary = _run_map(run, ex, batch_size, show)
-    except KeyboardInterrupt:
-        ex.shutdown(wait=False, cancel_futures=True)
-        click.echo("hexagait: interrupted; continue with the same options and --resume", err=True)
-        sys.exit(130)
-    ex.shutdown()
     seconds = time.perf_counter() - t0
     if not no_plot and summary["elites"]:
         _plot_map(out)
@@ -186,21 +181,20 @@ def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> Non
     """
     need_extra()
     from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.mboa import run_ite, told_legs, write_ite
+    from hexagait.methods.ite.mboa import run_ite, write_ite
 
-    injury = base.damage_from(damage)
-    if not legs and injury is None:
+    condition = base.condition_from(legs, damage, policy)
+    if not condition.damage.injuries:
         raise ValueError("--leg J or --damage is required (the leg that is lost or damaged)")
-    amputated = told_legs(base.walkable_legs(legs), injury, policy)
+    amputated, injury = condition.told(), condition.injury
     params = config_from(IteParams, settings, _ITE_OPTIONS)
     bmap = read_map(map_path)
     setup = target.setup()
-    scenario = Scenario(amputated) if injury is None else Scenario.damaged(injury, policy)
-    out = target.out_or(Path("runs") / "ite" / f"{scenario.file_tag}-seed{seed}")
-    summary, history = run_ite(bmap, amputated, seed, setup, params, None, injury, policy)
+    out = target.out_or(base.run_dir("ite", condition, seed))
+    summary, history = run_ite(bmap, condition, seed, setup, params)
     config = {
         "amputated": list(amputated),
-        **({} if injury is None else {"damage": injury.spec, "policy": policy}),
+        **({} if injury is None else {"damage": condition.damage.spec, "policy": policy}),
         "seed": seed,
         "ite": params.as_dict(),
         "map": str(map_path),

@@ -41,6 +41,7 @@ from hexagait.infra.parallel import InlineExecutor, capacity
 from hexagait.model.damage import Damage
 from hexagait.sim.episode import Setup, environment
 from hexagait.study.config import StudyConfig, run_seed
+from hexagait.study.methods import names
 from hexagait.study.protocol import (
     BUDGET,
     SPLITS,
@@ -55,8 +56,9 @@ from hexagait.study.tasks import Task, run_task
 TRACKS = dict(zip(TRACK_NAMES, (RHYTHM_ID, HEXAPOD_ID), strict=True))
 #: MCs per episode on the joint track.
 JOINT_CYCLES = 10
-#: Reference rows run by the study's runners rather than as agents.
-RUNNER_METHODS = ("adapt", "miguel")
+#: Reference rows run by the study's runners rather than as agents: the online methods
+#: (``study.methods.METHODS``).
+RUNNER_METHODS = names(lambda e: e.online)
 SCORE_COLUMNS = ("method", "damage", "run", "seed", "r_gp", "trials")
 
 Agent = Callable[[gymnasium.Env, int], Any]
@@ -237,7 +239,7 @@ def reference_run(method: str, damage: str, run: int, seed: int, setup: Setup) -
         task = Task(method, d.lost, run, s)
     else:
         s = run_seed(seed, method, (), run, d.site)
-        task = Task(method, (), run, s, damage=d.spec, policy="keep")
+        task = Task(method, (), run, s, damage=d, policy="keep")
     row = run_task(setup, params, task).row or {}
     r = row.get("r_gp")
     return RunScore(method, d.spec, run, s, math.nan if r is None else float(r), 0)
@@ -326,7 +328,6 @@ def table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 
 #: The reference rows by name: the study's runners, and agents of ``hexagait.gym.agents``.
 REFERENCES = ("adapt", "miguel", "evolve", "ite", "cmaes", "tripod", "random")
-DEFAULT_REFERENCES = ("adapt", "miguel", "evolve", "ite", "cmaes")
 SCORES = "scores.csv"
 TABLE = "table.md"
 SIDECAR = "benchmark.json"
