@@ -95,7 +95,7 @@ def write_times(path: Path, times: Mapping[str, TargetTime]) -> None:
 def _commit(cwd: Path) -> str:
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
+            ["git", "rev-parse", "HEAD"],
             cwd=cwd,
             capture_output=True,
             text=True,
@@ -103,7 +103,7 @@ def _commit(cwd: Path) -> str:
         )
     except OSError:
         return ""
-    return out.stdout.strip() if out.returncode == 0 else ""
+    return out.stdout.strip()[:7] if out.returncode == 0 else ""  # the short hash
 
 
 def measure(
