@@ -5,9 +5,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study robustness fidelity alpha-sweep clean \
-  _test _test-slow _demo _bench _lint _study _ite-study _ite-gap _damage-study _robustness _fidelity \
-  _alpha-sweep
+.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
+  _test _test-slow _demo _bench _lint _study _ite-study _ite-gap _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
+  _fidelity-ranking _alpha-sweep
 
 # Every target that runs the product goes through `hexagait timed`: it runs the target's steps
 # (the `_`-prefixed twin) and records their wall time, CPU time, load and the machine's bench
@@ -42,6 +42,11 @@ demo: install
 _demo:
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/demo
 
+# SEARCH_SIM=fast (or NAME=VALUE): the study's, the damage study's and ite-study's searches
+# (evolutions, maps) on those settings, every reported r_GP on the judge (docs/fidelity.md,
+# "Search cheap, judge accurate"); use fresh output directories, a resume refuses other settings.
+SEARCH := $(if $(SEARCH_SIM),--search-sim $(SEARCH_SIM))
+
 # The whole study of the thesis and IT&E as a fourth method: first its behaviour map (5000
 # episodes; resumable), then the study; --resume keeps finished runs (and a finished map), `rm -rf runs/study` starts
 # afresh. Figures and Table 1 go to docs/figures.
@@ -49,9 +54,9 @@ study: install
 	$(TIMED)
 
 _study:
-	$(BIN)/hexagait map --out runs/map --workers 2 --resume
+	$(BIN)/hexagait map --out runs/map --workers 2 --resume $(SEARCH)
 	$(BIN)/hexagait experiment --out runs/study --resume --methods adapt,miguel,evolve,ite --replicates 5 \
-	  --map runs/map/map.csv
+	  --map runs/map/map.csv $(SEARCH)
 	$(BIN)/hexagait plot runs/study --out docs/figures
 	$(BIN)/hexagait adapt --leg 0 --seed 1 --out runs/study-demo --no-plot
 	$(BIN)/hexagait render runs/study-demo/log.csv --start 1 --end 5 --out docs/figures/walk-leg-lost.gif
@@ -61,13 +66,13 @@ _study:
 # MuJoCo (seeds 0-4, 3500 episodes each: over 2000 elites) and one on PyBullet (seed 0: the
 # engine gap); then on
 # PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method
-# (the rules + IT&E hybrid too), IT&E's 30 runs per scenario spread over the five maps; IT&E from each engine's seed-0 map
+# (the rules + IT&E hybrid too), IT&E one run per map and scenario (five); IT&E from each engine's seed-0 map
 # alone; a sample of each seed-0 map's elites re-walked on every scenario; the tables
 # (docs/figures/ite-study/ite.md) and the study's figures. Every step resumes (--resume);
 # `rm -rf runs/ite-study` starts afresh.
 ITE_DIR  := runs/ite-study
 ITE_MAP  := $(BIN)/hexagait map --genome rhythm --archive cvt --cells 4000 --initial 1000 \
-  --evaluations 3500 --workers 2 --resume
+  --evaluations 3500 --workers 2 --resume $(SEARCH)
 ITE_LEGS := 0,4,2,0+3,0+5,0+1
 ITE_MAPS := $(foreach s,0 1 2 3 4,--map $(ITE_DIR)/maps/mujoco-seed$(s))
 ITE_FIGS := docs/figures/ite-study
@@ -80,7 +85,7 @@ _ite-study:
 	$(ITE_MAP) --engine pybullet --seed 0 --out $(ITE_DIR)/maps/pybullet-seed0
 	$(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods adapt,miguel,evolve,ite,ite+rules \
 	  $(ITE_MAPS) \
-	  --out $(ITE_DIR)/study --resume
+	  --out $(ITE_DIR)/study --resume $(SEARCH)
 	for m in mujoco pybullet; do \
 	  $(BIN)/hexagait experiment --legs $(ITE_LEGS) --methods ite --runs 1 \
 	    --map $(ITE_DIR)/maps/$$m-seed0 --out $(ITE_DIR)/gap-$$m --resume || exit 1; \
@@ -112,6 +117,26 @@ _ite-gap:
 	$(BIN)/hexagait ite-report $(ITE_DIR)/gap5-mujoco --evolution $(ITE_DIR)/study \
 	  --gap $(ITE_DIR)/gap5-pybullet --out $(ITE_FIGS)/ite-gap5.md
 
+# The diagnosis study (docs/diagnosis.md): lost legs and graded damage on the held-out legs
+# 1, 5, 3 struck at seeded instants, and intact walking on every ground; finished cases are
+# kept (`rm -rf runs/diagnosis-study` starts afresh). The docs' table is the reduced run
+# `hexagait diagnosis-study --lost-seeds 5 --graded-seeds 2 --adapt-seeds 2`.
+diagnosis-study: install
+	$(TIMED)
+
+_diagnosis-study:
+	$(BIN)/hexagait diagnosis-study --out runs/diagnosis-study --lost-seeds 10 --graded-seeds 10 \
+	  --adapt-seeds 5
+
+# The diagnoser's shipped data (docs/diagnosis.md): the intact templates from the reference
+# gaits, then the kinds' signatures from damages on the tuning legs 0, 4, 2.
+diagnosis-learn: install
+	$(TIMED)
+
+_diagnosis-learn:
+	$(BIN)/python -c "from hexagait.methods.diagnosis import templates as t; t.save(t.learn())"
+	$(BIN)/python -c "from hexagait.methods.diagnosis import signatures as s; s.save(s.learn())"
+
 # The severity study of graded leg damage (docs/damage.md): weakened, shortened and CF-locked
 # legs 0, 4 and 2, each at its ladder's points, every method under both policies (keep, drop)
 # and the rule method also under limp, with experiment's damage defaults (10 runs per point and policy, one 12-generation
@@ -122,7 +147,7 @@ damage-study: install
 	$(TIMED)
 
 _damage-study:
-	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume
+	$(BIN)/hexagait experiment $(DAMAGE_LADDERS) --out runs/damage-study --resume $(SEARCH)
 	$(BIN)/hexagait plot runs/damage-study --out docs/figures/damage
 
 # Which of Table 1's findings survive other ground, body mass, a finer step and the thesis's
@@ -148,6 +173,14 @@ fidelity: install
 
 _fidelity:
 	$(BIN)/hexagait fidelity --out runs/fidelity
+
+# Whether a search setting ranks gaits as the judges do (docs/fidelity.md, "Search cheap,
+# judge accurate"): 200 random rhythms in three groups on five settings.
+fidelity-ranking: install
+	$(TIMED)
+
+_fidelity-ranking:
+	$(BIN)/hexagait fidelity --ranking --workers 2 --out runs/fidelity-ranking
 
 # The competitor's sensitivity to its feedback weight alpha (docs/results.md): every fixed
 # alpha and the learned one with both learners, seeds 0-9, intact and legs 0, 4, 2 lost, with

@@ -28,13 +28,19 @@ from hexagait.methods.adapt import AdaptParams
 @base.run_options
 @base.gui_option
 @click.option(
+    "--detect",
+    is_flag=True,
+    help="Tell the method nothing: the damage (--leg, --damage) strikes at the random "
+    "instant and the diagnoser's alarm tells the rules what it diagnosed (docs/diagnosis.md).",
+)
+@click.option(
     "--plot/--no-plot",
     default=True,
     show_default=True,
     help="Also draw the adaptation figure (PNG) next to the log.",
 )
 @base.user_errors
-def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
+def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
     Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
@@ -48,6 +54,8 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
 
     params = config_from(AdaptParams, settings, ["max_cycles", "settle_tolerance"])
     condition = base.condition_from(legs, damage, policy)
+    if detect:
+        return _detect(condition, seed, target, plot, gui, params)
     told = validate(condition, params)
     setup = target.setup(gui)
     out = target.out_or(base.run_dir("adapt", condition, seed))
@@ -76,6 +84,47 @@ def adapt(legs, damage, policy, seed, target, plot, gui, **settings) -> None:
         click.echo(f"phases      {base.fmt_phases(data['phases'])}")
         click.echo(f"  (leg {reference_leg(told)} at 0) {base.fmt_phases(data['phases_aligned'])}")
         click.echo(f"violations  {data['violation_fraction'] * 100:.1f} % of the final 5 MCs")
+        click.echo(f"log         {paths['csv']}")
+        for f in data.get("figures", []):
+            click.echo(f"figure      {f}")
+
+    base.finish_run(out, result, data, config, setup, target.as_json, human, plot)
+
+
+def _detect(condition, seed, target, plot, gui, params: AdaptParams) -> None:
+    """``adapt --detect``: the damage untold, the diagnosis drives the rules."""
+    from hexagait.methods.adapt_detect import run_detect
+
+    if condition.policy != "keep":
+        raise ValueError("--policy: not with --detect (the diagnosis picks lost or limp)")
+    truth = condition.damage if condition.damage.injuries else None
+    setup = target.setup(gui)
+    out = target.out_or(base.run_dir("adapt", condition, seed, "-detect"))
+    logs.ensure_dir(out)
+    result, data = run_detect(truth, seed, setup, params)
+    config = {
+        "command": "adapt",
+        "detect": True,
+        "damage": truth.spec if truth is not None else "intact",
+        "seed": seed,
+        "params": params.as_dict(),
+    }
+
+    def human(data: dict[str, Any], paths: dict[str, Path]) -> None:
+        det = data["detect"]
+        r = data["r_gp"]
+        click.echo(
+            f"r_GP        {r:.2f}" if r is not None else f"r_GP        none ({data['status']})"
+        )
+        click.echo(f"damage      {det['true_damage']} at iteration {det['strike_iteration']}")
+        if det["alarm_iteration"] is None:
+            click.echo("diagnosis   no alarm: walked on, told nothing")
+        else:
+            click.echo(
+                f"diagnosis   {det['diagnosed']} at iteration {det['alarm_iteration']} "
+                f"(latency {det['latency_mc']:.3f} MC, {det['latency_s']:.3f} s)"
+            )
+        click.echo(f"phases      {base.fmt_phases(data['phases'])}")
         click.echo(f"log         {paths['csv']}")
         for f in data.get("figures", []):
             click.echo(f"figure      {f}")

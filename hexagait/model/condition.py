@@ -10,8 +10,9 @@ damage and a policy:
   as a lost one (``drop``), or, the rule method only, limp on it or give it up as
   ``model.limp`` decides (``limp``);
 * ``knowing``: how the method knows the damage. ``told``: it is told (an oracle, as in the
-  thesis, which leaves damage identification out of its scope, 2.2.2.2); ``KNOWING`` is where
-  another way of knowing is added.
+  thesis, which leaves damage identification out of its scope, 2.2.2.2); ``diagnosed``: the
+  damage is what the method's diagnoser found from the robot's own sensing
+  (``methods.diagnosis``), and the condition holds the diagnosis, not the truth.
 
 ``told()`` is **the** derivation of the legs the method treats as lost, checked walkable once,
 when the condition is made (``model.rules.check_walkable``: its message is the user's error).
@@ -31,9 +32,11 @@ from hexagait.model.legs import parse_legs
 from hexagait.model.limp import LIMP, RULE_POLICIES, given_up
 from hexagait.model.rules import check_walkable
 
-#: How a method knows the damage: it is told.
+#: How a method knows the damage: it is told (an oracle), or its own diagnoser found it from
+#: what the robot senses (``methods.diagnosis``; the rules' ``adapt --detect``).
 TOLD = "told"
-KNOWING = (TOLD,)
+DIAGNOSED = "diagnosed"
+KNOWING = (TOLD, DIAGNOSED)
 
 
 @dataclass(frozen=True)
