@@ -27,7 +27,7 @@ test: install
 	$(TIMED)
 
 _test:
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist worksteal
 
 # Opt-in: the long experiments behind the documented claims.
 test-slow: install
