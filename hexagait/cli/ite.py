@@ -33,6 +33,7 @@ _ITE_OPTIONS = ("max_trials", "kappa", "rho", "length_scale", "noise", "stop_fra
 
 
 _map_option = base.map_option("map.csv from `hexagait map` (or its directory).", required=True)
+_ite_map_option = base.map_option("map.csv from `hexagait map` (or its directory).")
 
 
 def _study_option(flag: str, name: str, help: str, multiple: bool = False):
@@ -61,6 +62,9 @@ def need_extra() -> None:
 
 
 @base.main.command("map")
+@base.leg_option
+@base.damage_option
+@base.policy_option
 @click.option("--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **_D)
 @config_options(MapConfig, _MAP_OPTIONS)
 @base.executor_options
@@ -71,6 +75,9 @@ def need_extra() -> None:
 @base.search_option
 @base.user_errors
 def map_command(
+    legs,
+    damage,
+    policy,
     seed,
     pool,
     batch_size,
@@ -80,7 +87,8 @@ def map_command(
     search,
     **settings,
 ) -> None:
-    """Build the behaviour-performance map on the intact robot with MAP-Elites (pyribs).
+    """Build the behaviour-performance map with MAP-Elites (pyribs), on the intact robot or,
+    with --leg or --damage, on the damaged one (a prior for `ite --priors`).
 
     Descriptor: the six duty factors; performance: r_GP of the 5-MC episode. Writes map.csv,
     map.json, map.png and checkpoint.json (after every batch) into --out; --resume continues
@@ -92,11 +100,16 @@ def map_command(
     from hexagait.methods.ite.map_run import MapRun
 
     config = config_from(MapConfig, settings, _MAP_OPTIONS)
-    genome = config.genome
+    genome = config.genome.replace("+", "-")
+    condition = base.condition_from(legs, damage, policy)
     setup = target.setup()
-    out = target.out_or(Path("runs") / "map" / f"{genome.replace('+', '-')}-seed{seed}")
+    if condition.damage.injuries:
+        default = base.run_dir("map", condition, seed, f"-{genome}")
+    else:  # the intact robot's map: its directory as before damage existed
+        default = Path("runs") / "map" / f"{genome}-seed{seed}"
+    out = target.out_or(default)
     search_setup = base.search_setup_from(setup, search)
-    run = MapRun(config, seed, setup, out, search_setup)
+    run = MapRun(config, seed, setup, out, search_setup, condition)
     run.open(resume)
     ex = pool.start(search_setup or setup)
     show = not target.as_json and sys.stderr.isatty()
@@ -176,19 +189,35 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 @base.leg_option
 @base.damage_option
 @base.policy_option
-@_map_option
+@_ite_map_option
+@click.option(
+    "--priors",
+    "priors_dir",
+    type=click.Path(path_type=Path, exists=True, file_okay=False),
+    default=None,
+    help="A directory of maps (one subdirectory each, as `hexagait map` writes them) in "
+    "place of --map: after each trial the most likely map proposes the next (docs/ite.md).",
+)
+@click.option(
+    "--untold",
+    is_flag=True,
+    help="With --priors: no map starts for matching the damage; the likelihood alone decides.",
+)
 @click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
 @base.user_errors
-def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> None:
+def ite_command(
+    legs, damage, policy, map_path, priors_dir, untold, seed, target, **settings
+) -> None:
     """Adapt to a lost leg, or to any --damage, with M-BOA over a behaviour map (Cully et
     al. 2015).
 
     Each trial walks one of the map's gaits for 5 MCs on the damaged robot; a Gaussian
     process whose prior mean is the map picks the next by its upper confidence bound.
     --damage acts from the start of every trial; with --policy drop the damaged leg is
-    lifted and given up as a lost one. Writes trials.csv and ite.json into --out.
+    lifted and given up as a lost one. With --priors a set of maps replaces --map (each
+    map built on a damaged robot, `map --damage`). Writes trials.csv and ite.json into --out.
     """
     need_extra()
     from hexagait.methods.ite.map_file import read_map
@@ -197,8 +226,15 @@ def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> Non
     condition = base.condition_from(legs, damage, policy)
     if not condition.damage.injuries:
         raise ValueError("--leg J or --damage is required (the leg that is lost or damaged)")
+    if (map_path is None) == (priors_dir is None):
+        raise ValueError("give one of --map FILE and --priors DIR")
+    if untold and priors_dir is None:
+        raise ValueError("--untold needs --priors DIR")
     amputated, injury = condition.told(), condition.injury
     params = config_from(IteParams, settings, _ITE_OPTIONS)
+    if priors_dir is not None:
+        _ite_priors(condition, priors_dir, not untold, seed, target, params)
+        return
     bmap = read_map(map_path)
     setup = target.setup()
     out = target.out_or(base.run_dir("ite", condition, seed))
@@ -212,6 +248,34 @@ def ite_command(legs, damage, policy, map_path, seed, target, **settings) -> Non
         "map_config": bmap.config,
     }
     write_ite(out, summary, history, config, setup)
+    summary["out"] = str(out)
+    base.emit(summary, target.as_json, lambda: _report_ite(summary, history))
+    if summary["r_gp"] is None:
+        click.echo("hexagait: run failed: no trial walked without failing", err=True)
+        sys.exit(base.EXIT_RUN_FAILED)
+
+
+def _ite_priors(condition, priors_dir: Path, told: bool, seed: int, target, params) -> None:
+    """``ite --priors``: M-BOA over a set of maps (``methods.ite.priors``)."""
+    from hexagait.methods.ite.mboa import TRIAL_COLUMNS, write_ite
+    from hexagait.methods.ite.priors import read_priors, run_priors
+
+    priors = read_priors(priors_dir)
+    setup = target.setup()
+    out = target.out_or(base.run_dir("ite", condition, seed, "-priors"))
+    summary, history = run_priors(priors, condition, seed, setup, params, told=told)
+    injury = condition.injury
+    config = {
+        "amputated": list(condition.told()),
+        **({} if injury is None else {"damage": condition.damage.spec, "policy": condition.policy}),
+        "seed": seed,
+        "ite": params.as_dict(),
+        "priors": str(priors_dir),
+        "prior_maps": [p.name for p in priors],
+        "told": told,
+    }
+    columns = TRIAL_COLUMNS + (("prior_map",) if len(priors) > 1 else ())
+    write_ite(out, summary, history, config, setup, columns)
     summary["out"] = str(out)
     base.emit(summary, target.as_json, lambda: _report_ite(summary, history))
     if summary["r_gp"] is None:

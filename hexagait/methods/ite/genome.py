@@ -163,12 +163,16 @@ def measured(res: RunResult, setup: Setup) -> MapEvaluation:
 
 
 def evaluate_batch(
-    setup: Setup, genome: str, batch: list[tuple[float, ...]]
+    setup: Setup,
+    genome: str,
+    batch: list[tuple[float, ...]],
+    condition: Condition = NO_DAMAGE,
 ) -> list[MapEvaluation]:
-    """Score each unit-cube genome of ``batch`` on the intact robot (top level: picklable),
-    the batch in one call."""
+    """Score each unit-cube genome of ``batch`` under ``condition`` (the intact robot by
+    default; a map built on a damaged robot: ``map --damage``) (top level: picklable), the
+    batch in one call."""
     gaits = [decode(x, genome) for x in batch]
-    return [measured(res, setup) for res in score_gaits(gaits, NO_DAMAGE, setup)]
+    return [measured(res, setup) for res in score_gaits(gaits, condition, setup)]
 
 
 def evaluate_gaits(

@@ -44,6 +44,7 @@ from hexagait.methods.ite.genome import (
 )
 from hexagait.methods.ite.map_file import CENTROIDS_CSV, FORMAT, MAP_CSV, map_columns, write_map
 from hexagait.methods.ite.scheduler_state import restore, scheduler_data
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.legs import N_LEGS
 from hexagait.sim.episode import (
     SCORE_CYCLES,
@@ -210,14 +211,34 @@ def _without_budget(ident: dict[str, Any]) -> dict[str, Any]:
     return {**ident, "map": {k: v for k, v in ident.get("map", {}).items() if k != "evaluations"}}
 
 
+def damage_record(condition: Condition) -> dict[str, Any] | None:
+    """The damage a map was built under as map.json records it (its identity's ``damage``):
+    the canonical spec, the policy and the legs treated as lost; None on the intact robot."""
+    if not condition.damage.injuries:
+        return None
+    return {
+        "spec": condition.damage.spec,
+        "policy": condition.policy,
+        "lost": list(condition.told()),
+    }
+
+
 def identity(
-    config: MapConfig, seed: int, setup: Setup, search: Setup | None = None
+    config: MapConfig,
+    seed: int,
+    setup: Setup,
+    search: Setup | None = None,
+    condition: Condition = NO_DAMAGE,
 ) -> dict[str, Any]:
     """What determines the map; a checkpoint only resumes a run with the same identity (the
-    budget may grow). A map searched on its judge's settings has no search entry."""
+    budget may grow). A map searched on its judge's settings has no search entry, a map of
+    the intact robot no damage entry."""
     data = {"seed": seed, "map": config.as_dict(), "cycles": SCORE_CYCLES, "setup": setup.as_dict()}
     if search is not None:
         data["search_setup"] = search.as_dict()
+    damage = damage_record(condition)
+    if damage is not None:
+        data["damage"] = damage
     return run_identity(data)
 
 
@@ -225,15 +246,24 @@ class MapRun(ResumableRun):
     """One MAP-Elites run in one output directory: scheduler, progress, files."""
 
     def __init__(
-        self, config: MapConfig, seed: int, setup: Setup, out: Path, search: Setup | None = None
+        self,
+        config: MapConfig,
+        seed: int,
+        setup: Setup,
+        out: Path,
+        search: Setup | None = None,
+        condition: Condition = NO_DAMAGE,
     ) -> None:
         """``search``: the setup the map's episodes run on, when not ``setup``. The map then
         holds the search's r_GP (the prior M-BOA corrects on the damaged robot), its
         progress and summary name them ``search_*``, and the finished map's best elite is
-        walked again on ``setup``, the judge, for the summary's ``best.r_gp``."""
+        walked again on ``setup``, the judge, for the summary's ``best.r_gp``.
+        ``condition``: the robot every episode walks (the intact one by default; a damaged
+        one builds a prior for that damage, ``methods.ite.priors``)."""
         self.config, self.seed, self.setup, self.out = config, seed, setup, Path(out)
         self.search = search
-        self.identity = identity(config, seed, setup, search)
+        self.condition = condition
+        self.identity = identity(config, seed, setup, search, condition)
         self._judged: dict[tuple[float, ...], float | None] = {}  # the best's re-walk
         self.scheduler: Any = None  # a ribs Scheduler once opened (cvt: once centroids exist)
         self.centroids: np.ndarray | None = None  # cvt: the archive's centroids
@@ -390,7 +420,11 @@ class MapRun(ResumableRun):
 
     # -- building (``run``: ask, evaluate, tell until the budget is spent, a batch a step) --
     def _worker(self) -> Callable[[list[tuple[float, ...]]], list[Any]]:
-        return partial(evaluate_batch, self.search or self.setup, self.config.genome)
+        if self.condition == NO_DAMAGE:
+            return partial(evaluate_batch, self.search or self.setup, self.config.genome)
+        return partial(
+            evaluate_batch, self.search or self.setup, self.config.genome, condition=self.condition
+        )
 
     def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
         sols = self._ask()
@@ -470,6 +504,8 @@ class MapRun(ResumableRun):
             mean: float(np.mean(cols["r_gp"])) if n else None,
             **qd,
             "seed": self.seed,
+            # only on a damaged robot: an intact map's summary is as it was before damage
+            **({} if (d := damage_record(self.condition)) is None else {"damage": d}),
         }
 
     def _judge_best(self) -> float | None:
@@ -478,7 +514,8 @@ class MapRun(ResumableRun):
         data = self.scheduler.archive.data(["solution", "objective"])
         x = tuple(float(u) for u in data["solution"][int(np.argmax(data["objective"]))])
         if x not in self._judged:
-            self._judged[x] = evaluate_batch(self.setup, self.config.genome, [x])[0].r_gp
+            walked = evaluate_batch(self.setup, self.config.genome, [x], self.condition)
+            self._judged[x] = walked[0].r_gp
         return self._judged[x]
 
     def _qd(self) -> dict[str, float]:
@@ -547,10 +584,12 @@ def run_map(
     out: Path,
     executor,
     search: Setup | None = None,
+    condition: Condition = NO_DAMAGE,
     **options: Any,
 ) -> dict[str, Any]:
     """Build (or with ``resume`` continue) one map into ``out``; returns the summary.
-    ``search``: the setup its episodes run on, when not ``setup`` (``MapRun``); ``options``
-    are ``infra.resume.run_resumable``'s (``resume``, ``batch_size``, ``on_batch``,
-    ``on_step``, ``note``)."""
-    return run_resumable(MapRun(config, seed, setup, out, search), executor, **options)
+    ``search``: the setup its episodes run on, when not ``setup``; ``condition``: the robot
+    they walk (``MapRun``); ``options`` are ``infra.resume.run_resumable``'s (``resume``,
+    ``batch_size``, ``on_batch``, ``on_step``, ``note``)."""
+    run = MapRun(config, seed, setup, out, search, condition)
+    return run_resumable(run, executor, **options)

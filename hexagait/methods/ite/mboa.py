@@ -511,12 +511,14 @@ def write_ite(
     history: list[dict[str, Any]],
     config: dict[str, Any],
     setup: Setup,
+    columns: Sequence[str] = TRIAL_COLUMNS,
 ) -> dict[str, Path]:
     """``trials.csv`` (one row per trial; NaN for a failed trial's r_GP and speed; status as
-    ``STATUS_CODES``) and ``ite.json`` (summary, history, configuration, Setup, versions)."""
+    ``STATUS_CODES``) and ``ite.json`` (summary, history, configuration, Setup, versions).
+    ``columns``: trials.csv's (a prior set of several maps adds ``prior_map``)."""
     out = logs.ensure_dir(out)
     cols = {}
-    for c in TRIAL_COLUMNS:
+    for c in columns:
         vals = [h[c] for h in history]
         if c == "status":
             vals = [STATUS_CODES.get(v, 3) for v in vals]
