@@ -5,8 +5,8 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study ite-gap damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
-  _test _test-slow _demo _bench _lint _study _ite-study _ite-gap _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
+.PHONY: install test test-slow demo bench lint study ite-study ite-gap priors damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
+  _test _test-slow _demo _bench _lint _study _ite-study _ite-gap _priors _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
   _fidelity-ranking _alpha-sweep
 
 # Every target that runs the product goes through `hexagait timed`: it runs the target's steps
@@ -116,6 +116,22 @@ _ite-gap:
 	  --out $(ITE_DIR)/gap5-pybullet --resume
 	$(BIN)/hexagait ite-report $(ITE_DIR)/gap5-mujoco --evolution $(ITE_DIR)/study \
 	  --gap $(ITE_DIR)/gap5-pybullet --out $(ITE_FIGS)/ite-gap5.md
+
+# The prior set of `ite --priors` (docs/ite.md "Priors that know damage"): one CVT map per
+# damage class (methods.ite.priors.prior_classes: each single leg lost, S2-S4 and their
+# mirrors), each built on the damaged robot on the cheap search settings, then
+# runs/priors/manifest.csv. Every map resumes (--resume); `rm -rf runs/priors` starts afresh.
+PRIOR_DIR     := runs/priors
+PRIOR_CLASSES := 0 1 2 3 4 5 0+3 1+2 0+5 1+4 0+1
+PRIOR_MAP     := $(BIN)/hexagait map --genome rhythm --archive cvt --cells 2000 --initial 500 \
+  --evaluations 3500 --workers 2 --resume --search-sim fast --no-plot
+priors: install
+	$(TIMED)
+
+_priors:
+	for c in $(PRIOR_CLASSES); do \
+	  $(PRIOR_MAP) --leg $${c//+/ --leg } --out $(PRIOR_DIR)/leg$$c || exit 1; done
+	$(BIN)/hexagait priors-manifest $(PRIOR_DIR)
 
 # The diagnosis study (docs/diagnosis.md): lost legs and graded damage on the held-out legs
 # 1, 5, 3 struck at seeded instants, and intact walking on every ground; finished cases are

@@ -188,3 +188,34 @@ def test_log_likelihood_is_the_gaussian_density_of_the_residuals(tmp_path):
     s2 = params.variance + params.noise
     want = -0.5 * (0.8 - 1.0) ** 2 / s2 - 0.5 * np.log(2 * np.pi * s2)
     assert log_likelihood(state) == pytest.approx(want)
+
+
+# -- the prior set --------------------------------------------------------------------------
+def test_the_prior_classes_are_each_leg_s2_to_s4_and_mirrors_and_make_priors_builds_them():
+    from hexagait.methods.ite.priors import prior_classes
+    from hexagait.model.legs import MIRROR
+    from hexagait.model.scenario import FAILURE_CLASSES
+
+    classes = prior_classes()
+    assert len(set(classes)) == len(classes)
+    for legs in FAILURE_CLASSES.values():
+        assert tuple(sorted(legs)) in classes
+        assert tuple(sorted(MIRROR[leg] for leg in legs)) in classes
+    assert all((leg,) in classes for leg in range(6))
+    makefile = (Path(__file__).parents[1] / "Makefile").read_text()
+    line = next(x for x in makefile.splitlines() if x.startswith("PRIOR_CLASSES"))
+    assert line.split(":=")[1].split() == ["+".join(map(str, c)) for c in classes]
+
+
+def test_the_manifest_lists_each_map_s_damage_episodes_elites_and_qd_score(damaged_map, tmp_path):
+    out, summary = damaged_map
+    shutil.copytree(out, tmp_path / "set" / "leg2")
+    r = cli("priors-manifest", tmp_path / "set")
+    assert r.exit_code == 0, r.stderr
+    rows = (tmp_path / "set" / "manifest.csv").read_text().splitlines()
+    assert rows[0] == "map,damage,lost,episodes,elites,qd_score,best_r_gp"
+    name, damage, lost, episodes, elites, qd, best = rows[1].split(",")
+    assert (name, damage, lost) == ("leg2", "lost:2", "2")
+    assert int(episodes) == summary["evaluations"] and int(elites) == summary["elites"]
+    assert float(qd) == summary["qd_score"] and float(best) == summary["best"]["r_gp"]
+    assert [p.name for p in read_priors(tmp_path / "set")] == ["leg2"]  # the manifest is no map

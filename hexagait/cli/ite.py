@@ -494,3 +494,14 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
     if out is not None:
         logs.write_text(out, text)
     base.emit(data, as_json, lambda: click.echo(text, nl=False))
+
+
+@base.main.command("priors-manifest")
+@click.argument("directory", type=click.Path(path_type=Path, exists=True, file_okay=False))
+@base.user_errors
+def priors_manifest_command(directory: Path) -> None:
+    """Write DIRECTORY/manifest.csv: each map of a prior set (a subdirectory as `hexagait map`
+    writes it) with its damage, episodes, elites, QD score and best r_GP."""
+    from hexagait.methods.ite.priors import write_manifest
+
+    click.echo(write_manifest(directory))

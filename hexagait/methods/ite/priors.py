@@ -21,6 +21,7 @@ therefore M-BOA over that map, trial for trial (docs/ite.md).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -261,3 +262,66 @@ def run_priors(
             "selection": "aprol",
         }
     return summary, history
+
+
+# -- the prior set --------------------------------------------------------------------------
+MANIFEST = "manifest.csv"
+MANIFEST_COLUMNS = ("map", "damage", "lost", "episodes", "elites", "qd_score", "best_r_gp")
+
+
+def prior_classes() -> tuple[tuple[int, ...], ...]:
+    """The damage classes ``make priors`` builds a map for, as the legs lost: each single
+    leg (0-5), then Mailer et al.'s S2-S4 (``FAILURE_CLASSES``) and their mirror images
+    (``MIRROR``: left and right swapped), each class once."""
+    from hexagait.model.legs import MIRROR, N_LEGS
+    from hexagait.model.scenario import FAILURE_CLASSES
+
+    classes: list[tuple[int, ...]] = [(leg,) for leg in range(N_LEGS)]
+    for legs in FAILURE_CLASSES.values():
+        for c in (tuple(sorted(legs)), tuple(sorted(MIRROR[leg] for leg in legs))):
+            if c not in classes:
+                classes.append(c)
+    return tuple(classes)
+
+
+def manifest_rows(directory: Path) -> list[dict[str, Any]]:
+    """One row per map of the set in ``directory`` (its subdirectories' map.json, in the
+    order of their names): its damage, episodes, elites, QD score (the search's when it was
+    searched on other settings) and best r_GP."""
+    rows = []
+    for sub in sorted(p for p in Path(directory).iterdir() if (p / MAP_CSV).is_file()):
+        side = json.loads((sub / "map.json").read_text())
+        s = side["summary"]
+        damage = s.get("damage") or {}
+        best = s.get("best") or {}
+        rows.append(
+            {
+                "map": sub.name,
+                "damage": damage.get("spec", INTACT),
+                "lost": "+".join(map(str, damage.get("lost", []))),
+                "episodes": int(s["evaluations"]),
+                "elites": int(s["elites"]),
+                "qd_score": s.get("qd_score", s.get("search_qd_score")),
+                "best_r_gp": best.get("r_gp"),
+            }
+        )
+    return rows
+
+
+def write_manifest(directory: Path) -> Path:
+    """``manifest.csv`` of the prior set in ``directory`` (``manifest_rows``; an empty cell
+    for a value not known, e.g. an unfinished map's judged best)."""
+    import csv
+
+    from hexagait.infra.logs import atomic_open
+
+    rows = manifest_rows(directory)
+    if not rows:
+        raise ValueError(f"{directory}: no map (a subdirectory holding {MAP_CSV}) in it")
+    path = Path(directory) / MANIFEST
+    with atomic_open(path) as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(MANIFEST_COLUMNS)
+        for r in rows:
+            w.writerow(["" if r[c] is None else r[c] for c in MANIFEST_COLUMNS])
+    return path
