@@ -118,6 +118,8 @@ def test_the_cli_with_one_prior_writes_ite_s_trials_csv_byte_for_byte(tmp_path):
     assert a == b
     r = CliRunner().invoke(main, ["ite", *common])
     assert r.exit_code == 2 and "--priors" in r.stderr
+    r = CliRunner().invoke(main, ["ite", *common, "--map", str(tmp_path / "one"), "--untold"])
+    assert r.exit_code == 2 and "--untold needs --priors" in r.stderr
 
 
 def _two_priors(tmp_path: Path) -> tuple[Prior, Prior]:
@@ -156,6 +158,7 @@ def test_prior_selection_picks_the_map_of_the_damage_it_holds(tmp_path, truth, t
     summary, history = run_priors(priors, wrong, 0, params=params, evaluate=evaluate, told=told)
     assert summary["final_prior"] == priors[truth].name
     assert [h["prior_map"] for h in history][-1] == truth
+    assert "no intact map" in summary["intact_reference"]
     ll = summary["log_likelihood"]
     assert ll[truth] > ll[1 - truth]
     if told:  # the told damage's map starts, the likelihood moves away from it
@@ -219,3 +222,18 @@ def test_the_manifest_lists_each_map_s_damage_episodes_elites_and_qd_score(damag
     assert int(episodes) == summary["evaluations"] and int(elites) == summary["elites"]
     assert float(qd) == summary["qd_score"] and float(best) == summary["best"]["r_gp"]
     assert [p.name for p in read_priors(tmp_path / "set")] == ["leg2"]  # the manifest is no map
+
+
+def test_ite_priors_with_two_maps_writes_which_prior_each_trial_came_from(tmp_path):
+    """Simulated: one trial on leg 2 over two synthetic maps, the told one (lost:2) first."""
+    for name, spec in (("a", "lost:2"), ("b", "lost:3")):
+        _shifted_map(tmp_path / "set" / name, 0.05 if name == "b" else 0.0, 1.0)
+        side = {"config": {"map": {"genome": "rhythm"}, "damage": {"spec": spec}}}
+        logs.write_json(tmp_path / "set" / name / "map.json", side)
+    out = tmp_path / "out"
+    r = cli("ite", "--leg", "2", "--priors", tmp_path / "set", "--max-trials", "1", "--out", out)
+    assert r.exit_code == 0, r.stderr
+    cols = logs.read_columns(out / "trials.csv")
+    assert list(cols["prior_map"]) == [0.0]
+    summary = json.loads((out / "ite.json").read_text())["summary"]
+    assert summary["priors"] == ["a", "b"] and summary["start_prior"] == "a"

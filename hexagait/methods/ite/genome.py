@@ -169,7 +169,7 @@ def evaluate_batch(
     condition: Condition = NO_DAMAGE,
 ) -> list[MapEvaluation]:
     """Score each unit-cube genome of ``batch`` under ``condition`` (the intact robot by
-    default; a map built on a damaged robot: ``map --damage``) (top level: picklable), the
+    default; a map built on a damaged robot, a prior) (top level: picklable), the
     batch in one call."""
     gaits = [decode(x, genome) for x in batch]
     return [measured(res, setup) for res in score_gaits(gaits, condition, setup)]

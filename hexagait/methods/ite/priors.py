@@ -1,5 +1,5 @@
 """IT&E over a set of priors: several behaviour maps (one per damage class, each built by
-``hexagait map --damage`` on the damaged robot) and the choice among them online.
+``map_run.MapRun`` under a damaged ``Condition``) and the choice among them online.
 
 APROL-style selection (Kaushik, Desreumaux & Mouret, "Adaptive Prior Selection for
 Repertoire-based Online Adaptation in Robotics", Frontiers in Robotics and AI 6:151, 2020):
@@ -241,7 +241,9 @@ def run_priors(
         "r_gp": best_r,
         "speed": speed,
         "intact_speed": intact_speed,
-        "intact_reference": "map best elite (highest r_GP) on the intact robot",
+        "intact_reference": "map best elite (highest r_GP) on the intact robot"
+        if not several or priors[intact].damage == INTACT
+        else f"best elite of {priors[intact].name} (the set holds no intact map)",
         "speed_percent": None
         if speed is None or intact_speed <= 0
         else 100.0 * speed / intact_speed,
