@@ -419,10 +419,45 @@ def run_ite(
         row["max_predicted"] = metrics.max_predicted * scale
         history.append(row)
     ref = int(bmap.best)
-    intact_speed = float(bmap.speed[ref])
+    summary = adaptation_summary(
+        amputated,
+        condition,
+        seed,
+        state,
+        reason,
+        setup,
+        best,
+        best_r,
+        float(bmap.speed[ref]),
+        "map best elite (highest r_GP) on the intact robot",
+        scale,
+        history,
+    )
+    if told:  # the known gaits observed at zero trials (the hybrid's), only with some
+        summary["known"] = told
+    return summary, history
+
+
+def adaptation_summary(
+    amputated: Sequence[int],
+    condition: Condition,
+    seed: int,
+    state: IteState,
+    reason: str | None,
+    setup: Setup,
+    best: dict[str, Any] | None,
+    best_r: float | None,
+    intact_speed: float,
+    intact_reference: str,
+    scale: float,
+    history: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """An adaptation's summary (``run_ite``'s, and a prior set's): its trials and stop, the
+    best trial (``best``, its ``speed`` taken out into the summary) against the intact
+    reference's speed, and what the GP learned."""
     speed = None if best is None else best.pop("speed")
     episode_s = SCORE_CYCLES * setup.sim.mc_seconds
-    summary = {
+    return {
         "amputated": list(amputated),
         # a damage's keys only with one: an amputation's summary is as it was before them
         **(
@@ -438,7 +473,7 @@ def run_ite(
         "r_gp": best_r,
         "speed": speed,
         "intact_speed": intact_speed,
-        "intact_reference": "map best elite (highest r_GP) on the intact robot",
+        "intact_reference": intact_reference,
         "speed_percent": None
         if speed is None or intact_speed <= 0
         else 100.0 * speed / intact_speed,
@@ -448,10 +483,7 @@ def run_ite(
         "max_predicted": best_predicted(state) * scale if state.all_observed else None,
         "posterior_shift": posterior_shift(state),
         "history_r_gp": [h["r_gp"] for h in history],
-        # the known gaits observed at zero trials (the hybrid's), only with some
-        **({"known": told} if told else {}),
     }
-    return summary, history
 
 
 def _row(

@@ -37,20 +37,19 @@ from hexagait.methods.ite.mboa import (
     IteState,
     _gait_json,
     _row,
+    adaptation_summary,
     ask,
-    best_predicted,
     initial_state,
     kernel_length,
     matern52,
     observe,
     posterior,
-    posterior_shift,
     stop_reason,
     tell,
 )
 from hexagait.model.condition import Condition
 from hexagait.model.damage import POLICIES
-from hexagait.sim.episode import SCORE_CYCLES, Setup
+from hexagait.sim.episode import Setup
 
 INTACT = "intact"
 
@@ -222,38 +221,23 @@ def run_priors(
         reason = stop_reason(states[k])
     intact = next((m for m, p in enumerate(priors) if p.damage == INTACT), 0)
     ref = maps[intact]
-    intact_speed = float(ref.speed[int(ref.best)])
-    speed = None if best is None else best.pop("speed")
-    episode_s = SCORE_CYCLES * setup.sim.mc_seconds
     state = states[k]
-    summary = {
-        "amputated": list(condition.told()),
-        **(
-            {}
-            if condition.injury is None
-            else {"damage": condition.damage.spec, "policy": condition.policy}
-        ),
-        "seed": seed,
-        "trials": state.trials,
-        "stop": reason,
-        "damaged_seconds": state.trials * episode_s,
-        "episode_seconds": episode_s,
-        "r_gp": best_r,
-        "speed": speed,
-        "intact_speed": intact_speed,
-        "intact_reference": "map best elite (highest r_GP) on the intact robot"
+    summary = adaptation_summary(
+        condition.told(),
+        condition,
+        seed,
+        state,
+        reason,
+        setup,
+        best,
+        best_r,
+        float(ref.speed[int(ref.best)]),
+        "map best elite (highest r_GP) on the intact robot"
         if not several or priors[intact].damage == INTACT
         else f"best elite of {priors[intact].name} (the set holds no intact map)",
-        "speed_percent": None
-        if speed is None or intact_speed <= 0
-        else 100.0 * speed / intact_speed,
-        "best": best,
-        "map_best_r_gp": scale,
-        "kernel_length": state.length,
-        "max_predicted": best_predicted(state) * scale if state.all_observed else None,
-        "posterior_shift": posterior_shift(state),
-        "history_r_gp": [h["r_gp"] for h in history],
-    }
+        scale,
+        history,
+    )
     if several:
         summary |= {
             "priors": [p.name for p in priors],
