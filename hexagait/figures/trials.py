@@ -1,4 +1,4 @@
-"""Reward reached against trials on the damaged robot (issue 14): all four methods.
+"""Reward reached against trials on the damaged robot: all four methods.
 
 Per scenario, one panel: r_GP against the trials spent on the damaged robot (results.csv's
 ``trials``). adapt and miguel try no candidate gait (0 trials): a point each, the median with
@@ -8,7 +8,7 @@ left out: they were not walked again). IT&E: the median over its runs of the bes
 after each trial, with the interquartile band (each run's trials from its record's
 ``summary.history``); a run that has stopped keeps its best. The rules + IT&E hybrid, the
 same from trial 0 (its rule gait, observed at zero trials). A dotted line marks 90 % of the
-evolution's median r_GP (the issue's target). The x axis is symmetric-log (linear below one
+evolution's median r_GP (IT&E's target, docs/ite.md). The x axis is symmetric-log (linear below one
 trial), so that 0 trials has a place.
 """
 

@@ -1,5 +1,5 @@
 """r_GP reached within a budget of trials on the damaged robot, and the rules + IT&E hybrid
-against the rule method and IT&E alone at each budget (issue 22, item 5).
+against the rule method and IT&E alone at each budget.
 
 Within a budget of k trials a run's answer is the best gait it has by then: the rule method's
 (``adapt``) is its own run's r_GP whatever k (it tries nothing); IT&E's the best of its first k
@@ -33,7 +33,7 @@ from hexagait.study.files import (
     run_name,
 )
 
-#: The budgets the issue asks about: 1, 3 and 5 trials.
+#: The budgets reported: 1, 3 and 5 trials.
 BUDGETS = (1, 3, 5)
 #: What the hybrid is compared with at every budget.
 ALONE = ("adapt", "ite")

@@ -1,4 +1,4 @@
-"""IT&E's study rows against the evolution's (issue 22's targets, docs/ite.md): per scenario
+"""IT&E's study rows against the evolution's (its targets, docs/ite.md): per scenario
 the median r_GP with its interval and as a percentage of the evolution's median, the trials,
 the trials until the best trial reaches the target fraction of the evolution's median, the maps
 the runs came from and how far the trials moved the GP from the map (``mboa.posterior_shift``);
@@ -70,7 +70,7 @@ class IteCell:
 
     @property
     def met(self) -> bool:
-        """Whether the issue's target holds: the target reached in a median of at most the
+        """Whether the target holds: the target reached in a median of at most the
         target's trials."""
         return self.trials_to_target <= target(self.legs)[1]
 

@@ -1,4 +1,4 @@
-"""Rules + IT&E: M-BOA told the coordination-rule method's answer first (issue 22, item 5).
+"""Rules + IT&E: M-BOA told the coordination-rule method's answer first.
 
 The rule method (thesis ch. 4) answers a damage with zero trials: it adapts its rhythm while
 the robot walks on. IT&E (Cully et al. 2015) improves with trials. The hybrid runs the rule
