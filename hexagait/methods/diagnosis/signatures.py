@@ -206,8 +206,4 @@ def from_dict(data: dict[str, Any]) -> Signatures:
 
 
 def load(path: Path = PATH) -> Signatures:
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: cannot read the diagnosis signatures ({e})") from None
-    return from_dict(data)
+    return from_dict(logs.read_json(path, "diagnosis signatures file"))

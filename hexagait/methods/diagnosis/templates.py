@@ -179,8 +179,4 @@ def from_dict(data: dict[str, Any]) -> Templates:
 
 def load(path: Path = PATH) -> Templates:
     """The shipped templates (or another file written by ``save``)."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: cannot read the diagnosis templates ({e})") from None
-    return from_dict(data)
+    return from_dict(logs.read_json(path, "diagnosis templates file"))
