@@ -68,6 +68,18 @@ def run_tiny_study(config, out, **kwargs):
         return run_study(config, Setup(), out, ex, **kwargs)
 
 
+def study_fixture(name: str, config):
+    """A module-scoped fixture: ``config``'s study run once into a fresh directory ``name``,
+    as ``(directory, run_study's summary)``."""
+
+    @pytest.fixture(scope="module")
+    def fixture(tmp_path_factory):
+        out = tmp_path_factory.mktemp(name)
+        return out, run_tiny_study(config, out)
+
+    return fixture
+
+
 #: The figures ``hexagait plot`` draws of a study of the thesis's three scenarios with every
 #: method; a scenario's figures end in ``_leg<J>``.
 STUDY_FIGURES = (

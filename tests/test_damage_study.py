@@ -5,9 +5,10 @@ import json
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import only_runner, patch_runners, run_tiny_study, tiny_study_config
+from conftest import only_runner, patch_runners, run_tiny_study, study_fixture, tiny_study_config
 
 from hexagait.cli import main
+from hexagait.infra import logs
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.miguel import MiguelParams
@@ -119,15 +120,12 @@ def test_identity_damage_with_keep_is_the_intact_run_byte_for_byte():
     assert all(_unnamed(r) == _unnamed(rows[0]) for r in rows[1:])
 
 
-@pytest.fixture(scope="module")
-def tiny_damage_study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("damage-study")
-    return out, run_tiny_study(TINY, out)
+tiny_damage_study = study_fixture("damage-study", TINY)
 
 
 def test_results_csv_has_the_damage_columns(tiny_damage_study):
     out, data = tiny_damage_study
-    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    header = logs.read_header(out / "results.csv")
     assert tuple(header) == RESULT_COLUMNS
     assert header[-4:] == ["damage", "policy", "trials", "replicate"]
     runs = read_results(out / "results.csv")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import STUDY_TABLES, run_tiny_study, study_figures, tiny_study_config
+from conftest import STUDY_TABLES, run_tiny_study, study_figures, study_fixture, tiny_study_config
 
 from hexagait.analysis.stats import statistics
 from hexagait.cli import main
@@ -48,10 +48,7 @@ def test_study_config_validation():
         StudyConfig(scenarios=((0, 4),))  # one functional leg left on the left side
 
 
-@pytest.fixture(scope="module")
-def tiny_study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("study")
-    return out, run_tiny_study(TINY, out)
+tiny_study = study_fixture("study", TINY)
 
 
 def test_tiny_study_writes_the_contract(tiny_study):
@@ -81,15 +78,7 @@ def test_resume_keeps_finished_runs_and_gives_the_same_results(tiny_study, tmp_p
     out, _ = tiny_study
     before = (out / "results.csv").read_bytes()
     calls = []
-    with make_executor("inline") as ex:
-        run_study(
-            TINY,
-            Setup(),
-            out,
-            ex,
-            resume=True,
-            progress=lambda phase, done, total: calls.append((phase, done, total)),
-        )
+    run_tiny_study(TINY, out, resume=True, progress=lambda *p: calls.append(p))
     assert (out / "results.csv").read_bytes() == before
     assert calls[0] == ("runs", 5, 5)  # everything was already done
     with pytest.raises(ValueError, match="pass `resume`"), make_executor("inline") as ex:

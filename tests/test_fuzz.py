@@ -238,33 +238,28 @@ def test_csv_columns(reader, data, study, tmp_path):
     _user_error_or_ok(reader, path, names=path)
 
 
-@pytest.mark.parametrize("reader", [read_results])
+#: A study file, how to damage it, and its reader (with the arguments after the path).
+STUDY_FILES = {
+    "results.csv": ("results.csv", "csv", lambda path: read_results(path)),
+    "record": ("runs/adapt-leg4-run00.json", "json", lambda path: read_record(path)),
+    "checkpoint": (
+        "evolve/leg4/checkpoint.json",
+        "json",
+        lambda path: read_checkpoint(path, expected_identity()),
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", list(STUDY_FILES))
 @FILES
 @given(data=st.data())
-def test_results_csv(reader, data, study, tmp_path):
-    valid = (study / "results.csv").read_bytes()
-    damaged = st.one_of(_mutations(valid), _csv_cell_damage(valid))
-    path = _fuzz_file(tmp_path, "results.csv", data.draw(damaged))
-    _user_error_or_ok(reader, path, names=path)
-
-
-@FILES
-@given(data=st.data())
-def test_run_record(data, study, tmp_path):
-    valid = (study / "runs" / "adapt-leg4-run00.json").read_bytes()
-    damaged = st.one_of(_mutations(valid), _json_leaf_damage(valid))
-    path = _fuzz_file(tmp_path, "record.json", data.draw(damaged))
-    _user_error_or_ok(read_record, path, names=path)
-
-
-@FILES
-@given(data=st.data())
-def test_checkpoint(data, study, tmp_path):
-    valid = (study / "evolve" / "leg4" / "checkpoint.json").read_bytes()
-    damaged = st.one_of(_mutations(valid), _json_leaf_damage(valid))
-    path = _fuzz_file(tmp_path, "checkpoint.json", data.draw(damaged))
-    out = _user_error_or_ok(read_checkpoint, path, expected_identity(), names=path)
-    if out is not None:
+def test_study_file(kind, data, study, tmp_path):
+    name, form, reader = STUDY_FILES[kind]
+    valid = (study / name).read_bytes()
+    leaf = _csv_cell_damage(valid) if form == "csv" else _json_leaf_damage(valid)
+    path = _fuzz_file(tmp_path, Path(name).name, data.draw(st.one_of(_mutations(valid), leaf)))
+    out = _user_error_or_ok(reader, path, names=path)
+    if kind == "checkpoint" and out is not None:
         assert out["state"].generation <= EVOLUTION.generations
 
 

@@ -111,15 +111,9 @@ def test_adding_ite_keeps_the_other_runs_and_a_new_map_is_refused(ite_study, tmp
         run_study(tiny(None, ("adapt", "miguel")), Setup(), out, ex)
     before = {p.name: p.read_bytes() for p in (out / "runs").glob("*.json")}
     done = []
-    with make_executor("inline") as ex:
-        run_study(
-            tiny(bmap, ("adapt", "miguel", "ite")),
-            Setup(),
-            out,
-            ex,
-            resume=True,
-            progress=lambda phase, d, total: done.append((phase, d, total)),
-        )
+    run_tiny_study(
+        tiny(bmap, ("adapt", "miguel", "ite")), out, resume=True, progress=lambda *p: done.append(p)
+    )
     assert done[0] == ("runs", 3 + 4, 3 + 5)  # the reference gaits and adapt, miguel kept; one ite
     for name, data in before.items():
         assert (out / "runs" / name).read_bytes() == data
