@@ -5,8 +5,8 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo bench lint study ite-study ite-gap priors damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
-  _test _test-slow _demo _bench _lint _study _ite-study _ite-gap _priors _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
+.PHONY: install test test-slow demo throughput bench lint study ite-study ite-gap priors damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
+  _test _test-slow _demo _throughput _lint _study _ite-study _ite-gap _priors _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
   _fidelity-ranking _alpha-sweep
 
 # Every target that runs the product goes through `hexagait timed`: it runs the target's steps
@@ -219,16 +219,20 @@ _alpha-sweep:
 	  $(SWEEP) --leg $$leg --drive direct --out runs/alpha-sweep/leg$$leg-direct || exit 1; \
 	  $(SWEEP) --leg $$leg --drive primitives --out runs/alpha-sweep/leg$$leg-primitives || exit 1; \
 	done
-	$(BIN)/python -c "import json, sys; from hexagait.study.alpha_sweep import sweep_markdown; \
+	$(BIN)/python -c "import json, sys; from hexagait.checks.alpha_sweep import sweep_markdown; \
 	print(sweep_markdown(json.load(open(f))['summary'] for f in sys.argv[1:]))" \
 	  runs/alpha-sweep/{intact,leg0,leg4,leg2}-direct/sweep.json \
 	  runs/alpha-sweep/leg{0,4,2}-primitives/sweep.json | tee runs/alpha-sweep/table.md
 
-bench: install
+# Episodes per second per engine and path, and the loop's overhead (`hexagait throughput`).
+throughput: install
 	$(TIMED)
 
-_bench:
-	$(BIN)/hexagait bench
+_throughput:
+	$(BIN)/hexagait throughput
+
+# The short name of `throughput`.
+bench: throughput
 
 lint: install
 	$(TIMED)

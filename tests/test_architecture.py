@@ -9,7 +9,19 @@ import hexagait
 
 PACKAGE = Path(hexagait.__file__).parent
 #: From the bottom up; a module may import its own layer and the layers below it.
-LAYERS = ("infra", "model", "sim", "methods", "analysis", "study", "gym", "figures", "cli")
+LAYERS = (
+    "infra",
+    "model",
+    "sim",
+    "methods",
+    "analysis",
+    "study",
+    "gym",
+    "benchmark",
+    "checks",
+    "figures",
+    "cli",
+)
 
 
 def _modules() -> dict[str, Path]:

@@ -128,8 +128,8 @@ def test_explicit_phases_with_amputated_dash(tmp_path):
     assert json.loads(r.stdout)["phases"][0] is None
 
 
-def test_bench_reports_rates_and_overhead():
-    r = run("bench", "--json", "--repeats", "1", "--episodes", "2")
+def test_throughput_reports_rates_and_overhead():
+    r = run("throughput", "--json", "--repeats", "1", "--episodes", "2")
     assert r.exit_code == 0
     data = json.loads(r.stdout)
     assert data["physics_steps_per_s"] > 0 and data["loop_steps_per_s"] > 0
@@ -143,6 +143,35 @@ def test_bench_reports_rates_and_overhead():
     }
     assert paths["ratio_to_pybullet"]["pybullet"] == 1.0
     assert paths["sim"]["mujoco"]["engine"] == "mujoco"
+
+
+def test_throughput_is_listed_and_bench_is_its_hidden_alias():
+    """``throughput`` (episodes per second) is the listed name; ``bench`` runs the same command
+    but stays out of ``--help``, where it would read as ``benchmark`` (the protocol)."""
+    listed = [line.split()[0] for line in run("--help").stdout.splitlines() if line[:2] == "  "]
+    assert "throughput" in listed and "benchmark" in listed and "bench" not in listed
+    assert main.commands["bench"].callback is main.commands["throughput"].callback
+    assert not main.commands["throughput"].hidden
+    alias, named = run("bench", "--help"), run("throughput", "--help")
+    assert alias.exit_code == named.exit_code == 0
+    assert alias.stdout.replace(" bench [OPTIONS]", " throughput [OPTIONS]") == named.stdout
+
+
+def test_the_command_line_needs_no_gym_extra():
+    """Without gymnasium every command still loads and ``benchmark --help`` works: the
+    benchmark's settings (``benchmark.protocol``) import no environment."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['gymnasium'] = None\n"
+        "from click.testing import CliRunner\n"
+        "from hexagait.cli import main\n"
+        "for command in ('benchmark', 'throughput', 'bench', 'fidelity'):\n"
+        "    r = CliRunner().invoke(main, [command, '--help'])\n"
+        "    assert r.exit_code == 0, (command, r.output)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_calibrate_writes_the_weights_file(tmp_path):

@@ -108,8 +108,8 @@ def test_the_benchmark_on_dask_is_the_inline_benchmark(shared_dask_cluster, tmp_
 
 def test_the_fidelity_ladder_on_dask_is_the_inline_one(shared_dask_cluster):
     """``fidelity``'s study (``run_fidelity``) on a few walks."""
+    from hexagait.checks.fidelity import Walk, run_fidelity
     from hexagait.model.rhythm import TRIPOD, WAVE
-    from hexagait.study.fidelity import Walk, run_fidelity
 
     walks = (Walk("tripod-intact", TRIPOD, ()), Walk("wave-leg4", WAVE, (4,)))
     ladder = [(0.005, 5), (0.0025, 5)]

@@ -1,4 +1,4 @@
-"""The convergence study (hexagait.study.fidelity) and the slip measurement (hexagait.sim.slip)."""
+"""The convergence study (hexagait.checks.fidelity) and the slip measurement (hexagait.sim.slip)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from hexagait.checks.fidelity import RANDOM_WALKS, Walk, panel, run_fidelity
 from hexagait.cli import main
 from hexagait.infra.parallel import make_executor
 from hexagait.model.legs import MIRROR
@@ -17,7 +18,6 @@ from hexagait.model.robot import Morphology
 from hexagait.sim.episode import Setup
 from hexagait.sim.recording import Recording
 from hexagait.sim.slip import foot_positions, kinematic_slip, measured_slip
-from hexagait.study.fidelity import RANDOM_WALKS, Walk, panel, run_fidelity
 
 
 def test_panel_has_reference_gaits_six_rhythms_random_rhythms_and_their_mirrors():
@@ -40,8 +40,8 @@ def test_panel_has_reference_gaits_six_rhythms_random_rhythms_and_their_mirrors(
 
 
 def test_a_ladder_compares_integrators_and_costs_rk4_four_stages():
+    from hexagait.checks.fidelity import evaluations, rung_config, rungs, setting_name
     from hexagait.sim.config import SimConfig
-    from hexagait.study.fidelity import evaluations, rung_config, rungs, setting_name
 
     ladder = rungs([(0.005, 5), (0.0025, 5, "RK4")])
     assert ladder == [(0.005, 5, None), (0.0025, 5, "RK4")]

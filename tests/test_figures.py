@@ -384,7 +384,7 @@ def test_importing_and_drawing_leave_matplotlibs_global_state_alone(tmp_path):
 import sys
 import matplotlib
 before = dict.__getitem__(matplotlib.rcParams, "backend")
-import hexagait.cli, hexagait.figures, hexagait.methods.ite, hexagait.study.fidelity
+import hexagait.cli, hexagait.figures, hexagait.methods.ite, hexagait.checks.fidelity
 from hexagait.figures.gaits import fig02_reference_gaits
 path = fig02_reference_gaits(None, {str(tmp_path)!r}, "png")
 assert path.read_bytes().startswith(b"\\x89PNG")

@@ -294,25 +294,25 @@ def test_joint_ranges_hold_every_target_of_a_walking_leg():
 
 
 def test_bench_times_the_environment_beside_the_scoring_loop():
-    from hexagait.gym.timing import tripod_steps
-    from hexagait.study.bench import run_bench
+    from hexagait.checks.throughput import run_throughput
+    from hexagait.checks.throughput_gym import tripod_steps
 
-    data = run_bench(Setup(), cycles=5, repeats=1, loops={"gym": tripod_steps})
+    data = run_throughput(Setup(), cycles=5, repeats=1, loops={"gym": tripod_steps})
     assert data["gym_overhead"] > 0 and len(data["gym_overhead_range"]) == 2
     assert data["gym_overhead_fastest"] > 0
     # PyBullet's scoring loop is per step already: it is the one yardstick
     assert "gym_overhead_batched" not in data and "per_step_loop_steps_per_s" not in data
-    assert "gym_overhead" not in run_bench(Setup(), cycles=5, repeats=1)
+    assert "gym_overhead" not in run_throughput(Setup(), cycles=5, repeats=1)
 
 
 def test_bench_judges_the_environment_on_mujoco_by_the_per_step_loop():
     """MuJoCo's scoring loop is one batched rollout; an environment stepped from Python is
     timed against the same walk through ``advance`` (the target) and, labelled, the rollout."""
-    from hexagait.gym.timing import tripod_steps
-    from hexagait.study.bench import run_bench
+    from hexagait.checks.throughput import run_throughput
+    from hexagait.checks.throughput_gym import tripod_steps
 
     mujoco = Setup(sim=SimConfig(engine="mujoco"))
-    data = run_bench(mujoco, cycles=5, repeats=1, loops={"gym": tripod_steps})
+    data = run_throughput(mujoco, cycles=5, repeats=1, loops={"gym": tripod_steps})
     assert data["per_step_loop_steps_per_s"] > 0
     for key in ("gym_overhead", "gym_overhead_batched"):
         assert data[key] > 0 and data[f"{key}_fastest"] > 0 and len(data[f"{key}_range"]) == 2
@@ -321,10 +321,10 @@ def test_bench_judges_the_environment_on_mujoco_by_the_per_step_loop():
 def test_bench_times_its_loops_by_the_chosen_clock():
     """--clock cpu times every loop by this process's CPU time; an unknown clock is refused
     naming the parameter."""
-    from hexagait.gym.timing import tripod_steps
-    from hexagait.study.bench import run_bench
+    from hexagait.checks.throughput import run_throughput
+    from hexagait.checks.throughput_gym import tripod_steps
 
-    data = run_bench(Setup(), cycles=5, repeats=1, loops={"gym": tripod_steps}, clock="cpu")
+    data = run_throughput(Setup(), cycles=5, repeats=1, loops={"gym": tripod_steps}, clock="cpu")
     assert data["clock"] == "cpu" and data["gym_overhead"] > 0 and data["overhead"] > 0
     with pytest.raises(ValueError, match="clock"):
-        run_bench(Setup(), cycles=1, repeats=1, clock="sundial")
+        run_throughput(Setup(), cycles=1, repeats=1, clock="sundial")

@@ -10,9 +10,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from hexagait.cli import main
-from hexagait.gym import RHYTHM_ID
-from hexagait.gym.benchmark import (
+from hexagait.benchmark.run import (
     TEST_DAMAGES,
     TRAIN_DAMAGES,
     Protocol,
@@ -26,6 +24,8 @@ from hexagait.gym.benchmark import (
     table_markdown,
     write_scores,
 )
+from hexagait.cli import main
+from hexagait.gym import RHYTHM_ID
 from hexagait.model.damage import Damage
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import TRIPOD
@@ -102,8 +102,8 @@ def test_scores_round_trip_and_the_table(tmp_path):
 
 
 def test_load_agent_names_the_spec():
-    assert load_agent("hexagait.gym.agents:cmaes").__name__ == "cmaes"
-    for spec in ("nocolon", "hexagait.gym.agents:missing", "no.such.module:f"):
+    assert load_agent("hexagait.benchmark.agents:cmaes").__name__ == "cmaes"
+    for spec in ("nocolon", "hexagait.benchmark.agents:missing", "no.such.module:f"):
         with pytest.raises(ValueError, match="agent"):
             load_agent(spec)
 
@@ -144,7 +144,7 @@ def agent_actions(agent, budget=3, damage="lost:3"):
 
 
 def test_cmaes_and_evolution_agents_search_the_free_legs_within_the_budget():
-    from hexagait.gym.agents import cmaes, evolution
+    from hexagait.benchmark.agents import cmaes, evolution
 
     for agent in (cmaes, evolution):
         actions = agent_actions(agent)
@@ -155,7 +155,7 @@ def test_cmaes_and_evolution_agents_search_the_free_legs_within_the_budget():
 
 
 def test_ite_agent_walks_map_elites_through_the_env():
-    from hexagait.gym.agents import IteAgent
+    from hexagait.benchmark.agents import IteAgent
     from hexagait.methods.ite.genome import Gait
     from hexagait.methods.ite.map_file import BehaviourMap
     from hexagait.model.rhythm import RIPPLE, WAVE

@@ -450,7 +450,7 @@ def test_primitives_drive_walks_and_is_refused_with_a_bad_name():
 
 # -- the alpha sweep ----------------------------------------------------------------------------
 def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path):
-    from hexagait.study.alpha_sweep import alpha_sweep, sweep_conditions
+    from hexagait.checks.alpha_sweep import alpha_sweep, sweep_conditions
 
     out = tmp_path / "sweep"
     data = alpha_sweep((4,), [0.0, 0.03], [1, 2], cycles=5, learners=("original",), out=out)
@@ -472,7 +472,7 @@ def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path
     assert json.loads((out / "sweep.json").read_text())["summary"] == json.loads(json.dumps(data))
     lines = (out / "sweep.csv").read_text().splitlines()
     assert lines[0].startswith("condition,fixed_alpha,learner,seed,r_gp") and len(lines) == 7
-    from hexagait.study.alpha_sweep import sweep_markdown
+    from hexagait.checks.alpha_sweep import sweep_markdown
 
     md = sweep_markdown([data])
     assert "| α | leg 4 |" in md and "| learned, original learner |" in md
@@ -510,7 +510,7 @@ def test_sweep_cli_prints_one_json_object_and_a_table(tmp_path):
 
 
 def test_parse_seeds():
-    from hexagait.study.alpha_sweep import parse_seeds
+    from hexagait.checks.alpha_sweep import parse_seeds
 
     assert parse_seeds("0-3") == (0, 1, 2, 3) and parse_seeds("5,1-2,2") == (5, 1, 2)
     for bad in ("", "a", "3-1", "-1"):

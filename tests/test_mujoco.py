@@ -153,8 +153,8 @@ def test_mujoco_mirror_pairs_of_random_rhythms_agree_to_rounding(dt):
     """The fidelity panel's random rhythms whose mirrors differed by 0.2-0.8 % while the noslip
     pass stopped at its tolerance (mjcf.NOSLIP_TOLERANCE): a walk and its mirror image are the
     same walk, reflected, up to floating-point rounding."""
+    from hexagait.checks.fidelity import panel
     from hexagait.methods.scoring import score_rhythms
-    from hexagait.study.fidelity import panel
 
     names = ("random-intact0", "random-lost3") if dt == 0.005 else ("random-intact2",)
     walks = [w for w in panel() if w.mirror_of and w.mirror_of.startswith(names)]
@@ -224,9 +224,9 @@ def test_score_engine_mujoco_json_and_sidecar(tmp_path):
 
 @needs_mujoco
 def test_bench_engine_mujoco_reports_rate_and_overhead():
-    from hexagait.study.bench import run_bench
+    from hexagait.checks.throughput import run_throughput
 
-    data = run_bench(MUJOCO, cycles=5, repeats=1)
+    data = run_throughput(MUJOCO, cycles=5, repeats=1)
     assert data["engine"] == "mujoco"
     assert data["physics_steps_per_s"] > 0 and data["overhead"] > 0
 

@@ -10,6 +10,8 @@ import click
 import pytest
 from click.testing import CliRunner
 
+from hexagait.benchmark.protocol import BenchmarkConfig
+from hexagait.checks.throughput import ThroughputConfig
 from hexagait.cli import main
 from hexagait.cli.options import config_from, config_options, flag_error
 from hexagait.infra.params import check_ranges, described, param
@@ -17,9 +19,7 @@ from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.ite.map_run import MapConfig
 from hexagait.methods.ite.mboa import IteParams
-from hexagait.study.bench import BenchConfig
 from hexagait.study.config import DAMAGE_EVOLUTION, StudyConfig
-from hexagait.study.protocol import BenchmarkConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +105,7 @@ def test_library_errors_are_translated_into_flags():
         ("ite", IteParams),
         ("adapt", AdaptParams),
         ("experiment", StudyConfig),
-        ("bench", BenchConfig),
+        ("throughput", ThroughputConfig),
         ("benchmark", BenchmarkConfig),
     ],
 )
@@ -170,7 +170,7 @@ def test_the_benchmark_runs_with_its_configs_defaults():
     import inspect
 
     pytest.importorskip("gymnasium")
-    from hexagait.gym.benchmark import run_benchmark
+    from hexagait.benchmark.run import run_benchmark
 
     defaults = inspect.signature(run_benchmark).parameters
     config = BenchmarkConfig()

@@ -12,11 +12,7 @@ from conftest import needs_mujoco
 from scipy import stats
 
 from hexagait.analysis.evidence import seeded, spearman_ci, top_overlap
-from hexagait.cli import main
-from hexagait.infra.parallel import make_executor
-from hexagait.sim.config import FAST_SEARCH
-from hexagait.sim.episode import Setup
-from hexagait.study.ranking import (
+from hexagait.checks.ranking import (
     CANDIDATES,
     GROUPS,
     JUDGES,
@@ -25,6 +21,10 @@ from hexagait.study.ranking import (
     run_ranking,
     write_ranking,
 )
+from hexagait.cli import main
+from hexagait.infra.parallel import make_executor
+from hexagait.sim.config import FAST_SEARCH
+from hexagait.sim.episode import Setup
 
 
 def test_spearman_is_scipys_with_an_interval_that_holds_it():

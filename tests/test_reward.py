@@ -3,6 +3,7 @@ import json
 import numpy as np
 import pytest
 
+from hexagait.checks.calibration import beta_for, calibrate
 from hexagait.infra import logs
 from hexagait.sim.recording import Recording
 from hexagait.sim.reward import (
@@ -23,7 +24,6 @@ from hexagait.sim.reward import (
     total_reward,
     weighted_terms,
 )
-from hexagait.study.calibration import beta_for, calibrate
 
 
 def _recording(pos, yaw, tau=None):

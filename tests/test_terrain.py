@@ -282,16 +282,16 @@ def test_terrain_is_a_reset_option_of_both_environments():
 
 @needs_mujoco
 def test_bench_times_every_path_on_the_terrain_against_flat_ground():
-    from hexagait.study.bench import EPISODE_PATHS, run_episode_bench
+    from hexagait.checks.throughput import EPISODE_PATHS, run_episode_throughput
 
-    data = run_episode_bench(Setup(sim=SimConfig(terrain="slope:5")), episodes=1, repeats=1)
+    data = run_episode_throughput(Setup(sim=SimConfig(terrain="slope:5")), episodes=1, repeats=1)
     assert set(data["terrain_cost"]) == {name for name, _, _ in EPISODE_PATHS}
     assert all(v > 0 for v in data["terrain_cost"].values())
-    assert "terrain_cost" not in run_episode_bench(Setup(), episodes=1, repeats=1)
+    assert "terrain_cost" not in run_episode_throughput(Setup(), episodes=1, repeats=1)
 
 
 def test_the_benchmarks_rough_split_is_a_split_of_its_own():
-    from hexagait.study.protocol import (
+    from hexagait.benchmark.protocol import (
         SPLITS,
         TEST_DAMAGES,
         BenchmarkConfig,

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from hexagait.benchmark.protocol import BenchmarkConfig
 from hexagait.cli.base import (
     emit,
     executor_options,
@@ -18,7 +19,6 @@ from hexagait.cli.base import (
     user_errors,
 )
 from hexagait.cli.options import config_from, config_options
-from hexagait.study.protocol import BenchmarkConfig
 
 
 @main.command()
@@ -75,7 +75,7 @@ def benchmark(
     can import the agents' modules); the files do not depend on which."""
     from tqdm import tqdm
 
-    from hexagait.gym.benchmark import (
+    from hexagait.benchmark.run import (
         REFERENCES,
         RUNNER_METHODS,
         SCORES,
@@ -105,7 +105,7 @@ def benchmark(
     chosen = damages_of(damages or SPLITS[config.split])
     setup = setup_from("calibrated", sim)
     if not damages:  # a split's damages on its ground
-        from hexagait.study.protocol import split_setup
+        from hexagait.benchmark.protocol import split_setup
 
         setup = split_setup(setup, config.split)
     bar = tqdm(

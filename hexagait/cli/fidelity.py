@@ -87,8 +87,8 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
             raise ValueError("--ladder: goes without --ranking (the ranking panel has its own)")
         _ranking(rhythms, seed, pool, out, as_json, base.setup_from(weights, sim))
         return
+    from hexagait.checks.fidelity import DEFAULT_LADDER, panel, run_fidelity
     from hexagait.figures.fidelity import save_fidelity
-    from hexagait.study.fidelity import DEFAULT_LADDER, panel, run_fidelity
 
     steps = _ladder(ladder) or DEFAULT_LADDER
     setup = base.setup_from(weights, sim)
@@ -143,10 +143,10 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
 
 
 def _ranking(rhythms: int, seed: int, pool, out: Path | None, as_json: bool, setup) -> None:
-    """``fidelity --ranking``: the ranking panel (``study.ranking``) and its files."""
+    """``fidelity --ranking``: the ranking panel (``checks.ranking``) and its files."""
     from tqdm import tqdm
 
-    from hexagait.study.ranking import (
+    from hexagait.checks.ranking import (
         CANDIDATES,
         GROUPS,
         JUDGES,

@@ -1,17 +1,19 @@
-"""Commands of the foundation: ``rules``, ``score``, ``calibrate``, ``bench``."""
+"""Commands of the foundation: ``rules``, ``score``, ``calibrate``, ``throughput`` (alias
+``bench``)."""
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
 import click
 
+from hexagait.checks.throughput import ThroughputConfig
 from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options
 from hexagait.infra import logs
 from hexagait.model.scenario import Scenario
-from hexagait.study.bench import BenchConfig
 
 
 # -- rules -----------------------------------------------------------------------------------
@@ -127,8 +129,8 @@ def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
 @base.user_errors
 def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     """Derive the reward normalisers beta from the intact reference gaits."""
+    from hexagait.checks.calibration import calibrate as run
     from hexagait.sim.reward import CALIBRATED_BETA
-    from hexagait.study.calibration import calibrate as run
 
     out = out or Path("runs") / "calibration.json"
     logs.ensure_dir(out.parent)
@@ -149,9 +151,9 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     base.emit(data, as_json, human)
 
 
-# -- bench -----------------------------------------------------------------------------------
+# -- throughput ------------------------------------------------------------------------------
 @base.main.command()
-@config_options(BenchConfig)
+@config_options(ThroughputConfig)
 @click.option(
     "--threads",
     type=click.IntRange(1, 256),
@@ -169,7 +171,7 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
 @base.json_option
 @base.sim_option
 @base.user_errors
-def bench(
+def throughput(
     threads: int | None, with_gym: bool, as_json: bool, sim: tuple[str, ...], **settings: Any
 ) -> None:
     """Episodes per second on every path (PyBullet; MuJoCo per step; MuJoCo batched on one
@@ -180,18 +182,20 @@ def bench(
     them, with each engine's defaults and the --sim settings. With a --sim terrain other
     than flat, each path is also timed on flat ground in the same repeats, and its cost on
     the terrain printed as the ratio."""
-    from hexagait.study.bench import run_bench, run_episode_bench
+    from hexagait.checks.throughput import run_episode_throughput, run_throughput
 
     loops = {}
     if with_gym:
-        from hexagait.gym.timing import tripod_steps
+        from hexagait.checks.throughput_gym import tripod_steps
 
         loops["gym"] = tripod_steps
-    config = config_from(BenchConfig, settings)
+    config = config_from(ThroughputConfig, settings)
     setup = base.setup_from("calibrated", sim)
-    data = run_bench(setup, repeats=config.repeats, loops=loops, clock=config.clock)
+    data = run_throughput(setup, repeats=config.repeats, loops=loops, clock=config.clock)
     try:
-        data["episode_paths"] = run_episode_bench(setup, config.episodes, config.repeats, threads)
+        data["episode_paths"] = run_episode_throughput(
+            setup, config.episodes, config.repeats, threads
+        )
     except ValueError as e:  # no MuJoCo extra: the loop overhead alone
         data["episode_paths"] = None
         data["episode_paths_skipped"] = str(e)
@@ -229,3 +233,10 @@ def bench(
                 )
 
     base.emit(data, as_json, human)
+
+
+#: ``hexagait bench``: the same command under its short name, left out of ``--help`` so that it
+#: is not read as ``benchmark`` (the benchmark protocol).
+_bench_alias = copy.copy(throughput)
+_bench_alias.hidden = True
+base.main.add_command(_bench_alias, "bench")

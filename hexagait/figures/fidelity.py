@@ -1,6 +1,6 @@
 """The convergence study of the physics settings (``hexagait fidelity``'s fidelity.png): the
 deviations from the finest setting and every panel walk's r_GP along the ladder, drawn from
-the data ``hexagait.study.fidelity.run_fidelity`` returns."""
+the data ``hexagait.checks.fidelity.run_fidelity`` returns."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ Importing this package registers ``hexagait/Hexapod-v0`` (joint-level control, o
 iteration per step: ``hexagait.gym.hexapod``) and ``hexagait/HexapodRhythm-v0`` (one 5-MC
 trial of a gait rhythm per step: ``hexagait.gym.rhythm``). Both drive the project's own
 simulation and reward; damage comes through ``reset(options={"damage": [...]})``.
-``hexagait.gym.benchmark`` is the benchmark protocol of docs/benchmark.md.
+The benchmark protocol of docs/benchmark.md runs over them: ``hexagait.benchmark``.
 """
 
 from __future__ import annotations

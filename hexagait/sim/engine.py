@@ -11,7 +11,7 @@ common part of ``set_damage``, closing), and an engine implements a few hooks:
 * ``_pose()``: the body position and (x, y, z, w) orientation now;
 * ``_drive(rows, buf)``: the hot loop, servo torques per physics step and sensing per control
   iteration, appended to ``buf``;
-* ``bare_steps(n)``: ``n`` unpowered physics steps and nothing else (``bench`` times them);
+* ``bare_steps(n)``: ``n`` unpowered physics steps and nothing else (``throughput`` times them);
 * optionally ``_close()``, and ``play_batch`` where the engine is ``batched``.
 
 What an engine can do is data in its registry entry (``hexagait.sim.engines``).
@@ -288,7 +288,7 @@ class Engine(ABC):
     @abstractmethod
     def bare_steps(self, n: int) -> None:
         """``n`` physics steps of the current world, unpowered and unrecorded: the engine's
-        own cost, which ``bench`` compares the scoring loop with."""
+        own cost, which ``throughput`` compares the scoring loop with."""
 
     def _close(self) -> None:  # noqa: B027 (an optional hook: most engines hold nothing)
         """Release what the engine holds (a connection, a window); nothing by default."""

@@ -2,9 +2,9 @@
 
 Everything that names an engine reads it from here: ``SimConfig``'s validation of ``engine``,
 ``episode.simulation`` (which class to build), ``episode.environment`` (which versions a
-sidecar records), the command line's choice of engine and ``bench``. An entry names its class by
-import path and loads it only when asked, so importing the registry imports no engine (MuJoCo
-is an optional extra). docs/architecture.md shows how a third engine is added.
+sidecar records), the command line's choice of engine and ``throughput``. An entry names its
+class by import path and loads it only when asked, so importing the registry imports no engine
+(MuJoCo is an optional extra). docs/architecture.md shows how a third engine is added.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The benchmark protocol's settings (docs/benchmark.md): the damages of its two splits, its
 tracks, and ``BenchmarkConfig``, the defaults, ranges and help of ``hexagait benchmark``.
 
-Here rather than in ``hexagait.gym.benchmark``, which runs the protocol, because that module
+Here rather than in ``hexagait.benchmark.run``, which runs the protocol, because that module
 needs the gym extra and the command's options are made before it is imported.
 """
 

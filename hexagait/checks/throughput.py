@@ -1,18 +1,18 @@
-"""``hexagait bench``: episodes per second on every path, and what the loop costs on top of
+"""``hexagait throughput``: episodes per second on every path, and what the loop costs on top of
 bare physics.
 
-``run_episode_bench``: in one process, the same open-loop walks (the intact tripod, lean
+``run_episode_throughput``: in one process, the same open-loop walks (the intact tripod, lean
 sensing, as the evolution scores) on PyBullet, on MuJoCo per step, and on MuJoCo batched
 (``episode.play_batch``) on one thread and on every core; repeated and interleaved, medians and
 their ratios to PyBullet.
 
-``run_bench``: time bare engine steps (``Engine.bare_steps``: PyBullet's ``stepSimulation``,
+``run_throughput``: time bare engine steps (``Engine.bare_steps``: PyBullet's ``stepSimulation``,
 MuJoCo's ``mj_step``) on a fresh world with the same engine settings, then the full scoring
 loop (world reset, trajectory, servo torques, sensing, reward) of the intact tripod for the
 same number of physics steps. Repeated and interleaved, so slow drift of the machine affects
 both sides alike; the reported overhead is the median ratio. Callers may time further
 loops of the same walk beside them (``loops``: the Gymnasium environment's, from
-``hexagait bench`` with its gym option), each reported as its median ratio over the engine's
+``hexagait throughput`` with its gym option), each reported as its median ratio over the engine's
 per-step loop: the scoring loop walked one ``advance`` call per MC, as a caller that steps
 the engine itself must walk it. On an engine that batches (MuJoCo), whose scoring loop is
 one rollout with no Python per iteration, that per-step loop is timed beside it, and each
@@ -41,8 +41,8 @@ CLOCKS = tuple(_CLOCK)
 
 
 @dataclass(frozen=True)
-class BenchConfig:
-    """How ``hexagait bench`` times: its defaults, ranges and help."""
+class ThroughputConfig:
+    """How ``hexagait throughput`` times: its defaults, ranges and help."""
 
     repeats: int = param(
         5, "Timings of each path (interleaved; the medians are reported).", low=1, high=100
@@ -95,7 +95,7 @@ def _ratios(times: list[float], over: list[float]) -> dict[str, Any]:
     }
 
 
-def run_bench(
+def run_throughput(
     setup: Setup | None = None,
     cycles: int = 5,
     repeats: int = 5,
@@ -163,7 +163,8 @@ def run_bench(
     }
 
 
-#: The paths ``run_episode_bench`` times: (name, engine, threads; 0 = per step, -1 = every core).
+#: The paths ``run_episode_throughput`` times: (name, engine, threads; 0 = per step, -1 = every
+#: core).
 EPISODE_PATHS = (
     ("pybullet", "pybullet", 0),
     ("mujoco_per_step", "mujoco", 0),
@@ -186,7 +187,7 @@ def _episodes(setup: Setup, episodes: int, threads: int) -> float:
     return elapsed
 
 
-def run_episode_bench(
+def run_episode_throughput(
     setup: Setup | None = None, episodes: int = 16, repeats: int = 3, threads: int | None = None
 ) -> dict[str, Any]:
     """Episodes per second of every path (``EPISODE_PATHS``) with ``setup``'s settings on each

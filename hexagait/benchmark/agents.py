@@ -1,4 +1,4 @@
-"""Agents of the benchmark's rhythm track (``hexagait.gym.benchmark``): each is
+"""Agents of the benchmark's rhythm track (``hexagait.benchmark.run``): each is
 ``agent(env, seed)``, resets ``hexagait/HexapodRhythm-v0`` once and steps it until the episode
 is truncated (the trial budget). Reset's ``info["damage"]`` tells them the damage; they use
 only its lost legs (a lost leg's swing start is not searched), as the study's methods do.

@@ -1,5 +1,5 @@
-"""The walk ``hexagait bench`` times with its gym option: the intact tripod's joint targets through
-``hexagait/Hexapod-v0``, one Gymnasium step per control iteration."""
+"""The walk ``hexagait throughput`` times with its gym option: the intact tripod's joint targets
+through ``hexagait/Hexapod-v0``, one Gymnasium step per control iteration."""
 
 from __future__ import annotations
 

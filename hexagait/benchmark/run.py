@@ -14,7 +14,7 @@ study's methods are told which legs are lost) and then steps until the episode i
 
 Reference rows: ``adapt`` and ``miguel`` run through the study's runners
 (``hexagait.study.tasks``: the same runs as ``hexagait experiment``), ``evolve``, ``ite`` and
-``cmaes`` as agents on the rhythm track (``hexagait.gym.agents``).
+``cmaes`` as agents on the rhythm track (``hexagait.benchmark.agents``).
 """
 
 from __future__ import annotations
@@ -35,6 +35,16 @@ import gymnasium
 import numpy as np
 
 from hexagait.analysis.evidence import median_ci, seeded
+from hexagait.benchmark.protocol import (
+    BUDGET,
+    SPLITS,
+    TEST_DAMAGES,
+    TRACK_NAMES,
+    BenchmarkConfig,
+)
+from hexagait.benchmark.protocol import (
+    TRAIN_DAMAGES as TRAIN_DAMAGES,  # the protocol's, named here too
+)
 from hexagait.gym import HEXAPOD_ID, RHYTHM_ID
 from hexagait.infra import logs
 from hexagait.infra.parallel import InlineExecutor, capacity
@@ -42,14 +52,6 @@ from hexagait.model.damage import Damage
 from hexagait.sim.episode import Setup, environment
 from hexagait.study.config import StudyConfig, run_seed
 from hexagait.study.methods import names
-from hexagait.study.protocol import (
-    BUDGET,
-    SPLITS,
-    TEST_DAMAGES,
-    TRACK_NAMES,
-    BenchmarkConfig,
-)
-from hexagait.study.protocol import TRAIN_DAMAGES as TRAIN_DAMAGES  # the protocol's, named here too
 from hexagait.study.tasks import Task, run_task
 
 #: The environment of each track.
@@ -326,7 +328,7 @@ def table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: The reference rows by name: the study's runners, and agents of ``hexagait.gym.agents``.
+#: The reference rows by name: the study's runners, and agents of ``hexagait.benchmark.agents``.
 REFERENCES = ("adapt", "miguel", "evolve", "ite", "cmaes", "tripod", "random")
 SCORES = "scores.csv"
 TABLE = "table.md"
@@ -335,7 +337,7 @@ SIDECAR = "benchmark.json"
 
 def reference_agent(name: str, map_path: Path | None = None) -> Agent:
     """The agent of a reference row that runs on the rhythm track."""
-    from hexagait.gym import agents
+    from hexagait.benchmark import agents
 
     if name == "ite":
         if map_path is None:
