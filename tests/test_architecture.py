@@ -148,3 +148,58 @@ def _imports_any(path: Path, names: tuple[str, ...]) -> bool:
         if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in names:
             return True
     return False
+
+
+def _method_name_uses(tree: ast.AST, methods: set[str]) -> list[tuple[int, str]]:
+    """Where a module compares with or lists a registered method's name (see the test)."""
+    found = []
+
+    def named(node: ast.AST) -> str | None:
+        ok = isinstance(node, ast.Constant) and isinstance(node.value, str)
+        return node.value if ok and node.value in methods else None  # type: ignore[attr-defined,no-any-return]
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            operands = [node.left, *node.comparators]
+        elif isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+            operands = list(node.elts)
+        else:
+            continue
+        found += [(node.lineno, name) for name in map(named, operands) if name is not None]
+    return found
+
+
+def test_no_module_outside_the_registry_compares_or_lists_a_method_name():
+    """Which methods a figure draws, a finding judges or a budget compares are facts of the
+    registry (``hexagait.study.methods``: roles, figure families, combines, online...), so no
+    other module names a method to decide something.
+
+    The rule, over every module's AST but the registry's: a string constant equal to a
+    registered method's name may not be an operand of a comparison (``==``, ``!=``, ``in``,
+    ``not in``, on either side), nor an element of a tuple, list or set literal. Everything else
+    is a name used as a key or a label and stays allowed: dict keys and values (a config's
+    ``params["adapt"]``, a sidecar's ``"command": "adapt"``), subscripts, call arguments
+    (``run_dir("adapt", ...)``, ``run_seed(seed, "evolve", ...)``, a command's name), default
+    arguments, docstrings and f-strings."""
+    from hexagait.study.methods import METHODS
+
+    registry = PACKAGE / "study" / "methods.py"
+    bad = [
+        f"{path.relative_to(PACKAGE.parent)}:{line}: {name!r}"
+        for path in sorted(PACKAGE.rglob("*.py"))
+        if path != registry
+        for line, name in _method_name_uses(ast.parse(path.read_text()), set(METHODS))
+    ]
+    assert not bad, "method names compared or listed outside the registry:\n" + "\n".join(bad)
+
+
+def test_the_method_name_rule_catches_what_it_names():
+    """The scan's rule on a few lines: comparisons and literals caught, keys and calls not."""
+    code = (
+        "a = m == 'adapt'\nb = 'ite' in names\nc = ('evolve', 'x')\nd = ['miguel']\n"
+        "e = {'adapt': 1}\nf = run_dir('adapt')\ng = params['ite']\nh = m == 'tripod'\n"
+    )
+    lines = [
+        line for line, _ in _method_name_uses(ast.parse(code), {"adapt", "ite", "evolve", "miguel"})
+    ]
+    assert lines == [1, 2, 3, 4]

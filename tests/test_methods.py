@@ -16,7 +16,17 @@ from hexagait.model.damage import POLICIES
 from hexagait.model.limp import RULE_POLICIES
 from hexagait.study import files
 from hexagait.study.config import policies, run_seed, seed_method
-from hexagait.study.methods import METHODS, MethodEntry, MethodResult, entry
+from hexagait.study.methods import (
+    GAITS,
+    METHODS,
+    ROLES,
+    TRIALS,
+    MethodEntry,
+    MethodResult,
+    by_role,
+    drawn_in,
+    entry,
+)
 from hexagait.study.runner import StudyRun
 
 COLOUR = re.compile(r"^#[0-9a-f]{6}$")
@@ -49,6 +59,32 @@ def test_the_seeds_and_policies_are_the_registry_order_and_facts():
         entry("x")
 
 
+def test_every_role_is_played_by_one_method_and_a_hybrid_combines_registered_ones():
+    for role in ROLES:
+        assert [e.role for e in METHODS.values()].count(role) == 1, role
+        assert METHODS[by_role(role)].role == role
+    with pytest.raises(ValueError, match="no method plays the role 'x'; roles: rules"):
+        by_role("x")
+    with pytest.raises(ValueError, match="role: must be one of rules"):
+        MethodEntry("y", "y", "#000000", online=True, runner=_toy, rank=9, role="x")
+    for e in METHODS.values():
+        assert set(e.combines) <= set(METHODS) - {e.name}
+        if e.combines:  # a hybrid spends trials and is compared with each part at a budget
+            assert e.by_trials
+
+
+def test_a_figure_family_draws_the_registry_methods_in_their_places():
+    """The places of a family are distinct, so its order is the registry's, not dict order."""
+    families = {f for e in METHODS.values() for f in e.figures}
+    for family in families:
+        places = [e.figures[family] for e in METHODS.values() if family in e.figures]
+        assert len(set(places)) == len(places), family
+        drawn = drawn_in(family)
+        assert [METHODS[m].figures[family] for m in drawn] == sorted(places)
+    # the thesis's captions: the gait diagrams' rows are proposed, Miguel, evolution
+    assert drawn_in(GAITS) == tuple(by_role(r) for r in ("rules", "competitor", "upper bound"))
+
+
 def test_no_module_outside_the_registry_defines_which_methods_are_online():
     """One owner: no other module lists the online methods."""
     root = Path(hexagait.__file__).parent
@@ -78,7 +114,9 @@ def test_a_method_added_through_the_registry_alone_is_in_the_tasks_table_and_fig
     from hexagait.figures import rewards, tables
     from hexagait.figures.common import method_colour, method_label
 
-    toy = MethodEntry("toy", "toy tripod", "#123456", online=True, runner=_toy, rank=9)
+    toy = MethodEntry(
+        "toy", "toy tripod", "#123456", online=True, runner=_toy, rank=9, figures={GAITS: 3}
+    )
     monkeypatch.setitem(METHODS, "toy", toy)
     config = tiny_study_config(methods=("adapt", "toy"), runs=2)
     kinds = [t.kind for t in StudyRun(config, None, tmp_path / "tasks").tasks()]
@@ -99,3 +137,4 @@ def test_a_method_added_through_the_registry_alone_is_in_the_tasks_table_and_fig
     legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
     texts = [t.get_text() for legend in legends for t in legend.get_texts()]
     assert "toy tripod" in texts
+    assert drawn_in(GAITS)[-1] == "toy" and "toy" not in drawn_in(TRIALS)

@@ -83,6 +83,7 @@ def benchmark(
         TABLE,
         damages_of,
         load_agent,
+        needs_map,
         reference_agent,
         run_benchmark,
         summary_table,
@@ -94,8 +95,9 @@ def benchmark(
         raise ValueError(
             f"--reference: unknown {', '.join(unknown)}; known: {', '.join(REFERENCES)}"
         )
-    if "ite" in names and map_path is None:
-        raise ValueError("--reference ite needs --map FILE (a map.csv from `hexagait map`)")
+    for name in [r for r in names if needs_map(r)]:
+        if map_path is None:
+            raise ValueError(f"--reference {name} needs --map FILE (a map.csv from `hexagait map`)")
     methods = [(r, None if r in RUNNER_METHODS else reference_agent(r, map_path)) for r in names]
     methods += [(spec, load_agent(spec)) for spec in agents]
     if not methods:

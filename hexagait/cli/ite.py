@@ -448,8 +448,8 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
     maps, and how far the trials moved the GP from the map (docs/ite.md). With rules + IT&E
     runs, also the hybrid against the rule method and IT&E alone within 1, 3 and 5 trials."""
     from hexagait.infra import logs
-    from hexagait.study.budgets import BUDGETS, budget_pairs, budget_table
-    from hexagait.study.files import HYBRID, load_study
+    from hexagait.study.budgets import BUDGETS, budget_pairs, budget_table, hybrid
+    from hexagait.study.files import load_study
     from hexagait.study.ite_report import (
         as_data,
         cells_markdown,
@@ -473,7 +473,7 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
         text += "\n" + gap_markdown(tests, str(study_dir), str(gap_dir))
         data["gap_study"] = [as_data(c) for c in gap_cells]
         data["gap"] = [as_data(t) for t in tests]
-    if any(study.select(legs, HYBRID) for legs in study.scenarios()):
+    if any(study.select(legs, hybrid()) for legs in study.scenarios()):
         text += (
             f"\n### Rules + IT&E against each alone within {', '.join(map(str, BUDGETS))} "
             f"trials ({study_dir}; medians reached; Holm over these comparisons)\n\n"

@@ -21,6 +21,7 @@ from hexagait.figures.common import (
 )
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import LoadedStudy
+from hexagait.study.methods import ADAPTATION, drawn_in
 
 
 def draw_scatter(
@@ -60,12 +61,13 @@ def draw_scatter(
 def adaptation_figure(study: LoadedStudy) -> Figure:
     """Fig. 10: per scenario, r_GP vs amputation phase and adaptation length, and adaptation
     length vs amputation phase."""
-    rows = scenario_rows(study, lambda s: bool(study.select(s, "adapt")))
+    (rules,) = drawn_in(ADAPTATION)  # the method that adapts over an adaptation length
+    rows = scenario_rows(study, lambda s: bool(study.select(s, rules)))
     fig = new_figure(figsize=(13, 3.4 * len(rows)), layout="constrained")
     axes = fig.subplots(len(rows), 3, squeeze=False)
-    colour = method_colour("adapt")
+    colour = method_colour(rules)
     for ax_row, legs in zip(axes, rows, strict=True):
-        runs = study.select(legs, "adapt")
+        runs = study.select(legs, rules)
         phase = np.array([r.amputation_phase for r in runs])
         length = np.array([r.adaptation_cycles for r in runs])
         reward = np.array([r.r_gp if r.ok else math.nan for r in runs])

@@ -15,6 +15,7 @@ from hexagait.analysis.stats import generation_stats
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import LoadedStudy, NoData
+from hexagait.study.methods import BEST_PER_GENERATION, UPPER_BOUND, by_role, drawn_in
 
 
 def draw_individuals(ax: Axes, ind: Mapping[str, np.ndarray], title: str) -> None:
@@ -52,7 +53,7 @@ def draw_best_per_generation(
         st["max"],
         "o-",
         ms=3,
-        color=method_colour("evolve"),
+        color=method_colour(by_role(UPPER_BOUND)),
         lw=1.6,
         label="evolution, best of generation",
     )
@@ -94,7 +95,7 @@ def evolution_best_figure(study: LoadedStudy) -> Figure:
     fig, panels = _panels(study, 5)
     for ax, legs in panels:
         others = {}
-        for m in ("adapt", "miguel"):
+        for m in drawn_in(BEST_PER_GENERATION):
             good = study.select(legs, m, True)
             if good:
                 others[m] = max(r.r_gp for r in good)

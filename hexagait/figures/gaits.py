@@ -22,9 +22,7 @@ from hexagait.figures.run import gait_diagram
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, P, leg_phase
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import LoadedStudy, NoData, Run
-
-#: Row order of the gait figures (17-19), as the thesis's captions give it.
-GAIT_METHODS = ("adapt", "miguel", "evolve")
+from hexagait.study.methods import GAITS, drawn_in
 
 
 # -- Fig. 2: reference gaits -----------------------------------------------------------------
@@ -63,7 +61,7 @@ def gaits_figure(study: LoadedStudy, legs: tuple[int, ...]) -> Figure:
     reference leg's lift-off.
     """
     scenario = Scenario(legs)
-    methods = [m for m in study.methods(legs, GAIT_METHODS) if study.select(legs, m, True)]
+    methods = [m for m in study.methods(legs, drawn_in(GAITS)) if study.select(legs, m, True)]
     methods = [m for m in methods if any(r.path for r in study.select(legs, m, True))]
     if not methods:
         raise NoData(f"{scenario.title}: no scored run with a path file")

@@ -37,9 +37,7 @@ from hexagait.model.legs import N_LEGS, SHORT_NAMES
 from hexagait.model.rhythm import P
 from hexagait.model.scenario import Scenario
 from hexagait.study.files import LoadedStudy, NoData, Run
-
-#: Column order of the pair maps, as the thesis's captions give it.
-PAIR_MAP_METHODS = ("evolve", "miguel", "adapt")
+from hexagait.study.methods import METHODS, PAIR_MAPS, drawn_in
 
 
 def study_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -47,17 +45,14 @@ def study_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndarray
     scored runs of the thesis's methods (the evolution's runs only when its individuals are
     absent; not IT&E's, whose runs of one map would add one gait many times over)."""
     ind = study.individuals.get(legs)
+    drawn = drawn_in(PAIR_MAPS)
     runs = [
         r
         for r in study.runs
-        if r.legs == legs
-        and r.ok
-        and not r.damage
-        and r.method in PAIR_MAP_METHODS
-        and r.replicate == 0
+        if r.legs == legs and r.ok and not r.damage and r.method in drawn and r.replicate == 0
     ]  # no damage point, no further replicate
     if ind is not None:
-        runs = [r for r in runs if r.method != "evolve"]
+        runs = [r for r in runs if not METHODS[r.method].evolution]
     phases = np.stack([r.phases for r in runs]) if runs else np.zeros((0, N_LEGS))
     return measured_samples(legs, ind, phases, np.array([r.r_gp for r in runs]))
 
@@ -116,7 +111,9 @@ def pair_figure(
     coloured by ``norm_for`` it), one column per method (its runs as crosses)."""
     scenario = Scenario(legs)
     pairs = scenario.leg_pairs
-    methods = [m for m in PAIR_MAP_METHODS if study.select(legs, m, True)] or list(PAIR_MAP_METHODS)
+    # the columns, as the thesis's captions give them (the registry's places)
+    methods = [m for m in drawn_in(PAIR_MAPS) if study.select(legs, m, True)]
+    methods = methods or list(drawn_in(PAIR_MAPS))
     cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.92")
     # A fixed grid instead of a layout engine: these figures have 18 panels, and the
     # constrained layout's solver costs as much as drawing them.

@@ -24,8 +24,8 @@ from matplotlib.figure import Figure
 from hexagait.analysis.trials import column_quantiles, evolution_curve, trial_curves
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
 from hexagait.model.scenario import Scenario
-from hexagait.study.files import HYBRID, LoadedStudy, NoData
-from hexagait.study.methods import METHODS, table_order
+from hexagait.study.files import LoadedStudy, NoData
+from hexagait.study.methods import METHODS, TRIALS, drawn_in, table_order
 
 
 def zero_trial_methods() -> dict[str, float]:
@@ -37,21 +37,24 @@ def zero_trial_methods() -> dict[str, float]:
     return {m: -0.12 + 0.24 * i / (len(online) - 1) for i, m in enumerate(online)}
 
 
-#: The issue's target: this fraction of the evolution's median r_GP.
+#: The target: this fraction of the evolution's median r_GP.
 TARGET_FRACTION = 0.9
 
 
 def has_trials_data(study: LoadedStudy, legs: tuple[int, ...]) -> bool:
     return bool(
         legs in study.individuals
-        or legs in study.trial_histories
-        or legs in study.hybrid_histories
+        or any(legs in study.histories.get(m, {}) for m in drawn_in(TRIALS))
         or any(study.select(legs, m, True) for m in zero_trial_methods())
     )
 
 
 def draw_trials(ax: Axes, study: LoadedStudy, legs: tuple[int, ...]) -> None:
-    """One scenario's panel onto ``ax``."""
+    """One scenario's panel onto ``ax``: the methods that try nothing at 0 trials, then the
+    registry's methods of this figure (``drawn_in(TRIALS)``) in its order: an evolution's best
+    so far over its evaluations and the target under its median, a method's that adapts by
+    trials median best so far (a hybrid's from trial 0: its rule gait observed while the robot
+    walked it)."""
     for m, dx in zero_trial_methods().items():
         v = np.array([r.r_gp for r in study.select(legs, m, True)])
         if not len(v):
@@ -64,41 +67,54 @@ def draw_trials(ax: Axes, study: LoadedStudy, legs: tuple[int, ...]) -> None:
             [dx], [med], "o", color=c, ms=6, mec="black", mew=0.6,
             label=f"{method_label(m)}, 0 trials ({med:.0f})",
         )  # fmt: skip
+    for m in drawn_in(TRIALS):
+        if METHODS[m].evolution:
+            _draw_evolution(ax, study, legs, m)
+        elif METHODS[m].by_trials:
+            _draw_histories(ax, study.histories.get(m, {}).get(legs), m)
+    _finish(ax, legs)
+
+
+def _draw_evolution(ax: Axes, study: LoadedStudy, legs: tuple[int, ...], m: str) -> None:
+    c = method_colour(m)
     if legs in study.individuals:
         x, best = evolution_curve(study.individuals[legs])
         ax.step(
-            x, best, where="post", color=method_colour("evolve"), lw=1.5,
-            label=f"{method_label('evolve')}, best so far ({len(x)} evaluations)",
+            x, best, where="post", color=c, lw=1.5,
+            label=f"{method_label(m)}, best so far ({len(x)} evaluations)",
         )  # fmt: skip
-    evolve = [r.r_gp for r in study.select(legs, "evolve", True)]
+    evolve = [r.r_gp for r in study.select(legs, m, True)]
     if evolve:
         target = TARGET_FRACTION * float(np.median(evolve))
         ax.axhline(
-            target, color=method_colour("evolve"), ls=":", lw=1,
+            target, color=c, ls=":", lw=1,
             label=f"{TARGET_FRACTION:.0%} of the evolution's median ({target:.0f})",
         )  # fmt: skip
-    histories = study.trial_histories.get(legs)
-    if histories:
-        x, curves = trial_curves(histories)
-        q1, med, q3 = column_quantiles(curves, (0.25, 0.5, 0.75))
-        c = method_colour("ite")
-        ax.fill_between(x, q1, q3, step="post", color=c, alpha=0.25, lw=0)
-        trials = np.median([len(h) for h in histories])
-        ax.step(
-            x, med, where="post", color=c, lw=2, marker="o", ms=3,
-            label=f"{method_label('ite')}, median best so far "
-            f"({len(histories)} runs, median {trials:g} trials)",
-        )  # fmt: skip
-    hybrid = study.hybrid_histories.get(legs)
-    if hybrid:  # from trial 0: the rule gait observed while the robot walked it
-        x, curves = trial_curves(hybrid)
-        q1, med, q3 = column_quantiles(curves, (0.25, 0.5, 0.75))
-        c = method_colour(HYBRID)
+
+
+def _draw_histories(ax: Axes, histories: list[np.ndarray] | None, m: str) -> None:
+    if not histories:
+        return
+    x, curves = trial_curves(histories)
+    q1, med, q3 = column_quantiles(curves, (0.25, 0.5, 0.75))
+    c = method_colour(m)
+    if METHODS[m].combines:  # from trial 0: the rule gait observed while the robot walked it
         ax.fill_between(x - 1, q1, q3, step="post", color=c, alpha=0.2, lw=0)
         ax.step(
             x - 1, med, where="post", color=c, lw=2, marker="s", ms=3,
-            label=f"{method_label(HYBRID)}, median best so far ({len(hybrid)} runs)",
+            label=f"{method_label(m)}, median best so far ({len(histories)} runs)",
         )  # fmt: skip
+        return
+    ax.fill_between(x, q1, q3, step="post", color=c, alpha=0.25, lw=0)
+    trials = np.median([len(h) for h in histories])
+    ax.step(
+        x, med, where="post", color=c, lw=2, marker="o", ms=3,
+        label=f"{method_label(m)}, median best so far "
+        f"({len(histories)} runs, median {trials:g} trials)",
+    )  # fmt: skip
+
+
+def _finish(ax: Axes, legs: tuple[int, ...]) -> None:
     ax.set_xscale("symlog", linthresh=1.0, linscale=0.5)
     ax.set_xlim(-0.4, None)
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _p: f"{v:g}"))

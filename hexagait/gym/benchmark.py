@@ -41,7 +41,7 @@ from hexagait.infra.parallel import InlineExecutor, capacity
 from hexagait.model.damage import Damage
 from hexagait.sim.episode import Setup, environment
 from hexagait.study.config import StudyConfig, run_seed
-from hexagait.study.methods import names
+from hexagait.study.methods import METHODS, names
 from hexagait.study.protocol import (
     BUDGET,
     SPLITS,
@@ -326,8 +326,18 @@ def table_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The reference rows that are agents on the rhythm track: name -> its function in
+#: ``hexagait.gym.agents`` (a method's row by its registry name; one that adapts from a map is
+#: made from it).
+AGENTS = {
+    "evolve": "evolution",
+    "ite": "make_ite",
+    "cmaes": "cmaes",
+    "tripod": "tripod",
+    "random": "random_rhythms",
+}
 #: The reference rows by name: the study's runners, and agents of ``hexagait.gym.agents``.
-REFERENCES = ("adapt", "miguel", "evolve", "ite", "cmaes", "tripod", "random")
+REFERENCES = (*RUNNER_METHODS, *AGENTS)
 SCORES = "scores.csv"
 TABLE = "table.md"
 SIDECAR = "benchmark.json"
@@ -337,19 +347,20 @@ def reference_agent(name: str, map_path: Path | None = None) -> Agent:
     """The agent of a reference row that runs on the rhythm track."""
     from hexagait.gym import agents
 
-    if name == "ite":
-        if map_path is None:
-            raise ValueError("the ite reference row needs a behaviour map (map_path)")
-        return agents.make_ite(map_path)
-    found = {
-        "evolve": agents.evolution,
-        "cmaes": agents.cmaes,
-        "tripod": agents.tripod,
-        "random": agents.random_rhythms,
-    }
-    if name not in found:
+    if name not in AGENTS:
         raise ValueError(f"reference rows are {', '.join(REFERENCES)}, got {name!r}")
-    return found[name]
+    if needs_map(name):
+        if map_path is None:
+            raise ValueError(f"the {name} reference row needs a behaviour map (map_path)")
+        made: Agent = getattr(agents, AGENTS[name])(map_path)
+        return made
+    agent: Agent = getattr(agents, AGENTS[name])
+    return agent
+
+
+def needs_map(name: str) -> bool:
+    """The reference row ``name`` adapts from a behaviour map (its registry entry's)."""
+    return name in METHODS and METHODS[name].needs_map
 
 
 def described(agent: Agent | None) -> dict[str, Any]:

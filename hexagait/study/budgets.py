@@ -25,18 +25,32 @@ from hexagait.analysis.evidence import compare, holm, seeded
 from hexagait.model.scenario import Scenario
 from hexagait.study.evidence import PairTest
 from hexagait.study.files import (
-    HYBRID,
     LoadedStudy,
     load_study,
     read_record,
     record_file,
     run_name,
 )
+from hexagait.study.methods import HYBRID, METHODS, by_role
 
 #: The budgets reported: 1, 3 and 5 trials.
 BUDGETS = (1, 3, 5)
-#: What the hybrid is compared with at every budget.
-ALONE = ("adapt", "ite")
+
+
+def hybrid() -> str:
+    """The hybrid's method name (the registry's role)."""
+    return by_role(HYBRID)
+
+
+def alone() -> tuple[str, ...]:
+    """What the hybrid is compared with at every budget: the methods it combines."""
+    return METHODS[hybrid()].combines
+
+
+def _at(method: str, k: int) -> str:
+    """A row's name at budget ``k``: the method's own for one that tries nothing (its value at
+    zero trials holds at every budget), else 'method@k'."""
+    return method if METHODS[method].online else f"{method}@{k}"
 
 
 def _finite(values: Sequence[float | None]) -> list[float]:
@@ -54,7 +68,7 @@ def reached(study: LoadedStudy, legs: tuple[int, ...], method: str, budget: int)
                   key=lambda r: r.run)  # fmt: skip
     if not runs:
         raise ValueError(f"no {method} runs for legs {Scenario(legs).tag!r} in {root}")
-    if method == "adapt":
+    if method in METHODS and METHODS[method].online:  # tries nothing: its r_GP at any budget
         return np.array([r.r_gp if r.ok else math.nan for r in runs], dtype=float)
     out = []
     for r in runs:
@@ -72,19 +86,20 @@ def budget_pairs(study: LoadedStudy | Path, budgets: Sequence[int] = BUDGETS) ->
     ``study``: a loaded study or its directory."""
     if not isinstance(study, LoadedStudy):
         study = load_study(study)
-    scenarios = [s for s in study.scenarios() if study.select(s, HYBRID)]
+    both = hybrid()
+    scenarios = [s for s in study.scenarios() if study.select(s, both)]
     cells = []
     for legs in scenarios:
         for k in budgets:
-            hybrid = reached(study, legs, HYBRID, k)
-            for other in ALONE:
+            values_x = reached(study, legs, both, k)
+            for other in alone():
                 if not study.select(legs, other):
                     continue
-                y = other if other == "adapt" else f"{other}@{k}"
+                y = _at(other, k)
                 values = reached(study, legs, other, k)
                 tag = Scenario(legs).tag
-                c = compare(hybrid, values, seeded(f"budget {tag} {HYBRID}@{k} {y}"))
-                cells.append((tag, f"{HYBRID}@{k}", y, hybrid, values, c))
+                c = compare(values_x, values, seeded(f"budget {tag} {both}@{k} {y}"))
+                cells.append((tag, f"{both}@{k}", y, values_x, values, c))
     p_holm = holm([c.p for *_, c in cells]) if cells else np.array([])
     return [
         PairTest(tag, x, y, int(np.isfinite(a).sum()), int(np.isfinite(b).sum()), c, float(p))
@@ -104,18 +119,17 @@ def budget_table(
         "| A12 vs IT&E [95 % CI], Holm p |",
         "| :--- | ---: | ---: | ---: | ---: | :--- | :--- |",
     ]
-    for legs in [s for s in study.scenarios() if study.select(s, HYBRID)]:
+    both = hybrid()
+    for legs in [s for s in study.scenarios() if study.select(s, both)]:
         tag = Scenario(legs).tag
         for k in budgets:
             med = [
                 float(np.nanmedian(reached(study, legs, m, k))) if study.select(legs, m) else None
-                for m in (HYBRID, *ALONE)
+                for m in (both, *alone())
             ]
             cells = []
-            for other in ALONE:
-                t = by_cell.get(
-                    (tag, f"{HYBRID}@{k}", other if other == "adapt" else f"{other}@{k}")
-                )
+            for other in alone():
+                t = by_cell.get((tag, f"{both}@{k}", _at(other, k)))
                 if t is None:
                     cells.append("–")
                     continue

@@ -29,7 +29,7 @@ from hexagait.model.rules import check_walkable
 from hexagait.model.scenario import THESIS_SCENARIOS
 from hexagait.sim.episode import check_cycles
 from hexagait.study.methods import METHODS as REGISTRY
-from hexagait.study.methods import entry, names
+from hexagait.study.methods import RULES, by_role, entry, names
 
 #: The methods that adapt from the study's behaviour map (``map``): IT&E and the hybrid of
 #: the rules and IT&E (``methods.ite.hybrid``).
@@ -119,7 +119,7 @@ class StudyConfig:
 
     def runs_at_damage(self, method: str) -> int:
         """Runs of ``method`` per damage point and policy."""
-        if method == "adapt" and self.damage_adapt_runs is not None:
+        if method == by_role(RULES) and self.damage_adapt_runs is not None:
             return self.damage_adapt_runs
         return self.damage_runs
 
@@ -137,7 +137,7 @@ class StudyConfig:
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["scenarios"] = [list(s) for s in self.scenarios]
-        if "ite+rules" not in self.methods:  # a study without the hybrid keeps its manifest
+        if not any(entry(m).combines for m in self.methods):  # without a hybrid: as before
             d.pop("hybrid_entry")
         maps = [str(m) for m in d.pop("maps")]
         if self.map_methods:  # one map: the manifest as before several were possible

@@ -154,7 +154,7 @@ def run_case(case: DamageCase | IntactCase, diagnoser: Diagnoser) -> dict[str, A
             "latency_s": None if latency is None else latency * setup.sim.control_dt,
         }
     setup = ground_setup(case.ground)
-    if case.walk == "adapt":
+    if case.walk not in REFERENCE_GAITS:  # the rule method (run_detect)
         result, data = run_detect(None, case.seed, setup, diagnoser=diagnoser)
         alarm_at = data["detect"]["alarm_iteration"]
         diagnosed = data["detect"]["diagnosed"]

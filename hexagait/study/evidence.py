@@ -30,9 +30,10 @@ from hexagait.analysis.evidence import (
     verdict,
 )
 from hexagait.study.files import REPLICATE_BESTS, Run, method_order, method_rows
+from hexagait.study.methods import UPPER_BOUND, by_role
 
 #: Pairs of rows that are not compared: they share runs.
-UNPAIRED = frozenset({frozenset({"evolve", REPLICATE_BESTS})})
+UNPAIRED = frozenset({frozenset({by_role(UPPER_BOUND), REPLICATE_BESTS})})
 
 
 def scenario_order(tags: Iterable[str]) -> list[str]:

@@ -35,7 +35,15 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
 from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
 from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
-from hexagait.study.methods import METHODS, table_order
+from hexagait.study.methods import (
+    BY_TRIALS,
+    HYBRID,
+    METHODS,
+    UPPER_BOUND,
+    by_role,
+    evolution_bests,
+    table_order,
+)
 
 FORMAT = "hexagait-study/1"
 RESULT_COLUMNS = (
@@ -61,7 +69,7 @@ OPTIONAL_RECORD_COLUMNS = ("trials", "replicate")
 #: The row of Table 1, table1_pairs and the findings formed by the best individual of each of
 #: a scenario's independent evolutions (``experiment --replicates``): the spread of the upper
 #: bound. Not a method of results.csv: ``method_rows`` forms it from the evolve rows.
-REPLICATE_BESTS = "evolve_bests"
+REPLICATE_BESTS = evolution_bests(by_role(UPPER_BOUND))
 #: A path file: the scored window of one run (9 significant digits: sub-micrometre).
 PATH_COLUMNS = ("iteration", "mc", "phi_mc", "x", "y", "yaw", "r", "r_cum") + tuple(
     f"sw{leg}" for leg in range(N_LEGS)
@@ -357,12 +365,6 @@ def _read_checked(path: Path, columns: tuple[str, ...], what: str) -> dict[str, 
     return cols
 
 
-#: The order in which tables and figures present the methods (Table 1: Miguel, proposed,
-#: evolution); methods not named here follow, sorted.
-#: The rules + IT&E hybrid's method name (``methods.ite.hybrid``).
-HYBRID = "ite+rules"
-
-
 def method_order() -> tuple[str, ...]:
     """Table 1's order of rows: the methods by their registry ``rank``, each evolution's
     replicates' bests (``REPLICATE_BESTS``) right after it."""
@@ -378,13 +380,14 @@ def method_rows(runs: Iterable[Run], legs: tuple[int, ...]) -> dict[str, list[Ru
     scenario has two or more independent evolutions, ``REPLICATE_BESTS``: the best re-walked
     individual of each, in replicate order. In ``method_order()``, the others after, sorted."""
     mine = [r for r in runs if r.legs == legs and not r.damage]
+    evolution = by_role(UPPER_BOUND)
     out: dict[str, list[Run]] = {}
     for r in mine:
         if r.replicate == 0:
             out.setdefault(r.method, []).append(r)
     bests: dict[int, Run] = {}
     for r in mine:
-        if r.method == "evolve" and (r.replicate not in bests or r.run < bests[r.replicate].run):
+        if r.method == evolution and (r.replicate not in bests or r.run < bests[r.replicate].run):
             bests[r.replicate] = r
     if len(bests) >= 2:
         out[REPLICATE_BESTS] = [bests[k] for k in sorted(bests)]
@@ -402,11 +405,21 @@ class LoadedStudy:
     paths: dict[Path, dict[str, np.ndarray]] = field(default_factory=dict)
     individuals: dict[tuple[int, ...], dict[str, np.ndarray]] = field(default_factory=dict)
     references: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
-    #: per scenario, each ite run's r_GP trial by trial (nan: a failed trial), in run order
-    trial_histories: dict[tuple[int, ...], list[np.ndarray]] = field(default_factory=dict)
-    #: the same of the hybrid's runs (``HYBRID``), from trial 0: the rule gait observed at
-    #: zero trials (nan when it entered as the first trial), then its trials
-    hybrid_histories: dict[tuple[int, ...], list[np.ndarray]] = field(default_factory=dict)
+    #: per method that adapts by trials (``MethodEntry.by_trials``) and scenario, each run's
+    #: r_GP trial by trial (nan: a failed trial), in run order; a hybrid's from trial 0: the
+    #: rule gait observed at zero trials (nan when it entered as the first trial), then its
+    #: trials
+    histories: dict[str, dict[tuple[int, ...], list[np.ndarray]]] = field(default_factory=dict)
+
+    @property
+    def trial_histories(self) -> dict[tuple[int, ...], list[np.ndarray]]:
+        """``histories`` of the method that adapts by trials from a map (IT&E)."""
+        return self.histories.get(by_role(BY_TRIALS), {})
+
+    @property
+    def hybrid_histories(self) -> dict[tuple[int, ...], list[np.ndarray]]:
+        """``histories`` of the hybrid (rules + IT&E)."""
+        return self.histories.get(by_role(HYBRID), {})
 
     def scenarios(self) -> list[tuple[int, ...]]:
         """Amputated-leg sets present, the thesis's first (``THESIS_SCENARIOS``), then the
@@ -490,7 +503,8 @@ def load_study(path: Path) -> LoadedStudy:
             study.individuals[scenario.lost] = _read_checked(
                 ind, INDIVIDUAL_COLUMNS, "an evolution's individuals.csv"
             )
-    for method, histories in (("ite", study.trial_histories), (HYBRID, study.hybrid_histories)):
+    for method in (name for name, e in METHODS.items() if e.by_trials):
+        histories = study.histories.setdefault(method, {})
         of = sorted(
             (r for r in runs if r.method == method and not r.damage), key=lambda r: (r.legs, r.run)
         )

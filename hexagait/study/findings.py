@@ -50,7 +50,8 @@ from hexagait.study.evidence import (
     scores,
     study_pairs,
 )
-from hexagait.study.files import REPLICATE_BESTS, Run
+from hexagait.study.files import REPLICATE_BESTS, Run, method_order
+from hexagait.study.methods import COMPETITOR, RULES, UPPER_BOUND, by_role
 
 FINDINGS = (
     "evolution_upper_bound",
@@ -135,33 +136,35 @@ def scenario_findings(
     """Each finding for one scenario; None when a row it needs has no scored run. ``pairs``:
     the study's pair tests (``study_pairs(rows)`` when not given)."""
     pairs = study_pairs(rows) if pairs is None else pairs
-    adapt, miguel, evolve = (scores(rows, legs, m) for m in ("adapt", "miguel", "evolve"))
+    # the proposed method, its competitor and the upper bound: the registry's roles
+    rules, competitor, bound = (by_role(r) for r in (RULES, COMPETITOR, UPPER_BOUND))
+    adapt, miguel, evolve = (scores(rows, legs, m) for m in (rules, competitor, bound))
     failed = {
         m: any(r["legs"] == legs and r["method"] == m and r["r_gp"] is None for r in rows)
-        for m in ("adapt", "miguel")
+        for m in (rules, competitor)
     }
     out: dict[str, Judgement | None] = dict.fromkeys(FINDINGS)
     for finding, row in (
-        ("evolution_upper_bound", "evolve"),
+        ("evolution_upper_bound", bound),
         ("replicates_upper_bound", REPLICATE_BESTS),
     ):
-        out[finding] = _both([find_pair(pairs, legs, row, m) for m in ("adapt", "miguel")])
+        out[finding] = _both([find_pair(pairs, legs, row, m) for m in (rules, competitor)])
     if len(evolve) and len(adapt) and len(miguel):
         online = float(np.concatenate([adapt, miguel]).max())
         worst = float(evolve.min())
         out["evolution_beats_every_online_run"] = Judgement(
             "yes" if worst > online else "no", extremes=(worst, online)
         )
-    test = find_pair(pairs, legs, "adapt", "miguel")
+    test = find_pair(pairs, legs, rules, competitor)
     if test is not None:
         out["proposed_beats_competitor"] = _pair(test)
     if len(adapt) and len(miguel):
-        ratio = std_ratio_ci(adapt, miguel, seeded(f"std ratio {legs} adapt miguel"))
+        ratio = std_ratio_ci(adapt, miguel, seeded(f"std ratio {legs} {rules} {competitor}"))
         if math.isnan(ratio.point):
             ratio = NAN_INTERVAL
         out["proposed_half_spread"] = Judgement(interval_verdict(ratio, 0.5), ratio)
-        worst_adapt = -math.inf if failed["adapt"] else float(adapt.min())
-        worst_miguel = -math.inf if failed["miguel"] else float(miguel.min())
+        worst_adapt = -math.inf if failed[rules] else float(adapt.min())
+        worst_miguel = -math.inf if failed[competitor] else float(miguel.min())
         out["proposed_better_worst"] = Judgement(
             "yes" if worst_adapt > worst_miguel else "no", extremes=(worst_adapt, worst_miguel)
         )
@@ -235,7 +238,7 @@ def medians_table(studies: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     column per study."""
     names = list(studies)
     meds = {name: medians(rows) for name, rows in studies.items()}
-    order = {m: i for i, m in enumerate(("miguel", "adapt", "evolve", REPLICATE_BESTS, "ite"))}
+    order = {m: i for i, m in enumerate(method_order())}  # Table 1's
     keys = sorted(
         {(legs, m) for d in meds.values() for legs, by in d.items() for m, v in by.items() if v},
         key=lambda k: ("042".find(k[0][0]), k[0], order.get(k[1], len(order)), k[1]),

@@ -23,6 +23,7 @@ from hexagait.analysis.trials import best_so_far
 from hexagait.model.scenario import Scenario
 from hexagait.study.evidence import median_interval
 from hexagait.study.files import LoadedStudy, read_record, record_file, run_name
+from hexagait.study.methods import BY_TRIALS, UPPER_BOUND, by_role
 
 #: The issue's targets: the fraction of the evolution's median r_GP, and the median trials
 #: within which IT&E must reach it, for one lost leg and for two.
@@ -79,7 +80,7 @@ def evolution_median(legs: tuple[int, ...], studies: Sequence[LoadedStudy]) -> f
     """The median r_GP of the evolution's row (its first evolution's best) of the first of
     ``studies`` that evolved for ``legs``; nan if none did."""
     for study in studies:
-        evo = [r.r_gp for r in study.select(legs, "evolve", ok_only=True)]
+        evo = [r.r_gp for r in study.select(legs, by_role(UPPER_BOUND), ok_only=True)]
         if evo:
             return float(np.median(evo))
     return math.nan
@@ -90,9 +91,10 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
     first of ``evolution`` that has one for the scenario (default: the study itself), in the
     study's scenario order."""
     sources = list(evolution) or [study]
+    ite = by_role(BY_TRIALS)
     out = []
     for legs in study.scenarios():
-        runs = study.select(legs, "ite")
+        runs = study.select(legs, ite)
         if not runs:
             continue
         tag = Scenario(legs).tag
@@ -102,7 +104,7 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
         # nan: no positive evolution median (a fraction of a negative r_GP is no target)
         judged = math.isfinite(med) and med > 0
         needed = np.array([trials_to(h, fraction * med) if judged else math.nan for h in histories])
-        records = [record_file(study.root, run_name("ite", Scenario(legs), r.run)) for r in runs]
+        records = [record_file(study.root, run_name(ite, Scenario(legs), r.run)) for r in runs]
         summaries: list[dict[str, Any]] = [
             read_record(p)["summary"] if p.is_file() else {} for p in records
         ]
@@ -119,13 +121,13 @@ def ite_cells(study: LoadedStudy, evolution: Sequence[LoadedStudy] = ()) -> list
                 runs=len(runs),
                 failed=len(runs) - len(ok),
                 maps=len(maps),
-                r_gp=median_interval(ok, tag, "ite"),
+                r_gp=median_interval(ok, tag, ite),
                 evolution_median=med,
                 fraction=fraction,
-                trials=median_ci([r.trials for r in runs], seeded(f"trials {tag} ite")),
+                trials=median_ci([r.trials for r in runs], seeded(f"trials {tag} {ite}")),
                 trials_to_target=float(np.median(needed)) if len(needed) else math.nan,
                 reached=int(np.isfinite(needed).sum()),
-                posterior_shift=median_ci(shifts, seeded(f"shift {tag} ite")),
+                posterior_shift=median_ci(shifts, seeded(f"shift {tag} {ite}")),
                 per_map=tuple(float(np.median(by_map[k])) for k in sorted(by_map)),
             )
         )
@@ -144,9 +146,10 @@ class GapTest:
 def gap_tests(x: LoadedStudy, y: LoadedStudy) -> list[GapTest]:
     """Per scenario in both studies, IT&E's r_GP of ``x`` against ``y``'s."""
     cells = []
+    ite = by_role(BY_TRIALS)
     for legs in x.scenarios():
-        a = [r.r_gp for r in x.select(legs, "ite", ok_only=True)]
-        b = [r.r_gp for r in y.select(legs, "ite", ok_only=True)]
+        a = [r.r_gp for r in x.select(legs, ite, ok_only=True)]
+        b = [r.r_gp for r in y.select(legs, ite, ok_only=True)]
         if a and b:
             tag = Scenario(legs).tag
             cells.append((legs, compare(a, b, seeded(f"gap {tag}"))))

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from hexagait.model.damage import POLICIES
@@ -64,8 +64,19 @@ class MethodEntry:
     #: result): the study then makes one run per map, at most ``--runs`` (``runs_of``)
     varies_by: str = "seed"
     thesis: bool = False  # one of the thesis's methods (a study's default)
+    #: the part it plays in the thesis's findings and the study's reports (``ROLES``; one
+    #: method per role, ``by_role``), '' for none
+    role: str = ""
+    #: the figure families that draw it (``drawn_in``): family -> its place (column, row or
+    #: line) among the family's methods
+    figures: Mapping[str, int] = field(default_factory=dict, compare=False)
+    #: the methods it combines (a hybrid: run one after the other), each compared with it at
+    #: every budget of trials (``study.budgets``)
+    combines: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if self.role and self.role not in ROLES:
+            raise ValueError(f"role: must be one of {', '.join(ROLES)}, got {self.role!r}")
         if self.varies_by not in VARIES_BY:
             raise ValueError(f"varies_by: must be one of {', '.join(VARIES_BY)}")
         if self.varies_by == "map" and not self.needs_map:
@@ -75,6 +86,12 @@ class MethodEntry:
         """How many of ``runs`` asked-for runs per scenario are independent results: all of
         them, or for a method that varies by map one per map (``maps`` of them)."""
         return min(runs, maps) if self.varies_by == "map" else runs
+
+    @property
+    def by_trials(self) -> bool:
+        """It adapts by trials on the damaged robot, each a record's history (the evolution's
+        trials are its evaluations, held in its individuals instead)."""
+        return not self.online and not self.evolution
 
     @property
     def stream(self) -> str:
@@ -97,6 +114,28 @@ class MethodEntry:
 _TASKS = "hexagait.study.tasks"
 #: MethodEntry.varies_by's choices.
 VARIES_BY = ("seed", "map")
+#: The roles in the thesis's findings: the proposed method (the rules), the competitor it is
+#: judged against, the evolution as the upper bound, the method that adapts by trials from a
+#: behaviour map, and the two combined (``MethodEntry.role``).
+RULES, COMPETITOR, UPPER_BOUND, BY_TRIALS, HYBRID = (
+    "rules",
+    "competitor",
+    "upper bound",
+    "by trials",
+    "hybrid",
+)
+ROLES = (RULES, COMPETITOR, UPPER_BOUND, BY_TRIALS, HYBRID)
+#: The figure families that draw chosen methods (``MethodEntry.figures``): the pair maps'
+#: columns (Figs. 11-16), the gait diagrams' rows (Figs. 17-19), the best runs drawn over the
+#: evolution's best per generation (Fig. 21), the adaptation's correlations (Fig. 10) and the
+#: reward against trials on the damaged robot.
+PAIR_MAPS, GAITS, BEST_PER_GENERATION, ADAPTATION, TRIALS = (
+    "pair_maps",
+    "gaits",
+    "best_per_generation",
+    "adaptation",
+    "trials",
+)
 
 #: Every method, in seed order. The thesis's colours: Miguel orange, the proposed method green,
 #: the evolution blue.
@@ -112,6 +151,8 @@ METHODS: dict[str, MethodEntry] = {
             rank=1,
             policies=RULE_POLICIES,
             thesis=True,
+            role=RULES,
+            figures={PAIR_MAPS: 2, GAITS: 0, BEST_PER_GENERATION: 0, ADAPTATION: 0},
         ),
         MethodEntry(
             "miguel",
@@ -121,6 +162,8 @@ METHODS: dict[str, MethodEntry] = {
             runner=f"{_TASKS}:run_competitor",
             rank=0,
             thesis=True,
+            role=COMPETITOR,
+            figures={PAIR_MAPS: 1, GAITS: 1, BEST_PER_GENERATION: 1},
         ),
         MethodEntry(
             "evolve",
@@ -131,6 +174,8 @@ METHODS: dict[str, MethodEntry] = {
             rank=2,
             evolution=True,
             thesis=True,
+            role=UPPER_BOUND,
+            figures={PAIR_MAPS: 0, GAITS: 2, TRIALS: 0},
         ),
         MethodEntry(
             "ite",
@@ -141,6 +186,8 @@ METHODS: dict[str, MethodEntry] = {
             rank=4,
             needs_map=True,
             varies_by="map",  # M-BOA on one map and damage is deterministic (docs/ite.md)
+            role=BY_TRIALS,
+            figures={TRIALS: 1},
         ),
         MethodEntry(
             "ite+rules",
@@ -151,6 +198,9 @@ METHODS: dict[str, MethodEntry] = {
             rank=5,
             needs_map=True,
             seed_stream="adapt",  # run r starts from the rule method's run r: paired with it
+            role=HYBRID,
+            figures={TRIALS: 2},
+            combines=("adapt", "ite"),
         ),
     )
 }
@@ -171,3 +221,23 @@ def names(predicate: Callable[[MethodEntry], bool] = lambda e: True) -> tuple[st
 def table_order() -> tuple[str, ...]:
     """The methods in Table 1's order (``rank``; equal ranks in seed order)."""
     return tuple(sorted(METHODS, key=lambda name: METHODS[name].rank))
+
+
+def by_role(role: str) -> str:
+    """The method that plays ``role`` (``ROLES``); ValueError when none does."""
+    found = [name for name, e in METHODS.items() if e.role == role]
+    if role not in ROLES or not found:
+        raise ValueError(f"no method plays the role {role!r}; roles: {', '.join(ROLES)}")
+    return found[0]
+
+
+def drawn_in(family: str) -> tuple[str, ...]:
+    """The methods figure family ``family`` draws, in its order (their places in it)."""
+    drawn = [name for name, e in METHODS.items() if family in e.figures]
+    return tuple(sorted(drawn, key=lambda name: METHODS[name].figures[family]))
+
+
+def evolution_bests(method: str) -> str:
+    """The row of an evolution's replicates' bests (each independent evolution's best
+    individual re-walked): not a method of results.csv, formed from ``method``'s rows."""
+    return f"{method}_bests"

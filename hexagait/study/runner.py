@@ -40,7 +40,7 @@ from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import Setup, environment
 from hexagait.study import files
 from hexagait.study.config import StudyConfig, policies, run_seed, seed_method, task_methods
-from hexagait.study.methods import METHODS, entry
+from hexagait.study.methods import METHODS, UPPER_BOUND, by_role, entry
 from hexagait.study.tasks import Task, TaskOutput, map_index, run_tasks
 
 Progress = Callable[[str, int, int], None]
@@ -198,7 +198,7 @@ class StudyRun:
                 "map": {"sha256": self.map_digests[kind[1]]},
                 "setup": self.setup.as_dict(),
             }
-            if kind[0] == "ite+rules":
+            if entry(kind[0]).combines:  # a hybrid: the rule method's parameters too
                 data |= {"adapt": c.adapt.as_dict(), "entry": c.hybrid_entry}
         else:
             data = {
@@ -319,7 +319,7 @@ def run_study(
         study.timings["online_s"] = time.perf_counter() - t0
         evolutions: dict[str, Any] = {}
         rescore: list[Task] = []
-        if "evolve" in config.methods:
+        if any(entry(m).evolution for m in config.methods):
             evolutions, rescore = _run_evolutions(study, executor, resume, progress)
         rows = study.rows(tasks + rescore)
         rows.sort(key=_order(study))
@@ -545,6 +545,7 @@ def _check_rescored(
 def _summary(study: StudyRun, rows: list[dict[str, Any]]) -> dict[str, Any]:
     """r_GP statistics per scenario ('0') or damage point and policy ('weak:4=0.6 keep')."""
     config = study.config
+    evolution = by_role(UPPER_BOUND)
     names = [Scenario(legs).tag for legs in config.scenarios]
     names += [f"{d.spec} {p}" for d in study.damage_points() for p in RULE_POLICIES]
 
@@ -555,14 +556,14 @@ def _summary(study: StudyRun, rows: list[dict[str, Any]]) -> dict[str, Any]:
         if group(r) != name:
             return False
         if method == files.REPLICATE_BESTS:  # each replicate's best: rank 0
-            return r["method"] == "evolve" and r["run"] == (r.get("replicate") or 0) * config.top
+            return r["method"] == evolution and r["run"] == (r.get("replicate") or 0) * config.top
         # an amputation scenario's evolve row is its first evolution's (Table 1's)
         first = bool(r.get("damage")) or not r.get("replicate")
         return r["method"] == method and first
 
     methods = list(config.methods)
-    if config.replicates > 1 and "evolve" in methods:
-        methods.insert(methods.index("evolve") + 1, files.REPLICATE_BESTS)
+    if config.replicates > 1 and evolution in methods:
+        methods.insert(methods.index(evolution) + 1, files.REPLICATE_BESTS)
     out: dict[str, Any] = {}
     for name in names:
         out[name] = {}
