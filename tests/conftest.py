@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from hexagait.methods.scoring import score_rhythm
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.sim.episode import Setup
 
@@ -25,7 +26,7 @@ def setup() -> Setup:
 
 @functools.cache
 def _scored(gait: str, amputated: tuple[int, ...] = ()):
-    return score_rhythm(REFERENCE_GAITS[gait], amputated, 5, Setup())
+    return score_rhythm(REFERENCE_GAITS[gait], Condition.of(amputated), 5, Setup())
 
 
 @pytest.fixture(scope="session")

@@ -7,6 +7,7 @@ import pytest
 
 from hexagait.methods.scoring import score_rhythm
 from hexagait.model.actuator import duty, servo_arrays, servo_torque, uniform_servos
+from hexagait.model.condition import NO_DAMAGE
 from hexagait.model.rhythm import TRIPOD
 from hexagait.model.robot import Servo
 from hexagait.sim.config import SimConfig, apply_sim_options
@@ -88,6 +89,8 @@ def test_bad_sim_options_get_one_line_errors(option, message):
 def test_results_converge_with_the_physics_step():
     """The servo has no step-dependent parameter: halving the step twice moves the intact
     tripod's r_GP by well under the 2 % the fidelity study asks of the default setting."""
-    coarse = score_rhythm(TRIPOD, (), 5, Setup(), full=False).r_gp
-    fine = score_rhythm(TRIPOD, (), 5, Setup(sim=SimConfig(physics_dt=0.00125)), full=False).r_gp
+    coarse = score_rhythm(TRIPOD, NO_DAMAGE, 5, Setup(), full=False).r_gp
+    fine = score_rhythm(
+        TRIPOD, NO_DAMAGE, 5, Setup(sim=SimConfig(physics_dt=0.00125)), full=False
+    ).r_gp
     assert abs(coarse - fine) / fine < 0.02

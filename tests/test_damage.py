@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hexagait.model.condition import Condition
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.damage import Damage, DamageError, parse_injury, parse_ladder
 
 
@@ -87,7 +87,7 @@ def _wave(specs: list[str]):
     from hexagait.methods.scoring import score_rhythm
     from hexagait.model.rhythm import WAVE
 
-    return score_rhythm(WAVE, (), 5, damage=Damage.parse(specs) if specs else None)
+    return score_rhythm(WAVE, Condition(Damage.parse(specs)) if specs else NO_DAMAGE, 5)
 
 
 def test_identity_damage_gives_exactly_the_intact_run():
@@ -159,14 +159,14 @@ def test_evolve_keeps_or_drops_the_damaged_legs_genes(tmp_path):
 
     config = EvolutionConfig(generations=1, population=3, min_population=3)
     weak = Damage.parse(["weak:4=0.3"])
-    keep = EvolutionRun(config, (), 0, Setup(), tmp_path / "keep", weak)
+    keep = EvolutionRun(config, Condition(weak), 0, Setup(), tmp_path / "keep")
     assert keep.state.free_legs == (0, 1, 2, 4, 5) and keep.identity["damage"] == "weak:4=0.3"
     summary = keep.run(make_executor("inline"))
     assert summary["damage"] == "weak:4=0.3" and summary["best"]["phases"][4] is not None
-    drop = EvolutionRun(config, (4,), 0, keep.setup, tmp_path / "drop", weak)
+    drop = EvolutionRun(config, Condition(weak, "drop"), 0, Setup(), tmp_path / "drop")
     assert drop.state.free_legs == (0, 1, 2, 5)
     # an undamaged run's identity is what it was before damage existed
-    assert "damage" not in identity(config, (0,), 0, keep.setup)
+    assert "damage" not in identity(config, Condition.of((0,)), 0, keep.setup)
 
 
 def test_adapt_runs_at_the_identity_point_of_a_severity_ladder():

@@ -30,6 +30,7 @@ from hexagait.methods.evolution.optimiser import (
     tell,
     wrap,
 )
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import P
 
 EPS = 1 / 16
@@ -357,7 +358,7 @@ def test_json_summary_and_files(reference):
     phases = [0.0 if p is None else p for p in best["phases"]]
     from hexagait.model.rhythm import GaitRhythm
 
-    assert score_rhythm(GaitRhythm(tuple(phases), P / 3), (0,)).r_gp == best["r_gp"]
+    assert score_rhythm(GaitRhythm(tuple(phases), P / 3), Condition.of((0,))).r_gp == best["r_gp"]
 
 
 def test_kill_9_and_resume_gives_the_uninterrupted_result(reference, tmp_path):
@@ -444,7 +445,9 @@ def _small_run(out: Path, executor, batch_size=None) -> dict:
     from hexagait.sim.episode import Setup
 
     config = EvolutionConfig(population=6, min_population=3, generations=5)
-    return run_evolution(config, (0,), 0, Setup(), out, executor, batch_size=batch_size)
+    return run_evolution(
+        config, Condition.of((0,)), 0, Setup(), out, executor, batch_size=batch_size
+    )
 
 
 def test_two_workers_give_the_one_worker_result(reference, tmp_path):

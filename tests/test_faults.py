@@ -33,6 +33,7 @@ from hexagait.infra.lock import LOCK_NAME, LockedError, OutputLock
 from hexagait.infra.parallel import make_executor
 from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
+from hexagait.model.condition import Condition
 from hexagait.sim.episode import Setup
 from hexagait.study import StudyConfig, run_study
 
@@ -151,7 +152,7 @@ def test_the_lock_names_its_holder_and_a_killed_holder_releases_it(tmp_path):
         with pytest.raises(LockedError), make_executor("inline") as ex:  # the library too
             from hexagait.methods.evolution.run import run_evolution
 
-            run_evolution(config, (0,), 0, Setup(), tmp_path, ex)
+            run_evolution(config, Condition.of((0,)), 0, Setup(), tmp_path, ex)
     OutputLock(tmp_path).acquire().release()  # released on exit
     code = "import sys, time; from hexagait.infra.lock import OutputLock; "
     code += "OutputLock(sys.argv[1]).acquire(); print('held', flush=True); time.sleep(60)"
@@ -426,7 +427,7 @@ def test_a_dask_worker_killed_mid_evolution_changes_nothing(dask_cluster, tmp_pa
 
     config = EvolutionConfig(population=6, min_population=4, generations=3)
     with make_executor("inline") as ex:
-        run_evolution(config, (0,), 0, Setup(), tmp_path / "ref", ex)
+        run_evolution(config, Condition.of((0,)), 0, Setup(), tmp_path / "ref", ex)
     executor = make_executor("dask", scheduler=dask_cluster.scheduler_address)
     client = executor.client
     killed: list[int] = []
@@ -447,7 +448,7 @@ def test_a_dask_worker_killed_mid_evolution_changes_nothing(dask_cluster, tmp_pa
     try:
         run_evolution(
             config,
-            (0,),
+            Condition.of((0,)),
             0,
             Setup(),
             tmp_path / "dask",

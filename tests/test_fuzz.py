@@ -20,6 +20,7 @@ from hexagait.methods.adapt import AdaptParams
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import identity, read_checkpoint
 from hexagait.methods.scoring import parse_phases
+from hexagait.model.condition import Condition
 from hexagait.model.legs import parse_legs
 from hexagait.sim.config import apply_sim_options
 from hexagait.sim.episode import Setup
@@ -272,4 +273,4 @@ def expected_identity() -> dict:
     """The identity the study's leg-4 evolution resumes with."""
     from hexagait.study import run_seed
 
-    return identity(EVOLUTION, (4,), run_seed(0, "evolve", (4,), 0), Setup())
+    return identity(EVOLUTION, Condition.of((4,)), run_seed(0, "evolve", (4,), 0), Setup())

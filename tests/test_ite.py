@@ -42,7 +42,7 @@ from hexagait.methods.ite.mboa import (  # noqa: E402
     tell,
 )
 from hexagait.methods.scoring import score_rhythm  # noqa: E402
-from hexagait.model.condition import Condition  # noqa: E402
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
 
 
@@ -69,7 +69,10 @@ def test_genome_decoding_and_unit_scales_change_nothing():
     assert g.rhythm.phases[3] == 0.0 and g.stride == (1.0,) * 6 and g.lift == (1.0,) * 6
     g = decode(np.zeros(genome_dim("rhythm+amplitudes")), "rhythm+amplitudes")
     assert g.rhythm.swing == pytest.approx(math.pi / 3) and g.stride == (0.25,) * 6
-    assert score_gait(Gait(TRIPOD), Condition.of((0,))).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
+    assert (
+        score_gait(Gait(TRIPOD), Condition.of((0,))).r_gp
+        == score_rhythm(TRIPOD, Condition.of((0,))).r_gp
+    )
 
 
 # -- the GP -----------------------------------------------------------------------------------

@@ -102,7 +102,7 @@ def _toy(setup, params, task) -> MethodResult:
     from hexagait.methods.scoring import score_rhythm
     from hexagait.model.rhythm import TRIPOD
 
-    result = score_rhythm(TRIPOD, task.condition.told(), setup=setup, damage=task.damage)
+    result = score_rhythm(TRIPOD, task.condition, setup=setup)
     amp = task.scenario.damage_vector
     phases = [None if amp[i] else TRIPOD.phases[i] for i in range(len(amp))]
     return MethodResult(result, {"phases": phases, "swing": TRIPOD.swing, "cycles": 5, "trials": 0})

@@ -18,7 +18,7 @@ from conftest import needs_mujoco
 from hexagait.cli import main
 from hexagait.methods.scoring import score_rhythm
 from hexagait.model.actuator import uniform_servos
-from hexagait.model.condition import Condition
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, WAVE
@@ -98,7 +98,7 @@ def test_native_servo_is_the_python_servo_within_the_current_limit(damage):
 
 @needs_mujoco
 def test_mujoco_tripod_walks_forward_and_straight():
-    run = score_rhythm(TRIPOD, (), 5, MUJOCO)
+    run = score_rhythm(TRIPOD, NO_DAMAGE, 5, MUJOCO)
     p = run.recording.position
     forward, lateral = p[-1, 0] - p[0, 0], p[-1, 1] - p[0, 1]
     assert run.status == "ok" and run.r_gp > 0
@@ -108,7 +108,7 @@ def test_mujoco_tripod_walks_forward_and_straight():
 
 @needs_mujoco
 def test_mujoco_recording_has_pybullets_shapes_and_conventions():
-    run = score_rhythm(WAVE, (4,), 5, MUJOCO)
+    run = score_rhythm(WAVE, Condition.of((4,)), 5, MUJOCO)
     rec = run.recording
     n = 5 * ITERATIONS_PER_MC
     assert rec.position.shape == (n + 1, 3) and rec.quaternion.shape == (n + 1, 4)
@@ -123,7 +123,7 @@ def test_mujoco_recording_has_pybullets_shapes_and_conventions():
 
 
 def _hash(_=None) -> str:
-    run = score_rhythm(WAVE, (0,), 5, MUJOCO)
+    run = score_rhythm(WAVE, Condition.of((0,)), 5, MUJOCO)
     h = hashlib.sha256()
     for a in (run.recording.position, run.recording.quaternion, run.recording.cf_torque):
         h.update(np.ascontiguousarray(a).tobytes())
@@ -141,8 +141,8 @@ def test_mujoco_same_inputs_give_identical_trajectories_here_and_in_a_spawned_pr
 @needs_mujoco
 @pytest.mark.parametrize("leg", [0, 4, 2])
 def test_mujoco_mirror_pairs_agree(leg):
-    left = score_rhythm(WAVE, (leg,), 5, MUJOCO).r_gp
-    right = score_rhythm(WAVE.mirrored(), (MIRROR[leg],), 5, MUJOCO).r_gp
+    left = score_rhythm(WAVE, Condition.of((leg,)), 5, MUJOCO).r_gp
+    right = score_rhythm(WAVE.mirrored(), Condition.of((MIRROR[leg],)), 5, MUJOCO).r_gp
     assert left > 0 and right > 0
     assert abs(right - left) / left < 0.02
 
@@ -170,16 +170,20 @@ def test_mujoco_mirror_pairs_of_random_rhythms_agree_to_rounding(dt):
 
 @needs_mujoco
 def test_mujoco_tip_over_and_blow_up_are_detected():
-    tipped = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(engine="mujoco", tip_over_cos=1.1)))
+    tipped = score_rhythm(
+        WAVE, NO_DAMAGE, 5, Setup(sim=SimConfig(engine="mujoco", tip_over_cos=1.1))
+    )
     assert tipped.status == "tipped_over" and tipped.r_gp is None
-    blown = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(engine="mujoco", blow_up_speed=0.0)))
+    blown = score_rhythm(
+        WAVE, NO_DAMAGE, 5, Setup(sim=SimConfig(engine="mujoco", blow_up_speed=0.0))
+    )
     assert blown.status == "blew_up" and blown.r_gp is None
 
 
 @needs_mujoco
 def test_mujoco_lean_sensing_scores_the_same_and_sim_is_cached():
-    full = score_rhythm(REFERENCE_GAITS["ripple"], (), 5, MUJOCO)
-    lean = score_rhythm(REFERENCE_GAITS["ripple"], (), 5, MUJOCO, full=False)
+    full = score_rhythm(REFERENCE_GAITS["ripple"], NO_DAMAGE, 5, MUJOCO)
+    lean = score_rhythm(REFERENCE_GAITS["ripple"], NO_DAMAGE, 5, MUJOCO, full=False)
     assert lean.r_gp == full.r_gp and lean.recording.contacts is None
     assert simulation(MUJOCO) is simulation(MUJOCO)
 
@@ -264,8 +268,8 @@ def test_mujoco_rk4_at_the_default_step_is_within_one_percent_of_a_fine_step():
     """docs/sim2sim.md, the ladder: RK4 at 5 ms against 0.625 ms, all three reference gaits."""
     fine = Setup(sim=SimConfig(engine="mujoco", physics_dt=0.000625))
     for gait in REFERENCE_GAITS.values():
-        coarse_r = score_rhythm(gait, (), 5, MUJOCO, full=False).r_gp
-        fine_r = score_rhythm(gait, (), 5, fine, full=False).r_gp
+        coarse_r = score_rhythm(gait, NO_DAMAGE, 5, MUJOCO, full=False).r_gp
+        fine_r = score_rhythm(gait, NO_DAMAGE, 5, fine, full=False).r_gp
         assert abs(coarse_r - fine_r) / fine_r < 0.01
 
 

@@ -14,6 +14,7 @@ from hexagait.infra.parallel import make_executor
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.methods.evolution.run import run_evolution
 from hexagait.methods.scoring import score_rhythm
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import GaitRhythm
 from hexagait.sim.config import (
     FAST_SEARCH,
@@ -91,7 +92,7 @@ def test_without_search_sim_an_evolution_writes_todays_files(tmp_path):
     with make_executor("inline") as ex:
         run_evolution(
             EvolutionConfig(generations=2, population=6, min_population=3),
-            (0,),
+            Condition.of((0,)),
             0,
             Setup(),
             tmp_path / "b",
@@ -122,7 +123,7 @@ def test_search_fast_reports_the_judges_rewalks_and_records_both_settings(tmp_pa
     assert best["search_r_gp"] is not None and best["search_r_gp"] != best["r_gp"]
     # the reported r_GP is the judge's: a separate PyBullet score of the same rhythm
     phases = tuple(0.0 if p is None else p for p in best["phases"])
-    again = score_rhythm(GaitRhythm(phases, data["swing"]), (0,), setup=Setup())
+    again = score_rhythm(GaitRhythm(phases, data["swing"]), Condition.of((0,)), setup=Setup())
     assert again.r_gp == best["r_gp"]
     # individuals.csv: the search's r_GP of every individual, the judge's of the re-walked
     cols = (out / "individuals.csv").read_text().splitlines()
@@ -152,11 +153,11 @@ def test_a_search_stopped_before_its_judge_step_resumes_to_the_same_files(tmp_pa
             raise _Stop
 
     with make_executor("inline") as ex:
-        run_evolution(config, (0,), 0, judge, tmp_path / "a", ex, search=search)
+        run_evolution(config, Condition.of((0,)), 0, judge, tmp_path / "a", ex, search=search)
         with pytest.raises(_Stop):
             run_evolution(
                 config,
-                (0,),
+                Condition.of((0,)),
                 0,
                 judge,
                 tmp_path / "b",
@@ -167,7 +168,9 @@ def test_a_search_stopped_before_its_judge_step_resumes_to_the_same_files(tmp_pa
         cut = json.loads((tmp_path / "b" / "evolve.json").read_text())
         assert cut["summary"]["best"] is None and not cut["summary"]["finished"]
         assert all(t["r_gp"] is None for t in cut["summary"]["top"])
-        run_evolution(config, (0,), 0, judge, tmp_path / "b", ex, search=search, resume=True)
+        run_evolution(
+            config, Condition.of((0,)), 0, judge, tmp_path / "b", ex, search=search, resume=True
+        )
     assert _digests(tmp_path / "a") == _digests(tmp_path / "b")
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hexagait.methods.scoring import score_rhythm
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import ITERATIONS_PER_MC, WAVE
 from hexagait.model.robot import REPO_URDF, Morphology
@@ -55,7 +56,7 @@ def test_amputated_leg_is_held_clear_of_the_ground(scored):
 
 
 def _trajectory_hash(_=None) -> str:
-    run = score_rhythm(WAVE, (0,), 5, Setup())
+    run = score_rhythm(WAVE, Condition.of((0,)), 5, Setup())
     h = hashlib.sha256()
     for a in (run.recording.position, run.recording.quaternion, run.recording.cf_torque):
         h.update(np.ascontiguousarray(a).tobytes())
@@ -76,17 +77,17 @@ def test_left_right_consistency_of_scores(leg):
     With the torque servo and compliant feet the engine is mirror-symmetric to well within
     a percent (docs/fidelity.md); the issue's bound is 2 %.
     """
-    left = score_rhythm(WAVE, (leg,)).r_gp
-    right = score_rhythm(WAVE.mirrored(), (MIRROR[leg],)).r_gp
+    left = score_rhythm(WAVE, Condition.of((leg,))).r_gp
+    right = score_rhythm(WAVE.mirrored(), Condition.of((MIRROR[leg],))).r_gp
     assert left > 0 and right > 0
     assert abs(right - left) / left < 0.02
 
 
 def test_tip_over_and_blow_up_are_detected_and_not_scored():
-    tipped = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(tip_over_cos=1.1)))
+    tipped = score_rhythm(WAVE, NO_DAMAGE, 5, Setup(sim=SimConfig(tip_over_cos=1.1)))
     assert tipped.status == "tipped_over" and tipped.r_gp is None
     assert tipped.recording.n < 5 * ITERATIONS_PER_MC  # stopped early
-    blown = score_rhythm(WAVE, (), 5, Setup(sim=SimConfig(blow_up_speed=0.0)))
+    blown = score_rhythm(WAVE, NO_DAMAGE, 5, Setup(sim=SimConfig(blow_up_speed=0.0)))
     assert blown.status == "blew_up" and blown.r_gp is None
 
 
@@ -152,6 +153,6 @@ def test_gui_mode_asks_for_the_window_and_paces_to_real_time(monkeypatch):
 
 
 def test_lean_sensing_reads_less_and_scores_the_same(scored):
-    lean = score_rhythm(WAVE, (4,), 5, Setup(), full=False)
+    lean = score_rhythm(WAVE, Condition.of((4,)), 5, Setup(), full=False)
     assert lean.r_gp == scored("wave", (4,)).r_gp  # reading sensors does not touch the physics
     assert lean.recording.contacts is None and lean.recording.joint_positions is None

@@ -50,7 +50,9 @@ def test_miguel_self_organises_on_the_intact_robot_and_keeps_walking_after_amput
 
 def test_full_thesis_evolution_beats_every_reference_gait_without_leg_0(tmp_path):
     setup = Setup()
-    best_reference = max(score_rhythm(g, (0,), 5, setup).r_gp for g in REFERENCE_GAITS.values())
+    best_reference = max(
+        score_rhythm(g, Condition.of((0,)), 5, setup).r_gp for g in REFERENCE_GAITS.values()
+    )
     with make_executor("local", workers=2) as ex:
-        summary = run_evolution(EvolutionConfig(), (0,), 0, setup, tmp_path, ex)
+        summary = run_evolution(EvolutionConfig(), Condition.of((0,)), 0, setup, tmp_path, ex)
     assert summary["generations"] == 50 and summary["best"]["r_gp"] >= best_reference

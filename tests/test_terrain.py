@@ -10,6 +10,7 @@ import pytest
 from conftest import needs_mujoco
 
 from hexagait.methods.scoring import score_rhythm, score_rhythms
+from hexagait.model.condition import NO_DAMAGE
 from hexagait.model.legs import damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
 from hexagait.model.robot import Morphology
@@ -221,7 +222,7 @@ def test_the_tripod_walks_on_rough_ground_and_the_files_follow_the_seed(engine, 
     files = []
     for seed in (3, 3, 4):
         setup = Setup(sim=SimConfig(engine=engine, terrain="rough:0.01", terrain_seed=seed))
-        result = score_rhythm(REFERENCE_GAITS["tripod"], (), 5, setup)
+        result = score_rhythm(REFERENCE_GAITS["tripod"], NO_DAMAGE, 5, setup)
         assert result.status == "ok" and result.r_gp is not None and result.speed > 0.05
         out = tmp_path / f"{len(files)}"
         paths = write_run(out, "log", result, {"r_gp": result.r_gp}, {"seed": seed}, setup)

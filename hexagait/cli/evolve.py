@@ -55,19 +55,18 @@ def evolve(
     setup = target.setup()
     search_setup = base.search_setup_from(setup, search)
     condition = base.condition_from(legs, damage, policy)
-    injury = condition.injury
     if condition.damage.injuries:
-        scenarios = [condition.told()]
+        conditions = [condition]
         root = target.out_or(base.run_dir("evolve", condition, seed))
         dirs = [root]
     else:
-        scenarios = list(THESIS_SCENARIOS)
+        conditions = [Scenario(s).condition for s in THESIS_SCENARIOS]
         root = target.out_or(Path("runs") / "evolve" / f"thesis-seed{seed}")
         dirs = [root / Scenario(s).file_tag for s in THESIS_SCENARIOS]
     # check every scenario's directory before the first simulation
     runs = [
-        EvolutionRun(config, amp, seed, setup, d, injury, search_setup)
-        for amp, d in zip(scenarios, dirs, strict=True)
+        EvolutionRun(config, c, seed, setup, d, search_setup)
+        for c, d in zip(conditions, dirs, strict=True)
     ]
     for run in runs:
         run.open(resume)

@@ -79,14 +79,14 @@ def score(gait, phases, swing, legs, damage, cycles, seed, target, gui) -> None:
     from hexagait.methods.scoring import rhythm_from_options, score_rhythm, summary
 
     condition = base.condition_from(legs, damage)
-    amputated, injury = condition.told(), condition.injury
+    amputated = condition.told()
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
     setup = target.setup(gui)
     out = target.out_or(
         Path("runs") / "score" / f"{gait or 'custom'}-{Scenario(amputated).file_tag}"
     )
     logs.ensure_dir(out)
-    result = score_rhythm(rhythm, amputated, cycles, setup, damage=injury)
+    result = score_rhythm(rhythm, condition, cycles, setup)
     data = {
         **summary(result, amputated, cycles, seed, setup.morphology),
         "gait": gait or "custom",

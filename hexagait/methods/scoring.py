@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.damage import Damage
-from hexagait.model.legs import damage_vector, parse_legs
+from hexagait.model.legs import damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
 from hexagait.model.robot import Morphology
 from hexagait.model.rules import check_walkable
@@ -36,18 +37,19 @@ from hexagait.sim.slip import slip_ratios
 
 def score_rhythm(
     rhythm: GaitRhythm,
-    amputated: Iterable[int] = (),
+    condition: Condition = NO_DAMAGE,
     cycles: int = SCORE_CYCLES,
     setup: Setup | None = None,
     full: bool = True,
-    damage: Damage | None = None,
 ) -> RunResult:
-    """Walk ``rhythm`` for ``cycles`` MCs and score it (``full=False``: lean sensing, enough
-    for r_GP, as the evolution uses it). ``damage`` acts from the start: its lost legs join
-    ``amputated``, its shortened legs change the robot, its joint damage the servos."""
+    """Walk ``rhythm`` for ``cycles`` MCs under ``condition`` and score it (``full=False``:
+    lean sensing, enough for r_GP, as the evolution uses it). The legs the condition treats as
+    lost (``Condition.told``) are lifted; its damage (``Condition.injury``) acts from the
+    start: its shortened legs change the robot, its joint damage the servos."""
     check_cycles(cycles)
+    damage = condition.injury
     setup = damaged_setup(setup or Setup(), damage)
-    amp = damage_vector(check_walkable({*parse_legs(amputated), *(damage.lost if damage else ())}))
+    amp = damage_vector(condition.told())
 
     tr = fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, amp, setup.mapping)
     return score(tr, play(tr, setup, full, damage), setup)
@@ -121,18 +123,12 @@ def reward_terms_json(result: RunResult) -> dict[str, float] | None:
 
 
 def rhythm_reward_terms(
-    phases: Iterable[float | None],
-    swing: float,
-    amputated: Iterable[int],
-    setup: Setup,
-    damage: Damage | None = None,
+    phases: Iterable[float | None], swing: float, condition: Condition, setup: Setup
 ) -> dict[str, float] | None:
-    """Walk a fixed rhythm once more (lean sensing, as the evolution scores it) and return
-    its reward terms; ``phases`` may hold None for amputated legs."""
+    """Walk a fixed rhythm once more under ``condition`` (lean sensing, as the evolution
+    scores it) and return its reward terms; ``phases`` may hold None for the lost legs."""
     rhythm = GaitRhythm(tuple(0.0 if p is None else float(p) for p in phases), swing)
-    return reward_terms_json(
-        score_rhythm(rhythm, amputated, SCORE_CYCLES, setup, full=False, damage=damage)
-    )
+    return reward_terms_json(score_rhythm(rhythm, condition, SCORE_CYCLES, setup, full=False))
 
 
 def parse_phases(text: str, amputated: Iterable[int] = ()) -> tuple[float, ...]:

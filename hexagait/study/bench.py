@@ -30,6 +30,7 @@ import numpy as np
 
 from hexagait.infra.params import check_ranges, param
 from hexagait.methods.scoring import score_rhythm, score_rhythms
+from hexagait.model.condition import NO_DAMAGE
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
 from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import Setup, batched, play, score, simulation
@@ -177,7 +178,7 @@ def _episodes(setup: Setup, episodes: int, threads: int) -> float:
     walks = [(TRIPOD, (), None)] * episodes
     t = time.perf_counter()
     if threads == 0:
-        results = [score_rhythm(TRIPOD, (), 5, setup, full=False) for _ in range(episodes)]
+        results = [score_rhythm(TRIPOD, NO_DAMAGE, 5, setup, full=False) for _ in range(episodes)]
     else:
         results = score_rhythms(walks, 5, setup, threads)
     elapsed = time.perf_counter() - t

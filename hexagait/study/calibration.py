@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from hexagait.methods.scoring import score_rhythm
+from hexagait.model.condition import NO_DAMAGE
 from hexagait.model.rhythm import REFERENCE_GAITS
 from hexagait.sim.episode import Setup
 from hexagait.sim.reward import ALPHA, TERM_NAMES, RewardWeights, r_gp
@@ -32,7 +33,7 @@ def beta_for(mean_magnitude: float) -> float:
 def calibrate(setup: Setup | None = None) -> dict[str, Any]:
     """Measure the reference gaits and derive beta; also report their r_GP with it."""
     setup = setup or Setup()
-    runs = {name: score_rhythm(g, (), 5, setup) for name, g in REFERENCE_GAITS.items()}
+    runs = {name: score_rhythm(g, NO_DAMAGE, 5, setup) for name, g in REFERENCE_GAITS.items()}
     for name, run in runs.items():
         if run.status != "ok":
             raise RuntimeError(f"calibration walk with the {name} gait failed: {run.status}")

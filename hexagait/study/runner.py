@@ -406,14 +406,13 @@ def _run_evolutions(
 
         summary = run_evolution(
             ev_config,
-            scenario.lost,
+            scenario.condition,
             seed,
             study.setup,
             ev_out,
             executor,
             resume=resume and (ev_out / "checkpoint.json").exists(),
             on_generation=on_generation,
-            damage=damage,
             search=study.search,
         )
         evolutions[scenario.tag if damage is None and e == 0 else ev_out.name] = {

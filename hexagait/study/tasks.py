@@ -26,7 +26,7 @@ from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, run_hybrid
 from hexagait.methods.ite.mboa import run_ite
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
-from hexagait.model.condition import Condition
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.damage import Damage
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
 from hexagait.model.scenario import Scenario
@@ -112,7 +112,7 @@ def rescore(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult
     """An evolved individual walked again (its reward must equal the evolution's); at a
     damage point on the damaged robot, with the legs its policy gives up lifted."""
     rhythm = GaitRhythm(task.phases, task.swing, "evolved")
-    result = score_rhythm(rhythm, task.scenario.lost, setup=setup, damage=task.damage)
+    result = score_rhythm(rhythm, task.condition, setup=setup)
     amp = task.scenario.damage_vector
     summary = {
         "phases": [None if amp[i] else task.phases[i] for i in range(len(amp))],
@@ -274,7 +274,7 @@ def _path_columns(result: RunResult, control_dt: float) -> dict[str, list[float]
 def run_task(setup: Setup, params: Mapping[str, Any], task: Task) -> TaskOutput:
     """Run one task in this process (a worker)."""
     if task.kind == "reference":
-        result = score_rhythm(REFERENCE_GAITS[task.gait], (), SCORE_CYCLES, setup)
+        result = score_rhythm(REFERENCE_GAITS[task.gait], NO_DAMAGE, SCORE_CYCLES, setup)
         return TaskOutput(task, log=log_columns(result, setup.sim.control_dt))
     kinds = {e.task_kind: e for e in METHODS.values()}
     if task.kind not in kinds:

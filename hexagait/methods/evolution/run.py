@@ -49,10 +49,9 @@ from hexagait.methods.evolution.optimiser import (
     tell,
 )
 from hexagait.methods.scoring import rhythm_reward_terms, score_rhythms
-from hexagait.model.damage import Damage
+from hexagait.model.condition import Condition
 from hexagait.model.legs import N_LEGS
 from hexagait.model.rhythm import GaitRhythm
-from hexagait.model.rules import check_walkable
 from hexagait.sim.episode import SCORE_CYCLES, Setup, damaged_setup, environment
 
 CHECKPOINT = "checkpoint.json"
@@ -77,16 +76,13 @@ class Evaluation:
 
 
 def score_batch(
-    setup: Setup,
-    amputated: tuple[int, ...],
-    swing: float,
-    batch: list[tuple[float, ...]],
-    damage: Damage | None = None,
+    setup: Setup, condition: Condition, swing: float, batch: list[tuple[float, ...]]
 ) -> list[Evaluation]:
-    """Score each six-phase rhythm of ``batch`` (top level, so a pool can pickle it) on the
-    robot with ``amputated`` legs lost and ``damage`` (joint and geometry damage) from the
-    start."""
-    walks = [(GaitRhythm(tuple(phases), swing, "evolved"), amputated, damage) for phases in batch]
+    """Score each six-phase rhythm of ``batch`` (top level, so a pool can pickle it) under
+    ``condition``: the legs it treats as lost lifted (``Condition.told``), its damage
+    (joint and geometry) acting from the start."""
+    told, damage = condition.told(), condition.injury
+    walks = [(GaitRhythm(tuple(phases), swing, "evolved"), told, damage) for phases in batch]
     out = []
     for res in score_rhythms(walks, SCORE_CYCLES, setup):  # batched where the engine batches
         status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
@@ -103,10 +99,9 @@ SEARCH, JUDGE = "search", "judge"
 def score_two(
     search: Setup,
     judge: Setup,
-    amputated: tuple[int, ...],
+    condition: Condition,
     swing: float,
     batch: list[tuple[str, tuple[float, ...]]],
-    damage: Damage | None = None,
 ) -> list[Evaluation]:
     """``score_batch`` of each ``(which, phases)`` item on the ``search`` or the ``judge``
     setup, in order (top level, so a pool can pickle it)."""
@@ -114,7 +109,7 @@ def score_two(
     for which, setup in ((SEARCH, search), (JUDGE, judge)):
         idx = [i for i, (w, _) in enumerate(batch) if w == which]
         if idx:
-            evals = score_batch(setup, amputated, swing, [batch[i][1] for i in idx], damage)
+            evals = score_batch(setup, condition, swing, [batch[i][1] for i in idx])
             for i, e in zip(idx, evals, strict=True):
                 out[i] = e
     return [e for e in out if e is not None]
@@ -123,18 +118,19 @@ def score_two(
 # -- the run ---------------------------------------------------------------------------------
 def identity(
     config: EvolutionConfig,
-    amputated: Sequence[int],
+    condition: Condition,
     seed: int,
     setup: Setup,
-    damage: Damage | None = None,
     search: Setup | None = None,
 ) -> dict[str, Any]:
-    """What determines the result; a checkpoint only resumes a run with the same identity.
+    """What determines the result; a checkpoint only resumes a run with the same identity:
+    the legs ``condition`` treats as lost ('amputated') and its damage.
 
-    (An undamaged run's identity has no damage entry, as before damage existed; a run
-    searched on its judge's settings has no search entry.)"""
+    (An amputation's identity has no damage entry, as before damage existed; a run searched
+    on its judge's settings has no search entry.)"""
+    damage = condition.injury
     data: dict[str, Any] = {
-        "amputated": sorted(int(i) for i in amputated),
+        "amputated": sorted(int(i) for i in condition.told()),
         "seed": seed,
         "evolution": config.as_dict(),
         "cycles": SCORE_CYCLES,
@@ -231,26 +227,29 @@ class EvolutionRun(ResumableRun):
     def __init__(
         self,
         config: EvolutionConfig,
-        amputated: Sequence[int],
+        condition: Condition,
         seed: int,
         setup: Setup,
         out: Path,
-        damage: Damage | None = None,
         search: Setup | None = None,
     ) -> None:
-        """``amputated``: the legs the rhythm has no genes for (lost, or dropped under a
-        damage policy); ``damage``: what else is wrong with the robot in every evaluation;
-        ``search``: the setup the generations' episodes run on, when not ``setup``. ``setup``
-        is then the judge: after the last generation the search's ``TOP`` best are walked
-        again on it, and the run's bests are theirs (``judged``)."""
-        self.amputated = check_walkable(amputated)  # the intact robot () is allowed too
+        """``condition``: the robot's damage and the legs the rhythm has no genes for (the
+        ones it treats as lost: lost, or given up under its policy, ``Condition.told``),
+        derived once here; its damage (``Condition.injury``) is what else is wrong with the
+        robot in every evaluation; ``search``: the setup the generations' episodes run on,
+        when not ``setup``. ``setup`` is then the judge: after the last generation the
+        search's ``TOP`` best are walked again on it, and the run's bests are theirs
+        (``judged``)."""
+        self.condition = condition
+        self.amputated = condition.told()  # the intact robot () is allowed too
         self.config, self.seed, self.out = config, seed, Path(out)
-        self.damage = damage if damage is not None and damage.injuries else None
+        injury = condition.injury
+        self.damage = injury if injury is not None and injury.injuries else None
         self.setup = damaged_setup(setup, self.damage)  # the robot (identity, sidecar)
         self._base_setup = setup  # what score_rhythm damages itself (once)
         self._base_search = search
         self.search = None if search is None else damaged_setup(search, self.damage)
-        self.identity = identity(config, self.amputated, seed, self.setup, self.damage, self.search)
+        self.identity = identity(config, condition, seed, self.setup, self.search)
         #: with ``search``: the judge's re-walks of the search's best, once the last
         #: generation is done (generation, index, the judge's r_GP and status of each)
         self.judged: list[dict[str, Any]] | None = None
@@ -326,13 +325,10 @@ class EvolutionRun(ResumableRun):
                 score_two,
                 self._base_search,
                 self._base_setup,
-                self.amputated,
+                self.condition,
                 self.config.swing,
-                damage=self.damage,
             )
-        return partial(
-            score_batch, self._base_setup, self.amputated, self.config.swing, damage=self.damage
-        )
+        return partial(score_batch, self._base_setup, self.condition, self.config.swing)
 
     def _step(self, evaluate: Callable[[list[Any]], list[Any]]) -> None:
         if self.state.done:  # searched on other settings: the search's best, judged
@@ -513,31 +509,30 @@ class EvolutionRun(ResumableRun):
         """The reward terms of the gait with ``phases``, walked once more (once per run)."""
         if phases not in self._terms:
             self._terms[phases] = rhythm_reward_terms(
-                phases, self.config.swing, self.amputated, self._base_setup, self.damage
+                phases, self.config.swing, self.condition, self._base_setup
             )
         return self._terms[phases]
 
 
 def run_evolution(
     config: EvolutionConfig,
-    amputated: Sequence[int],
+    condition: Condition,
     seed: int,
     setup: Setup,
     out: Path,
     executor,
     *,
     on_generation: Callable[[dict[str, Any]], None] | None = None,
-    damage: Damage | None = None,
     search: Setup | None = None,
     **options: Any,
 ) -> dict[str, Any]:
     """Run (or with ``resume`` continue) one evolution into ``out``; returns the summary.
 
-    ``on_generation(entry)`` hears each generation's progress entry; ``damage`` is what else
-    is wrong with the robot in every evaluation; ``search``: the setup the generations run
-    on, ``setup`` judging their best (``EvolutionRun``); ``options`` are
+    ``condition``: the robot's damage and the legs it treats as lost (``EvolutionRun``);
+    ``on_generation(entry)`` hears each generation's progress entry; ``search``: the setup
+    the generations run on, ``setup`` judging their best (``EvolutionRun``); ``options`` are
     ``infra.resume.run_resumable``'s (``resume``, ``batch_size``, ``on_batch``, ``note``)."""
-    run = EvolutionRun(config, amputated, seed, setup, out, damage, search)
+    run = EvolutionRun(config, condition, seed, setup, out, search)
     return run_resumable(run, executor, on_step=on_generation, **options)
 
 
