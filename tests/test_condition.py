@@ -92,7 +92,7 @@ def test_no_method_takes_the_loose_pieces():
     from hexagait.methods.adapt import run_adapt
     from hexagait.methods.ite.genome import score_gait
     from hexagait.methods.ite.hybrid import run_hybrid
-    from hexagait.methods.ite.mboa import run_ite
+    from hexagait.methods.ite.mboa_run import run_ite
     from hexagait.methods.miguel import run_miguel
 
     for fn in (run_adapt, run_miguel, run_ite, run_hybrid, score_gait):

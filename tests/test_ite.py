@@ -31,16 +31,15 @@ from hexagait.methods.ite.genome import (  # noqa: E402
 from hexagait.methods.ite.map_file import read_map  # noqa: E402
 from hexagait.methods.ite.mboa import (  # noqa: E402
     IteParams,
-    Outcome,
     ask,
     best_predicted,
     initial_state,
     posterior,
     posterior_shift,
-    run_ite,
     stop_reason,
     tell,
 )
+from hexagait.methods.ite.mboa_run import Outcome, run_ite  # noqa: E402
 from hexagait.methods.scoring import score_rhythm  # noqa: E402
 from hexagait.model.condition import Condition
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402

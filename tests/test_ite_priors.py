@@ -20,7 +20,8 @@ from hexagait.cli.base import run_dir  # noqa: E402
 from hexagait.infra import logs  # noqa: E402
 from hexagait.methods.ite.genome import score_gaits  # noqa: E402
 from hexagait.methods.ite.map_file import read_map  # noqa: E402
-from hexagait.methods.ite.mboa import IteParams, Outcome, run_ite  # noqa: E402
+from hexagait.methods.ite.mboa import IteParams  # noqa: E402
+from hexagait.methods.ite.mboa_run import Outcome, run_ite  # noqa: E402
 from hexagait.methods.ite.priors import (  # noqa: E402
     Prior,
     log_likelihood,

@@ -272,7 +272,7 @@ def test_no_two_runs_that_enter_a_statistic_are_one_result_by_construction(ite_s
     ``--runs``; the same map given twice is refused; and the fact itself holds: two seeds on
     one map give the same adaptation."""
     from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.mboa import run_ite
+    from hexagait.methods.ite.mboa_run import run_ite
     from hexagait.model.condition import Condition
     from hexagait.study.methods import METHODS
     from hexagait.study.runner import StudyRun

@@ -221,7 +221,8 @@ def ite_command(
     """
     need_extra()
     from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.mboa import run_ite, write_ite
+    from hexagait.methods.ite.mboa_run import run_ite
+    from hexagait.methods.ite.trial_file import write_ite
 
     condition = base.condition_from(legs, damage, policy)
     if not condition.damage.injuries:
@@ -257,8 +258,8 @@ def ite_command(
 
 def _ite_priors(condition, priors_dir: Path, told: bool, seed: int, target, params) -> None:
     """``ite --priors``: M-BOA over a set of maps (``methods.ite.priors``)."""
-    from hexagait.methods.ite.mboa import TRIAL_COLUMNS, write_ite
     from hexagait.methods.ite.priors import read_priors, run_priors
+    from hexagait.methods.ite.trial_file import TRIAL_COLUMNS, write_ite
 
     priors = read_priors(priors_dir)
     setup = target.setup()

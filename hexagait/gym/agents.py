@@ -9,7 +9,7 @@ only its lost legs (a lost leg's swing start is not searched), as the study's me
   duration, started from the tripod: the worked example of docs/gym.md.
 * ``evolution``: the thesis's evolution (``methods.evolution.optimiser``'s ask/tell) with a
   population small enough for the budget.
-* ``make_ite(map)``: IT&E's M-BOA (``methods.ite.mboa.run_ite``) over a behaviour map, its
+* ``make_ite(map)``: IT&E's M-BOA (``methods.ite.mboa_run.run_ite``) over a behaviour map, its
   trials walked through the environment.
 """
 
@@ -28,7 +28,8 @@ import numpy as np
 from hexagait.methods.evolution.optimiser import EvolutionConfig, ask, initial_state, tell
 from hexagait.methods.evolution.optimiser import rhythm_of as evolved_rhythm
 from hexagait.methods.ite.map_file import BehaviourMap, read_map
-from hexagait.methods.ite.mboa import IteParams, run_ite
+from hexagait.methods.ite.mboa import IteParams
+from hexagait.methods.ite.mboa_run import run_ite
 from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import N_LEGS, free_legs, reference_leg

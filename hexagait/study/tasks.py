@@ -23,7 +23,7 @@ import numpy as np
 from hexagait.methods.adapt import run_adapt
 from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
 from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, run_hybrid
-from hexagait.methods.ite.mboa import run_ite
+from hexagait.methods.ite.mboa_run import run_ite
 from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
 from hexagait.model.condition import NO_DAMAGE, Condition

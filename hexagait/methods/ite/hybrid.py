@@ -29,7 +29,8 @@ from typing import Any
 from hexagait.methods.adapt import AdaptParams, run_adapt
 from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gait
 from hexagait.methods.ite.map_file import BehaviourMap
-from hexagait.methods.ite.mboa import IteParams, Known, run_ite
+from hexagait.methods.ite.mboa import IteParams
+from hexagait.methods.ite.mboa_run import Known, run_ite
 from hexagait.model.condition import Condition
 from hexagait.model.rhythm import GaitRhythm
 from hexagait.sim.episode import RunResult, Setup

@@ -9,10 +9,11 @@ every elite with a similar behaviour. The search stops when the best trial reach
 ``stop_fraction`` of the best predicted performance (the maximum of the posterior mean over
 the map), or after ``max_trials`` trials.
 
-Everything is pure and immutable: ``initial_state`` -> ``ask`` -> ``tell`` -> ... until
-``stop_reason``; ``tell`` returns ``(state, metrics)`` (as the evolution's, evosax style: the
-trial's metrics, the stop test's values among them); ``run_ite`` is the loop with an
-evaluator (by default the damaged episode).
+This module is the pure ask/tell optimiser (as ``methods.evolution.optimiser``): everything
+is immutable: ``initial_state`` -> ``ask`` -> ``tell`` -> ... until ``stop_reason``; ``tell``
+returns ``(state, metrics)`` (evosax style: the trial's metrics, the stop test's values among
+them). ``methods.ite.mboa_run.run_ite`` is the loop over the damaged robot (or any
+evaluator), ``methods.ite.trial_file`` its files (trials.csv, ite.json).
 
 Performance is normalised by the map's best r_GP (so that Cully's kappa = 0.05 and the
 kernel's unit variance keep their meaning); a failed trial is observed as 0. The posterior
@@ -23,27 +24,16 @@ is computed in closed form with NumPy (docs/ite.md: measured against scikit-lear
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hexagait.infra import logs
 from hexagait.infra.params import check_ranges, param
-from hexagait.infra.resume import STATUS_CODES
-from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gait
-from hexagait.methods.ite.map_file import BehaviourMap
-from hexagait.model.condition import Condition
-from hexagait.model.damage import POLICIES
-from hexagait.model.legs import N_LEGS
-from hexagait.sim.episode import SCORE_CYCLES, Setup, environment
 
-TRIALS_CSV = "trials.csv"
 #: IteParams.length_scale's choices: rho relative to the map's spread, or absolute
 LENGTH_SCALES = ("map", "cube")
-SIDECAR = "ite.json"
 
 
 @dataclass(frozen=True)
@@ -316,256 +306,3 @@ def _replace(state: IteState, **changes: Any) -> IteState:
     from dataclasses import replace
 
     return replace(state, **changes)
-
-
-# -- the loop -------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Outcome:
-    """What one trial measured (as ``MapEvaluation``; a fake evaluator may give only these)."""
-
-    r_gp: float | None
-    speed: float | None = None
-    status: str = "ok"
-
-
-def damaged_evaluator(
-    bmap: BehaviourMap, condition: Condition, setup: Setup
-) -> Callable[[int], MapEvaluation]:
-    """Trial = elite ``j``'s gait walked for one 5-MC episode under ``condition``: its damage
-    acting from the start, the legs it treats as lost lifted (under drop the damaged legs too,
-    their joint damage still acting), as for every method (docs/damage.md)."""
-
-    def evaluate(j: int) -> MapEvaluation:
-        return measured(score_gait(bmap.gaits[j], condition, setup), setup)
-
-    return evaluate
-
-
-@dataclass(frozen=True)
-class Known:
-    """A gait outside the map whose performance on the damaged robot M-BOA is told before its
-    first pick (the hybrid's rule gait, ``methods.ite.hybrid``): walked as a trial
-    (``trial``), or measured while the robot walked it anyway (zero trials)."""
-
-    gait: Gait
-    outcome: MapEvaluation  # its r_GP (None: failed), status, duty factors, speed
-    trial: bool
-    source: str = "rules"
-    stops: bool = True  # counts in the stop test (``observe``)
-
-
-def run_ite(
-    bmap: BehaviourMap,
-    condition: Condition,
-    seed: int = 0,
-    setup: Setup | None = None,
-    params: IteParams | None = None,
-    evaluate: Callable[[int], Any] | None = None,
-    known: Sequence[Known] = (),
-) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Adapt to ``condition`` (lost legs, and any damage under policy keep or drop) with
-    M-BOA over ``bmap``; ``known`` gaits are observed first (``observe``).
-
-    Returns (summary, history): the summary as ``hexagait ite`` prints it in JSON, the history
-    one dict per trial (the rows of trials.csv; a known gait walked as a trial is a row with
-    ``map_row`` -1). ``evaluate(j)`` walks map elite j on the damaged robot and returns an
-    object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
-    if condition.policy not in POLICIES:
-        raise ValueError(f"policy: must be one of {', '.join(POLICIES)}, got {condition.policy!r}")
-    amputated = condition.told()
-    setup = setup or Setup()
-    params = params or IteParams()
-    evaluate = evaluate or damaged_evaluator(bmap, condition, setup)
-    scale = float(np.max(bmap.r_gp))
-    if not scale > 0:
-        raise ValueError("the map's best r_GP must be positive to normalise performance")
-    state = initial_state(bmap.duty, bmap.r_gp / scale, params, seed)
-    history: list[dict[str, Any]] = []
-    best_r: float | None = None
-    best: dict[str, Any] | None = None  # the best gait's JSON
-
-    def record(row: dict[str, Any], out: Any, gait: dict[str, Any]) -> None:
-        nonlocal best_r, best
-        if out.r_gp is not None and (best_r is None or out.r_gp > best_r):
-            best_r, best = float(out.r_gp), {"trial": row["trial"], **gait, "speed": out.speed}
-        row |= {"best_r_gp": best_r}
-
-    told: list[dict[str, Any]] = []
-    for k in known:
-        mu_k, sigma_k = predict_at(state, k.outcome.duty)
-        prior_k = prior_at(state, k.outcome.duty)
-        value = 0.0 if k.outcome.r_gp is None else k.outcome.r_gp / scale
-        state, metrics = observe(state, k.outcome.duty, value, k.trial, k.stops)
-        row = _row(
-            -1, -1, k.outcome.duty, prior_k * scale, mu_k * scale, sigma_k * scale, k.outcome
-        )
-        row["trial"] = state.trials if k.trial else 0
-        record(row, k.outcome, _gait_json(k.gait, -1, None, k.outcome.duty, k.source))
-        row["max_predicted"] = metrics.max_predicted * scale
-        (history if k.trial else told).append(row)
-    reason = stop_reason(state)
-    while reason is None:
-        mu, sigma = posterior(state)
-        j, state = ask(state)
-        out = evaluate(j)
-        value = 0.0 if out.r_gp is None else out.r_gp / scale
-        state, metrics = tell(state, j, value)
-        reason = metrics.stop
-        row = _row(
-            j, int(bmap.cell[j]), bmap.duty[j], bmap.r_gp[j], mu[j] * scale, sigma[j] * scale, out
-        )
-        row["trial"] = state.trials
-        record(row, out, _gait_json(bmap.gaits[j], j, bmap, bmap.duty[j], "map"))
-        row["max_predicted"] = metrics.max_predicted * scale
-        history.append(row)
-    ref = int(bmap.best)
-    summary = adaptation_summary(
-        amputated,
-        condition,
-        seed,
-        state,
-        reason,
-        setup,
-        best,
-        best_r,
-        float(bmap.speed[ref]),
-        "map best elite (highest r_GP) on the intact robot",
-        scale,
-        history,
-    )
-    if told:  # the known gaits observed at zero trials (the hybrid's), only with some
-        summary["known"] = told
-    return summary, history
-
-
-def adaptation_summary(
-    amputated: Sequence[int],
-    condition: Condition,
-    seed: int,
-    state: IteState,
-    reason: str | None,
-    setup: Setup,
-    best: dict[str, Any] | None,
-    best_r: float | None,
-    intact_speed: float,
-    intact_reference: str,
-    scale: float,
-    history: list[dict[str, Any]],
-) -> dict[str, Any]:
-    """An adaptation's summary (``run_ite``'s, and a prior set's): its trials and stop, the
-    best trial (``best``, its ``speed`` taken out into the summary) against the intact
-    reference's speed, and what the GP learned."""
-    speed = None if best is None else best.pop("speed")
-    episode_s = SCORE_CYCLES * setup.sim.mc_seconds
-    return {
-        "amputated": list(amputated),
-        # a damage's keys only with one: an amputation's summary is as it was before them
-        **(
-            {}
-            if condition.injury is None
-            else {"damage": condition.damage.spec, "policy": condition.policy}
-        ),
-        "seed": seed,
-        "trials": state.trials,
-        "stop": reason,
-        "damaged_seconds": state.trials * episode_s,
-        "episode_seconds": episode_s,
-        "r_gp": best_r,
-        "speed": speed,
-        "intact_speed": intact_speed,
-        "intact_reference": intact_reference,
-        "speed_percent": None
-        if speed is None or intact_speed <= 0
-        else 100.0 * speed / intact_speed,
-        "best": best,
-        "map_best_r_gp": scale,
-        "kernel_length": state.length,
-        "max_predicted": best_predicted(state) * scale if state.all_observed else None,
-        "posterior_shift": posterior_shift(state),
-        "history_r_gp": [h["r_gp"] for h in history],
-    }
-
-
-def _row(
-    j: int,
-    cell: int,
-    duty: Sequence[float],
-    prior: float,
-    predicted: float,
-    sigma: float,
-    out: Any,
-) -> dict[str, Any]:
-    """A trials.csv row but its trial, best and max_predicted (``run_ite`` adds them)."""
-    return {
-        "trial": 0,
-        "map_row": j,
-        "cell": cell,
-        **{f"duty{k}": float(duty[k]) for k in range(N_LEGS)},
-        "prior": float(prior),
-        "predicted": float(predicted),
-        "sigma": float(sigma),
-        "r_gp": None if out.r_gp is None else float(out.r_gp),
-        "speed": None if out.speed is None else float(out.speed),
-        "status": out.status,
-    }
-
-
-def _gait_json(
-    g: Gait, j: int, bmap: BehaviourMap | None, duty: Sequence[float], source: str
-) -> dict[str, Any]:
-    """The best gait as the summary reports it: a map elite's row, cell and intact r_GP
-    (``source`` 'map'), or a known gait's (``map_row``, ``cell``, ``map_r_gp`` None)."""
-    on_map = bmap is not None
-    return {
-        "map_row": j if on_map else None,
-        "cell": int(bmap.cell[j]) if bmap is not None else None,
-        "phases": list(g.rhythm.phases),
-        "swing": g.rhythm.swing,
-        "stride": list(g.stride),
-        "lift": list(g.lift),
-        "duty": [float(v) for v in duty],
-        "map_r_gp": float(bmap.r_gp[j]) if bmap is not None else None,
-        **({} if on_map else {"source": source}),
-    }
-
-
-# -- files ---------------------------------------------------------------------------------
-TRIAL_COLUMNS = (
-    ("trial", "map_row", "cell")
-    + tuple(f"duty{k}" for k in range(N_LEGS))
-    + ("prior", "predicted", "sigma", "r_gp", "speed", "status", "best_r_gp", "max_predicted")
-)
-
-
-def write_ite(
-    out: Path,
-    summary: dict[str, Any],
-    history: list[dict[str, Any]],
-    config: dict[str, Any],
-    setup: Setup,
-    columns: Sequence[str] = TRIAL_COLUMNS,
-) -> dict[str, Path]:
-    """``trials.csv`` (one row per trial; NaN for a failed trial's r_GP and speed; status as
-    ``STATUS_CODES``) and ``ite.json`` (summary, history, configuration, Setup, versions).
-    ``columns``: trials.csv's (a prior set of several maps adds ``prior_map``)."""
-    out = logs.ensure_dir(out)
-    cols = {}
-    for c in columns:
-        vals = [h[c] for h in history]
-        if c == "status":
-            vals = [STATUS_CODES.get(v, 3) for v in vals]
-        cols[c] = np.array([math.nan if v is None else v for v in vals], dtype=float)
-    csv_path = logs.write_columns(out / TRIALS_CSV, cols)
-    json_path = logs.write_json(
-        out / SIDECAR,
-        {
-            "summary": summary,
-            "history": history,
-            "config": {"command": "ite", **config},
-            "setup": setup.as_dict(),
-            "environment": environment(setup.sim.engine),
-            "status_codes": STATUS_CODES,
-            "files": {"trials": TRIALS_CSV},
-        },
-    )
-    return {"csv": csv_path, "json": json_path}

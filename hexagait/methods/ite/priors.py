@@ -35,9 +35,6 @@ from hexagait.methods.ite.map_file import MAP_CSV, BehaviourMap, read_map
 from hexagait.methods.ite.mboa import (
     IteParams,
     IteState,
-    _gait_json,
-    _row,
-    adaptation_summary,
     ask,
     initial_state,
     kernel_length,
@@ -47,6 +44,8 @@ from hexagait.methods.ite.mboa import (
     stop_reason,
     tell,
 )
+from hexagait.methods.ite.mboa_run import adaptation_summary, gait_json
+from hexagait.methods.ite.trial_file import trial_row
 from hexagait.model.condition import Condition
 from hexagait.model.damage import POLICIES
 from hexagait.sim.episode import Setup
@@ -166,7 +165,7 @@ def run_priors(
     """Adapt to ``condition`` with M-BOA over a set of priors (APROL-style selection, module
     doc). ``told`` False: the start is not the told damage's prior (the likelihood alone
     decides). ``evaluate(k, j)`` walks prior k's elite j on the damaged robot (an object with
-    ``r_gp``, ``speed``, ``status``). Returns (summary, history) as ``mboa.run_ite``; with
+    ``r_gp``, ``speed``, ``status``). Returns (summary, history) as ``mboa_run.run_ite``; with
     more than one prior each row names its prior (``prior_map``, an index into the summary's
     ``priors``)."""
     if not priors:
@@ -203,12 +202,12 @@ def run_priors(
         for q in range(len(states)):
             if q != k:
                 states[q], _ = observe(states[q], bmap.duty[j], value, trial=True)
-        row = _row(
+        row = trial_row(
             j, int(bmap.cell[j]), bmap.duty[j], bmap.r_gp[j], mu[j] * scale, sigma[j] * scale, out
         )
         row["trial"] = states[k].trials
         if out.r_gp is not None and (best_r is None or out.r_gp > best_r):
-            gait = _gait_json(bmap.gaits[j], j, bmap, bmap.duty[j], "map")
+            gait = gait_json(bmap.gaits[j], j, bmap, bmap.duty[j], "map")
             best_r, best = float(out.r_gp), {"trial": row["trial"], **gait, "speed": out.speed}
             if several:
                 best["prior_map"] = priors[k].name
