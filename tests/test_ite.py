@@ -31,18 +31,17 @@ from hexagait.methods.ite.genome import (  # noqa: E402
 from hexagait.methods.ite.map_file import read_map  # noqa: E402
 from hexagait.methods.ite.mboa import (  # noqa: E402
     IteParams,
-    Outcome,
     ask,
     best_predicted,
     initial_state,
     posterior,
     posterior_shift,
-    run_ite,
     stop_reason,
     tell,
 )
+from hexagait.methods.ite.mboa_run import Outcome, run_ite  # noqa: E402
 from hexagait.methods.scoring import score_rhythm  # noqa: E402
-from hexagait.model.condition import Condition  # noqa: E402
+from hexagait.model.condition import Condition
 from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD, swing_from_phase  # noqa: E402
 
 
@@ -69,7 +68,10 @@ def test_genome_decoding_and_unit_scales_change_nothing():
     assert g.rhythm.phases[3] == 0.0 and g.stride == (1.0,) * 6 and g.lift == (1.0,) * 6
     g = decode(np.zeros(genome_dim("rhythm+amplitudes")), "rhythm+amplitudes")
     assert g.rhythm.swing == pytest.approx(math.pi / 3) and g.stride == (0.25,) * 6
-    assert score_gait(Gait(TRIPOD), Condition.of((0,))).r_gp == score_rhythm(TRIPOD, (0,)).r_gp
+    assert (
+        score_gait(Gait(TRIPOD), Condition.of((0,))).r_gp
+        == score_rhythm(TRIPOD, Condition.of((0,))).r_gp
+    )
 
 
 # -- the GP -----------------------------------------------------------------------------------
