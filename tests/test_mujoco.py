@@ -161,7 +161,7 @@ def test_mujoco_mirror_pairs_of_random_rhythms_agree_to_rounding(dt):
     twins = {w.name: w for w in panel()}
     pairs = [(twins[w.mirror_of], w) for w in walks]
     setup = Setup(sim=SimConfig(engine="mujoco", physics_dt=dt))
-    flat = [(w.rhythm, w.amputated, None) for pair in pairs for w in pair]
+    flat = [(w.rhythm, Condition.of(w.amputated)) for pair in pairs for w in pair]
     r = [res.r_gp for res in score_rhythms(flat, 5, setup)]
     assert len(pairs) >= 1 and all(v is not None for v in r)
     for left, right in zip(r[0::2], r[1::2], strict=True):

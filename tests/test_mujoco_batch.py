@@ -8,7 +8,7 @@ import pytest
 from conftest import needs_mujoco
 
 from hexagait.methods.scoring import score_rhythms
-from hexagait.model.condition import Condition
+from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.damage import Damage
 from hexagait.model.legs import damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
@@ -54,7 +54,7 @@ def assert_same(a, b):
 def test_batched_rollouts_score_as_the_per_step_path(integrator, dt):
     setup = Setup(sim=SimConfig(engine="mujoco", mujoco_integrator=integrator, physics_dt=dt))
     walks = _walks()
-    batched = score_rhythms(walks, 5, setup, threads=2)
+    batched = score_rhythms([(r, Condition.of(a, d)) for r, a, d in walks], 5, setup, threads=2)
     for (rhythm, amputated, damage), b in zip(walks, batched, strict=True):
         a = _per_step(rhythm, amputated, setup, damage)
         assert a.status == b.status == "ok" and a.n == b.n
@@ -88,7 +88,7 @@ def test_full_sensing_in_batches_is_the_per_step_sensing():
 def test_failures_are_found_at_the_per_step_paths_check_points(change):
     setup = Setup(sim=SimConfig(engine="mujoco", **change))
     wave = REFERENCE_GAITS["wave"]
-    (b,) = score_rhythms([(wave, (), None)], 5, setup)
+    (b,) = score_rhythms([(wave, NO_DAMAGE)], 5, setup)
     a = _per_step(wave, (), setup, None)
     assert a.status == b.status != "ok"
     assert a.recording.failed_at == b.recording.failed_at and a.n == b.n

@@ -236,7 +236,7 @@ def test_the_tripod_walks_on_rough_ground_and_the_files_follow_the_seed(engine, 
 def test_mujocos_batched_walks_on_terrain_are_its_per_step_walks(spec):
     setup = Setup(sim=SimConfig(engine="mujoco", terrain=spec, terrain_seed=2))
     tripod = REFERENCE_GAITS["tripod"]
-    (batched,) = score_rhythms([(tripod, (), None)], 5, setup)
+    (batched,) = score_rhythms([(tripod, NO_DAMAGE)], 5, setup)
     tr = fixed_rhythm(tripod, 5 * ITERATIONS_PER_MC, damage_vector(()), setup.mapping)
     rec = play(tr, setup, False, per_step=True)
     np.testing.assert_array_equal(batched.recording.position, rec.position)

@@ -31,6 +31,7 @@ import numpy as np
 
 from hexagait.infra.parallel import map_batches
 from hexagait.methods.scoring import score_rhythms
+from hexagait.model.condition import Condition
 from hexagait.model.legs import MIRROR
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm, P
 from hexagait.sim.config import SimConfig
@@ -160,7 +161,7 @@ def walk_batch(
         setup = replace(base, sim=rung_config(base.sim, rung))
         chosen = [walks[batch[k][1]] for k in ks]
         results = score_rhythms(
-            [(w.rhythm, w.amputated, None) for w in chosen], 5, setup, full=True
+            [(w.rhythm, Condition.of(w.amputated)) for w in chosen], 5, setup, full=True
         )
         for k, res in zip(ks, results, strict=True):
             out[k] = _measures(setup, res)

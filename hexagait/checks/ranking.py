@@ -35,6 +35,7 @@ from hexagait.analysis.evidence import seeded, spearman_ci, top_overlap
 from hexagait.infra import logs
 from hexagait.infra.parallel import map_batches
 from hexagait.methods.scoring import score_rhythms
+from hexagait.model.condition import Condition
 from hexagait.model.damage import Damage
 from hexagait.model.rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
 from hexagait.sim.config import apply_sim_options
@@ -110,7 +111,8 @@ def walk_batch(setup: Setup, batch: list[Item]) -> list[tuple[float | None, floa
     for (setting, legs, damage), idx in groups.items():
         run = setting_setup(setup, setting)
         injury = Damage.parse([damage]) if damage else None
-        walks = [(GaitRhythm(batch[i].phases, batch[i].swing), legs, injury) for i in idx]
+        condition = Condition.of(legs, injury)
+        walks = [(GaitRhythm(batch[i].phases, batch[i].swing), condition) for i in idx]
         t0 = time.process_time()
         results = score_rhythms(walks, SCORE_CYCLES, run)
         cpu = (time.process_time() - t0) / len(idx)

@@ -176,7 +176,7 @@ EPISODE_PATHS = (
 
 def _episodes(setup: Setup, episodes: int, threads: int) -> float:
     """Seconds for ``episodes`` lean tripod walks, one by one or batched on ``threads``."""
-    walks = [(TRIPOD, (), None)] * episodes
+    walks = [(TRIPOD, NO_DAMAGE)] * episodes
     t = time.perf_counter()
     if threads == 0:
         results = [score_rhythm(TRIPOD, NO_DAMAGE, 5, setup, full=False) for _ in range(episodes)]

@@ -13,11 +13,9 @@ from typing import Any
 import numpy as np
 
 from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.damage import Damage
 from hexagait.model.legs import damage_vector
 from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
 from hexagait.model.robot import Morphology
-from hexagait.model.rules import check_walkable
 from hexagait.model.trajectory import fixed_rhythm
 from hexagait.sim.episode import (
     SCORE_CYCLES,
@@ -56,23 +54,21 @@ def score_rhythm(
 
 
 def score_rhythms(
-    walks: Sequence[tuple[GaitRhythm, Iterable[int], Damage | None]],
+    walks: Sequence[tuple[GaitRhythm, Condition]],
     cycles: int = SCORE_CYCLES,
     setup: Setup | None = None,
     threads: int = 1,
     full: bool = False,
 ) -> list[RunResult]:
-    """``score_rhythm`` (lean sensing unless ``full``) for many (rhythm, amputated legs,
-    damage) walks at once: batched on an engine that batches (``episode.play_batch``), the
-    same results."""
+    """``score_rhythm`` (lean sensing unless ``full``) for many (rhythm, condition) walks at
+    once: batched on an engine that batches (``episode.play_batch``), the same results."""
     check_cycles(cycles)
     setup = setup or Setup()
-    trajectories = []
-    for rhythm, amputated, damage in walks:
-        lost = (*amputated, *(damage.lost if damage else ()))
-        amp = damage_vector(check_walkable(lost))
-        trajectories.append(fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, amp, setup.mapping))
-    damages = [damage for _, _, damage in walks]
+    trajectories = [
+        fixed_rhythm(rhythm, cycles * ITERATIONS_PER_MC, damage_vector(c.told()), setup.mapping)
+        for rhythm, c in walks
+    ]
+    damages = [c.injury for _, c in walks]
     recordings = play_batch(trajectories, setup, damages, threads, full)
     return [
         score(tr, rec, damaged_setup(setup, d))

@@ -81,8 +81,7 @@ def score_batch(
     """Score each six-phase rhythm of ``batch`` (top level, so a pool can pickle it) under
     ``condition``: the legs it treats as lost lifted (``Condition.told``), its damage
     (joint and geometry) acting from the start."""
-    told, damage = condition.told(), condition.injury
-    walks = [(GaitRhythm(tuple(phases), swing, "evolved"), told, damage) for phases in batch]
+    walks = [(GaitRhythm(tuple(phases), swing, "evolved"), condition) for phases in batch]
     out = []
     for res in score_rhythms(walks, SCORE_CYCLES, setup):  # batched where the engine batches
         status = res.status if res.r_gp is not None or res.status != "ok" else "incomplete"
