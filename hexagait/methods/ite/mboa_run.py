@@ -86,7 +86,6 @@ def run_ite(
     object with ``r_gp`` (None: failed), ``speed`` and ``status``."""
     if condition.policy not in POLICIES:
         raise ValueError(f"policy: must be one of {', '.join(POLICIES)}, got {condition.policy!r}")
-    amputated = condition.told()
     setup = setup or Setup()
     params = params or IteParams()
     evaluate = evaluate or damaged_evaluator(bmap, condition, setup)
@@ -133,27 +132,20 @@ def run_ite(
         row["max_predicted"] = metrics.max_predicted * scale
         history.append(row)
     ref = int(bmap.best)
+    speed = float(bmap.speed[ref])
     summary = adaptation_summary(
-        amputated,
-        condition,
-        seed,
-        state,
-        reason,
-        setup,
-        best,
-        best_r,
-        float(bmap.speed[ref]),
-        "map best elite (highest r_GP) on the intact robot",
-        scale,
-        history,
+        condition, seed, state, reason, setup, best, best_r, speed, scale, history
     )
     if told:  # the known gaits observed at zero trials (the hybrid's), only with some
         summary["known"] = told
     return summary, history
 
 
+#: The intact reference of an adaptation's speed percentage, unless a prior set says otherwise.
+MAP_BEST = "map best elite (highest r_GP) on the intact robot"
+
+
 def adaptation_summary(
-    amputated: Sequence[int],
     condition: Condition,
     seed: int,
     state: IteState,
@@ -162,9 +154,9 @@ def adaptation_summary(
     best: dict[str, Any] | None,
     best_r: float | None,
     intact_speed: float,
-    intact_reference: str,
     scale: float,
     history: list[dict[str, Any]],
+    intact_reference: str = MAP_BEST,
 ) -> dict[str, Any]:
     """An adaptation's summary (``run_ite``'s, and a prior set's): its trials and stop, the
     best trial (``best``, its ``speed`` taken out into the summary) against the intact
@@ -172,7 +164,7 @@ def adaptation_summary(
     speed = None if best is None else best.pop("speed")
     episode_s = SCORE_CYCLES * setup.sim.mc_seconds
     return {
-        "amputated": list(amputated),
+        "amputated": list(condition.told()),
         # a damage's keys only with one: an amputation's summary is as it was before them
         **(
             {}

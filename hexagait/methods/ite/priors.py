@@ -44,7 +44,7 @@ from hexagait.methods.ite.mboa import (
     stop_reason,
     tell,
 )
-from hexagait.methods.ite.mboa_run import adaptation_summary, gait_json
+from hexagait.methods.ite.mboa_run import MAP_BEST, adaptation_summary, gait_json
 from hexagait.methods.ite.trial_file import trial_row
 from hexagait.model.condition import Condition
 from hexagait.model.damage import POLICIES
@@ -221,21 +221,14 @@ def run_priors(
     intact = next((m for m, p in enumerate(priors) if p.damage == INTACT), 0)
     ref = maps[intact]
     state = states[k]
-    summary = adaptation_summary(
-        condition.told(),
-        condition,
-        seed,
-        state,
-        reason,
-        setup,
-        best,
-        best_r,
-        float(ref.speed[int(ref.best)]),
-        "map best elite (highest r_GP) on the intact robot"
+    speed = float(ref.speed[int(ref.best)])
+    reference = (
+        MAP_BEST
         if not several or priors[intact].damage == INTACT
-        else f"best elite of {priors[intact].name} (the set holds no intact map)",
-        scale,
-        history,
+        else f"best elite of {priors[intact].name} (the set holds no intact map)"
+    )
+    summary = adaptation_summary(
+        condition, seed, state, reason, setup, best, best_r, speed, scale, history, reference
     )
     if several:
         summary |= {
