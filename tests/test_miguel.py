@@ -12,27 +12,26 @@ from click.testing import CliRunner
 from test_reward import assert_terms_add_up
 
 from hexagait.cli import main
-from hexagait.methods.miguel import (
-    MiguelParams,
-    debounce,
-    derive_rhythm,
+from hexagait.methods.miguel import MiguelParams, derive_rhythm, run_miguel, step
+from hexagait.methods.miguel.dynamics import (
     feedback_inputs,
     forward_model,
     initial_state,
     interpolate,
     learner_constants,
     learner_step,
-    lift_phase,
     load_signal,
     measured_load,
     oscillator_period,
-    oscillator_phase,
     oscillator_step,
     prediction_error,
+)
+from hexagait.methods.miguel.rhythm import (
+    debounce,
+    lift_phase,
+    oscillator_phase,
     primitive_block,
     primitive_start,
-    run_miguel,
-    step,
     uniform_phase,
 )
 from hexagait.model.condition import NO_DAMAGE, Condition
