@@ -449,10 +449,10 @@ def test_primitives_drive_walks_and_is_refused_with_a_bad_name():
 
 # -- the alpha sweep ----------------------------------------------------------------------------
 def test_alpha_sweep_runs_every_condition_and_seed_and_writes_its_files(tmp_path):
-    from hexagait.checks.alpha_sweep import alpha_sweep, sweep_conditions
+    from hexagait.checks.alpha_sweep import run_alpha_sweep, sweep_conditions
 
     out = tmp_path / "sweep"
-    data = alpha_sweep((4,), [0.0, 0.03], [1, 2], cycles=5, learners=("original",), out=out)
+    data = run_alpha_sweep((4,), [0.0, 0.03], [1, 2], cycles=5, learners=("original",), out=out)
     labels = [c["condition"] for c in data["conditions"]]
     assert labels == ["alpha-0", "alpha-0.03", "learned-original"]
     for c in data["conditions"]:

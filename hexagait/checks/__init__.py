@@ -15,7 +15,7 @@ from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from hexagait.checks.alpha_sweep import alpha_sweep, sweep_markdown
+    from hexagait.checks.alpha_sweep import run_alpha_sweep, sweep_markdown
     from hexagait.checks.calibration import calibrate
     from hexagait.checks.fidelity import run_fidelity
     from hexagait.checks.ranking import run_ranking, write_ranking
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
 #: Each public name and the module that owns it.
 _OWNERS = {
-    "alpha_sweep": "alpha_sweep",
+    "run_alpha_sweep": "alpha_sweep",
     "sweep_markdown": "alpha_sweep",
     "calibrate": "calibration",
     "run_fidelity": "fidelity",
@@ -40,7 +40,7 @@ _OWNERS = {
 
 __all__ = [
     "ThroughputConfig",
-    "alpha_sweep",
+    "run_alpha_sweep",
     "calibrate",
     "run_episode_throughput",
     "run_fidelity",

@@ -127,7 +127,7 @@ def _median(values: list[float | None]) -> float | None:
     return float(np.median(v)) if v else None
 
 
-def alpha_sweep(
+def run_alpha_sweep(
     amputated: Iterable[int],
     alphas: Iterable[float],
     seeds: Iterable[int],
@@ -213,7 +213,7 @@ def sweep_csv(summary: dict[str, Any]) -> str:
 
 
 def sweep_markdown(summaries: Iterable[dict[str, Any]]) -> str:
-    """Sweeps of several scenarios (``alpha_sweep`` summaries, one drive each) as Markdown:
+    """Sweeps of several scenarios (``run_alpha_sweep`` summaries, one drive each) as Markdown:
     median r_GP per condition and scenario, one table per drive, then the median final alpha
     of the functional legs for the learned conditions."""
     by_drive: dict[str, list[dict[str, Any]]] = {}

@@ -152,14 +152,14 @@ def _single(condition, seed, cycles, params, setup, out, as_json) -> None:
 
 
 def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:
-    from hexagait.checks.alpha_sweep import alpha_sweep
+    from hexagait.checks.alpha_sweep import run_alpha_sweep
 
     params = MiguelParams(drive=drive)
     out = out or Path("runs") / "miguel-sweep" / f"{Scenario(amputated).file_tag}-{drive}"
     logs.ensure_dir(out)
     ex = where.start(setup)
     try:
-        data = alpha_sweep(amputated, alphas, seeds, cycles, setup, params, learners, ex, out)
+        data = run_alpha_sweep(amputated, alphas, seeds, cycles, setup, params, learners, ex, out)
     finally:
         ex.shutdown()
     data["out"] = str(out)
