@@ -35,8 +35,22 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC
 
 #: Leg-local channels (indices into ``templates.CHANNELS``): contact, CF torque, q bc/cf/ft.
 LOCAL = (0, 1, 2, 3, 4)
-#: Signature layout: per part (swing, stance) these features.
-FEATURES = ("contact", "load", "q_bc", "q_cf", "q_ft", "roll", "pitch")
+#: Signature layout: per part (swing, stance) these features. ``lag_*``: a joint's fine
+#: residual towards the way its intact angle is moving (negative: it lags); ``sag_cf``: the
+#: CF joint's fine residual against the intact CF torque (positive: it yields to the load).
+FEATURES = (
+    "contact",
+    "load",
+    "q_bc",
+    "q_cf",
+    "q_ft",
+    "roll",
+    "pitch",
+    "lag_bc",
+    "lag_cf",
+    "lag_ft",
+    "sag_cf",
+)
 #: After the two parts' features: how much each joint's angle varied over the window
 #: (log10 of its standard deviation in rad; a locked joint's does not vary, a free one's does).
 SPREAD_FEATURES = ("spread_bc", "spread_cf", "spread_ft")
@@ -56,6 +70,16 @@ class DiagnoserParams:
     clip: float = param(4.0, "Largest |z| one channel contributes in one iteration.", low=0)
     drift: float = param(1.5, "CUSUM drift: evidence per iteration an intact leg may show.", low=0)
     threshold: float = param(25.0, "CUSUM level that raises the alarm.", low=1e-6)
+    noise_gain: float = param(
+        1.0, "Evidence is divided by 1 + this x the legs' median one-MC anomaly.", low=0
+    )
+    fine_floor_angle: float = param(
+        0.015, "Smallest spread of a joint angle in the fine evidence (rad).", low=1e-6
+    )
+    fine_drift: float = param(0.8, "CUSUM drift of the fine evidence.", low=0)
+    fine_noise_gain: float = param(
+        2.0, "Fine evidence is divided by 1 + this x the legs' median fine anomaly.", low=0
+    )
     startup: float = param(
         1.0, "MCs from the start of a walk (from rest) whose evidence is not accumulated.", low=0
     )
@@ -72,6 +96,11 @@ class DiagnoserParams:
     def floors(self) -> np.ndarray:
         t = self.floor_tilt
         a = self.floor_angle
+        return np.array([self.floor_contact, self.floor_torque, a, a, a, t, t])
+
+    def fine_floors(self) -> np.ndarray:
+        a = self.fine_floor_angle
+        t = self.floor_tilt
         return np.array([self.floor_contact, self.floor_torque, a, a, a, t, t])
 
 
@@ -113,12 +142,14 @@ class Diagnosis:
 
 @dataclass(frozen=True)
 class DiagnoserState:
-    """Everything the diagnoser carries from one iteration to the next."""
+    """Everything the diagnoser carries from one iteration to the next. Two detectors share
+    it: the coarse one (angle floor ``floor_angle``) and the fine one (``fine_floor_angle``);
+    index 0 and 1 of ``window``, ``total`` and ``cusum``."""
 
     phase: PhaseState
-    window: np.ndarray  # (222, 6) the last MC's anomalies, a ring indexed by iteration mod 222
-    total: np.ndarray  # (6,) their sum
-    cusum: np.ndarray  # (6,)
+    window: np.ndarray  # (222, 2, 6) the last MC's anomalies, a ring indexed by iteration mod 222
+    total: np.ndarray  # (2, 6) their sum
+    cusum: np.ndarray  # (2, 6)
     signature: np.ndarray  # (6, 2, F) feature sums per part over the evidence window
     weight: np.ndarray  # (6, 2) iterations in those sums
     q_sum: np.ndarray  # (6, 3) measured joint angles summed over the evidence window
@@ -130,9 +161,9 @@ class DiagnoserState:
         f = len(FEATURES)
         return cls(
             PhaseState.start(),
-            np.zeros((ITERATIONS_PER_MC, N_LEGS)),
-            np.zeros(N_LEGS),
-            np.zeros(N_LEGS),
+            np.zeros((ITERATIONS_PER_MC, 2, N_LEGS)),
+            np.zeros((2, N_LEGS)),
+            np.zeros((2, N_LEGS)),
             np.zeros((N_LEGS, 2, f)),
             np.zeros((N_LEGS, 2)),
             np.zeros((N_LEGS, 3)),
@@ -140,38 +171,56 @@ class DiagnoserState:
             None,
         )
 
+    @property
+    def evidence(self) -> np.ndarray:
+        """(6,) each leg's CUSUM, the larger of the two detectors'."""
+        return np.asarray(self.cusum.max(axis=0))
+
 
 def residuals(
     params: DiagnoserParams, templates: tpl.Templates, obs: Observation, part, u
-) -> tuple[np.ndarray, np.ndarray]:
-    """(6, C) standardised residuals of one observation and the templates' means."""
-    mean, spread = templates.expected(obs.swing if math.isfinite(obs.swing) else math.pi, part, u)
-    z = (tpl.channels(obs) - mean) / np.maximum(spread, params.floors())
-    return np.nan_to_num(z, nan=0.0), mean
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(6, C) standardised residuals of one observation (coarse and fine floors), the
+    templates' means and the signs of the intact channels' slopes along the step phase."""
+    swing = obs.swing if math.isfinite(obs.swing) else math.pi
+    mean, spread = templates.expected(swing, part, u)
+    x = tpl.channels(obs) - mean
+    z = np.nan_to_num(x / np.maximum(spread, params.floors()), nan=0.0)
+    fine = np.nan_to_num(x / np.maximum(spread, params.fine_floors()), nan=0.0)
+    return z, fine, mean, np.sign(templates.slope(swing, part, u))
 
 
 def anomaly(params: DiagnoserParams, z: np.ndarray) -> np.ndarray:
-    """(6,) each leg's anomaly in one iteration: its weighted clipped z² less the median
-    over the legs (what every leg sees at once is the body's or the ground's)."""
+    """(6,) each leg's anomaly in one iteration: its weighted clipped z² over its own
+    channels."""
     z2 = np.minimum(z[:, LOCAL] ** 2, params.clip**2)
     w = np.ones(len(LOCAL))
     w[1] = params.weight_torque
-    a = z2 @ w
-    return a - np.median(a)
+    return np.asarray(z2 @ w)
 
 
-def contrast(mean_anomaly: np.ndarray) -> np.ndarray:
+def contrast(mean_anomaly: np.ndarray, noise_gain: float = 0.0) -> np.ndarray:
     """(6,) a leg's evidence: its anomaly averaged over the last MC less the larger of the
-    legs' median and its mirror leg's (a ground or load change strikes both sides alike)."""
-    return mean_anomaly - np.maximum(np.median(mean_anomaly), mean_anomaly[list(MIRROR)])
+    legs' median and its mirror leg's (a ground or load change strikes both sides alike),
+    divided by 1 + ``noise_gain`` x that median (the ground's noise floor: on a ground
+    where every leg strays, one leg's excess counts for less)."""
+    median = np.median(mean_anomaly)
+    excess = mean_anomaly - np.maximum(median, mean_anomaly[list(MIRROR)])
+    return np.asarray(excess / (1.0 + noise_gain * max(median, 0.0)))
 
 
-def features(z: np.ndarray, mean: np.ndarray) -> np.ndarray:
+def features(z: np.ndarray, fine: np.ndarray, mean: np.ndarray, slope: np.ndarray) -> np.ndarray:
     """(6, F) the signed residuals a signature averages: contact, load towards the intact
-    torque's sign, |joint deviations|, roll towards the leg's side, pitch towards its row."""
+    torque's sign, |joint deviations|, roll towards the leg's side, pitch towards its row;
+    the fine joint residuals towards the intact motion (lag) and the CF one against the
+    intact torque (sag)."""
     load = z[:, 1] * np.sign(mean[:, 1])
     row_sign = np.where(ROW == 0, 1.0, np.where(ROW == 2, -1.0, 0.0))
-    return np.column_stack([z[:, 0], load, np.abs(z[:, 2:5]), z[:, 5] * SIDE, z[:, 6] * row_sign])
+    lag = fine[:, 2:5] * slope[:, 2:5]
+    sag = -fine[:, 3] * np.sign(mean[:, 1])
+    return np.column_stack(
+        [z[:, 0], load, np.abs(z[:, 2:5]), z[:, 5] * SIDE, z[:, 6] * row_sign, lag, sag]
+    )
 
 
 def step(
@@ -186,18 +235,28 @@ def step(
     ``signatures`` classifies a signature (``signatures.Signatures``)."""
     k = state.phase.k
     phase, part, u = step_phase(state.phase, obs)
-    z, mean = residuals(params, templates, obs, part, u)
-    a = anomaly(params, z) if k >= params.startup * ITERATIONS_PER_MC else np.zeros(N_LEGS)
+    z, fine, mean, slope = residuals(params, templates, obs, part, u)
+    if k >= params.startup * ITERATIONS_PER_MC:
+        a = np.stack([anomaly(params, z), anomaly(params, fine)])
+    else:
+        a = np.zeros((2, N_LEGS))
     slot = k % ITERATIONS_PER_MC
     window = state.window.copy()
     total = state.total + a - window[slot]
     window[slot] = a
-    cusum = np.maximum(0.0, state.cusum + contrast(total / ITERATIONS_PER_MC) - params.drift)
-    # the signature averages the features over the evidence window: since the leg's CUSUM
+    mean_a = total / ITERATIONS_PER_MC
+    evidence = np.stack(
+        [
+            contrast(mean_a[0], params.noise_gain) - params.drift,
+            contrast(mean_a[1], params.fine_noise_gain) - params.fine_drift,
+        ]
+    )
+    cusum = np.maximum(0.0, state.cusum + evidence)
+    # the signature averages the features over the evidence window: since the leg's CUSUMs
     # last left zero
-    active = cusum > 0
+    active = (cusum > 0).any(axis=0)
     legs = np.arange(N_LEGS)
-    f = np.clip(features(z, mean), -params.clip, params.clip)
+    f = np.clip(features(z, fine, mean, slope), -params.clip, params.clip)
     sig = np.where(active[:, None, None], state.signature, 0.0)
     weight = np.where(active[:, None], state.weight, 0.0)
     sig[legs, part] += np.where(active[:, None], f, 0.0)
@@ -209,20 +268,22 @@ def step(
         q_sq = q_sq + np.where(active[:, None], obs.q**2, 0.0)
     new = DiagnoserState(phase, window, total, cusum, sig, weight, q_sum, q_sq, state.alarm)
     alarm = state.alarm
-    lead = int(np.argmax(cusum))
+    level = new.evidence
+    lead = int(np.argmax(level))
     long_enough = weight[lead].sum() >= params.min_window * ITERATIONS_PER_MC
-    if alarm is None and cusum[lead] > params.threshold and long_enough:
+    if alarm is None and level[lead] > params.threshold and long_enough:
         alarm = classify(params, signatures, new, k)
         new = replace(new, alarm=alarm)
     if alarm is not None:
-        return new, replace(alarm, iteration=k, evidence=tuple(cusum.tolist()))
-    return new, Diagnosis(k, False, (), None, None, None, 0.0, tuple(cusum.tolist()), None)
+        return new, replace(alarm, iteration=k, evidence=tuple(level.tolist()))
+    return new, Diagnosis(k, False, (), None, None, None, 0.0, tuple(level.tolist()), None)
 
 
 def classify(params: DiagnoserParams, signatures: Any, state: DiagnoserState, k: int) -> Diagnosis:
     """The alarm: the leg with the most evidence, its kind, joint, severity, confidence."""
-    leg = int(np.argmax(state.cusum))
-    share = float(state.cusum[leg] / max(state.cusum.sum(), 1e-12))
+    level = state.evidence
+    leg = int(np.argmax(level))
+    share = float(level[leg] / max(level.sum(), 1e-12))
     vector = signature_vector(state, leg)
     q_mean = state.q_sum[leg] / max(float(state.weight[leg].sum()), 1.0)
     kind, joint, severity, p = signatures.classify(vector, q_mean)

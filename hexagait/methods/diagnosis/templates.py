@@ -61,6 +61,15 @@ class Templates:
         lo_s, hi_s = self.spread[g, legs, part, b], self.spread[g + 1, legs, part, b]
         return (1 - w) * lo_m + w * hi_m, (1 - w) * lo_s + w * hi_s
 
+    def slope(self, swing: float, part: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(6, C) how the expected channels change over one bin of the step phase at
+        (part, u): the next bin's mean less this one's (the last bin: less the one before)."""
+        b = np.minimum((np.asarray(u) * BINS).astype(int), BINS - 1)
+        lo = np.where(b == BINS - 1, b - 1, b)
+        ahead, _ = self.expected(swing, part, (lo + 1.5) / BINS)
+        here, _ = self.expected(swing, part, (lo + 0.5) / BINS)
+        return np.asarray(ahead - here)
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "bins": BINS,
