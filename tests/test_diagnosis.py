@@ -208,3 +208,32 @@ def test_detect_graded_damage_goes_to_limp_and_the_told_walk_repeats_the_untold_
     untold = play_untold(trajectory, SETUP, Damage.parse(["weak:5=0.5"]), at)
     assert np.array_equal(untold.recording.cf_torque[: d + 1], result.recording.cf_torque[: d + 1])
     assert not np.array_equal(untold.recording.cf_torque, result.recording.cf_torque[: untold.n])
+
+
+def test_the_grounds_noise_floor_discounts_one_legs_excess_where_every_leg_strays():
+    """The same excess of one leg over the others counts for less on a ground where every
+    leg's anomaly is raised (its median), and not at all without a gain."""
+    quiet = np.array([3.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    noisy = quiet + 2.0
+    for gain in (0.0, 1.0, 2.0):
+        a, b = dg.contrast(quiet, gain), dg.contrast(noisy, gain)
+        assert a[0] == pytest.approx(3.0)
+        assert b[0] == pytest.approx(3.0 / (1.0 + 2.0 * gain))
+        assert np.all(a[1:] <= 0) and np.all(b[1:] <= 0)
+
+
+def test_a_lag_is_negative_and_a_sag_positive(diagnoser):
+    """The lag features: a joint behind its intact motion reads negative whichever way it
+    moves; the sag: a CF joint pushed against the intact torque reads positive."""
+    z = np.zeros((6, 7))
+    mean = np.zeros((6, 7))
+    mean[:, 1] = np.where(np.arange(6) % 2 == 0, 0.5, -0.5)  # intact CF torque, both signs
+    slope = np.zeros((6, 7))
+    slope[:, 2:5] = np.where(np.arange(6) % 2 == 0, 1.0, -1.0)[:, None]  # moving up / down
+    fine = np.zeros((6, 7))
+    fine[:, 2:5] = -0.1 * slope[:, 2:5]  # behind the motion
+    fine[:, 3] = -0.1 * np.sign(mean[:, 1])  # against the torque
+    f = dg.features(z, fine, mean, np.sign(slope))
+    lag = f[:, [dg.FEATURES.index(n) for n in ("lag_bc", "lag_ft")]]
+    assert np.all(lag < 0)
+    assert np.all(f[:, dg.FEATURES.index("sag_cf")] > 0)

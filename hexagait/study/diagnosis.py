@@ -37,14 +37,27 @@ from hexagait.sim.episode import Setup, log_columns
 
 #: The legs the study reports on (the mirror legs of the tuning legs 0, 4, 2).
 REPORT_LEGS = (1, 5, 3)
-#: Graded damages at severity 0.5 (a locked CF joint at 0.5 rad), ``{J}`` the leg.
-GRADED = ("weak:{J}=0.5", "short:{J}=0.5", "locked:{J}.cf=0.5", "slow:{J}=0.5", "free:{J}.cf")
+#: Graded damages at severity 0.5 (a locked CF joint at 0.5 rad), ``{J}`` the leg, and at
+#: severities the signatures were not learned on (``signatures.TRAINING``: weak and slow
+#: 0.3/0.5/0.7, short 0.4/0.6/0.8, CF locked at 0.0 and 0.6).
+GRADED = (
+    "weak:{J}=0.5",
+    "short:{J}=0.5",
+    "locked:{J}.cf=0.5",
+    "slow:{J}=0.5",
+    "free:{J}.cf",
+    "weak:{J}=0.35",
+    "slow:{J}=0.45",
+    "short:{J}=0.3",
+    "locked:{J}.cf=-0.3",
+)
 #: The grounds of intact walking: name -> ``--sim`` settings.
 GROUNDS = {
     "flat": (),
     "friction 0.6": ("ground_friction=0.6",),
     "friction 1.5": ("ground_friction=1.5",),
     "heavy legs": ("model.femur_mass=0.12", "model.tibia_mass=0.06"),
+    "rough 1 cm": ("terrain=rough:0.01",),
 }
 
 

@@ -1,20 +1,25 @@
 """The online diagnoser: one control iteration at a time, ``step(params, state, obs)``.
 
 Per iteration and leg, each sensed channel is compared with the intact template at the leg's
-step phase (``templates``): z = (x − mean) / max(spread, floor). The leg's evidence is the
+step phase (``templates``): z = (x − mean) / max(spread, floor). A leg's anomaly is the
 weighted sum of its clipped z² over its own channels (contact, CF torque, three joint
-angles) less the median over the six legs of the same (what every leg sees at once is the
-body's or the ground's, not one leg's). A one-sided CUSUM per leg accumulates the evidence
-less a drift, S ← max(0, S + e − drift), and the alarm is raised when one leg's S crosses
-``threshold`` and the leg's evidence window (since its CUSUM last left zero) is at least
-``min_window`` long: a transient (a pit, a slip) that ends before that is forgotten, a
-damage keeps feeding the CUSUM. Once raised, the alarm and its leg stay: the diagnoser
-reports a damage, it does not retract one.
+angles). Three detectors run side by side: coarse (the angle floor ``floor_angle``), fine
+(``fine_floor_angle``, which sees a slow servo's lag and a weak one's sag) and contact (a foot
+the stance expects on the ground and that is not). Each averages its anomaly over the last
+MC; a leg's evidence is that mean less the larger of the legs' median and its mirror leg's,
+divided by the ground's noise floor 1 + gain × the median (what every leg shows at once is
+the ground's, not one leg's). A one-sided CUSUM per leg and detector accumulates the
+evidence less a drift, S ← max(0, S + e − drift); a leg's level is the largest of its three,
+and the alarm is raised when one leg's level crosses ``threshold`` and the leg's evidence
+window (since its CUSUMs last stood at zero) is at least ``min_window`` long: a transient (a
+pit, a slip) that ends before that is forgotten, a damage keeps feeding the CUSUM. Once
+raised, the alarm and its leg stay: the diagnoser reports a damage, it does not retract one.
 
 The kind and severity come from the alarmed leg's **signature**: the means of its signed
 residuals in swing and in stance over its evidence window (since its CUSUM last left zero):
 foot contact, load (CF torque towards the intact load's sign), the joint angles' deviation,
-body roll towards the leg's side and pitch towards its row. They are compared with the
+body roll towards the leg's side and pitch towards its row, the fine joint residuals towards
+the intact motion (lag) and the CF one against the intact torque (sag). They are compared with the
 signatures of known damages (``signatures``); the kind is the nearest centroid, its
 confidence the share of the soft-min weight times the alarmed leg's share of the evidence.
 """
@@ -54,6 +59,8 @@ FEATURES = (
 #: After the two parts' features: how much each joint's angle varied over the window
 #: (log10 of its standard deviation in rad; a locked joint's does not vary, a free one's does).
 SPREAD_FEATURES = ("spread_bc", "spread_cf", "spread_ft")
+#: The detectors: coarse, fine, contact (``DiagnoserState``).
+DETECTORS = 3
 #: The smallest spread told apart (rad).
 SPREAD_FLOOR = 1e-3
 
@@ -68,7 +75,7 @@ class DiagnoserParams:
     floor_tilt: float = param(0.02, "Smallest spread of body roll or pitch (rad).", low=1e-6)
     weight_torque: float = param(0.3, "Weight of the CF torque in a leg's evidence.", low=0)
     clip: float = param(4.0, "Largest |z| one channel contributes in one iteration.", low=0)
-    drift: float = param(1.5, "CUSUM drift: evidence per iteration an intact leg may show.", low=0)
+    drift: float = param(2.5, "CUSUM drift: evidence per iteration an intact leg may show.", low=0)
     threshold: float = param(25.0, "CUSUM level that raises the alarm.", low=1e-6)
     noise_gain: float = param(
         1.0, "Evidence is divided by 1 + this x the legs' median one-MC anomaly.", low=0
@@ -80,6 +87,12 @@ class DiagnoserParams:
     fine_noise_gain: float = param(
         2.0, "Fine evidence is divided by 1 + this x the legs' median fine anomaly.", low=0
     )
+    contact_weight: float = param(
+        16.0,
+        "Weight of a stance foot's missing contact (per iteration, 0..1) in the contact evidence.",
+        low=0,
+    )
+    contact_drift: float = param(5.5, "CUSUM drift of the contact evidence.", low=0)
     startup: float = param(
         1.0, "MCs from the start of a walk (from rest) whose evidence is not accumulated.", low=0
     )
@@ -142,14 +155,15 @@ class Diagnosis:
 
 @dataclass(frozen=True)
 class DiagnoserState:
-    """Everything the diagnoser carries from one iteration to the next. Two detectors share
-    it: the coarse one (angle floor ``floor_angle``) and the fine one (``fine_floor_angle``);
-    index 0 and 1 of ``window``, ``total`` and ``cusum``."""
+    """Everything the diagnoser carries from one iteration to the next. Three detectors
+    share it (index 0, 1, 2 of ``window``, ``total`` and ``cusum``): the coarse one (angle
+    floor ``floor_angle``), the fine one (``fine_floor_angle``) and the contact one (a
+    foot that the stance expects on the ground and is not)."""
 
     phase: PhaseState
-    window: np.ndarray  # (222, 2, 6) the last MC's anomalies, a ring indexed by iteration mod 222
-    total: np.ndarray  # (2, 6) their sum
-    cusum: np.ndarray  # (2, 6)
+    window: np.ndarray  # (222, D, 6) the last MC's anomalies, a ring indexed by iteration mod 222
+    total: np.ndarray  # (D, 6) their sum
+    cusum: np.ndarray  # (D, 6)
     signature: np.ndarray  # (6, 2, F) feature sums per part over the evidence window
     weight: np.ndarray  # (6, 2) iterations in those sums
     q_sum: np.ndarray  # (6, 3) measured joint angles summed over the evidence window
@@ -161,9 +175,9 @@ class DiagnoserState:
         f = len(FEATURES)
         return cls(
             PhaseState.start(),
-            np.zeros((ITERATIONS_PER_MC, 2, N_LEGS)),
-            np.zeros((2, N_LEGS)),
-            np.zeros((2, N_LEGS)),
+            np.zeros((ITERATIONS_PER_MC, DETECTORS, N_LEGS)),
+            np.zeros((DETECTORS, N_LEGS)),
+            np.zeros((DETECTORS, N_LEGS)),
             np.zeros((N_LEGS, 2, f)),
             np.zeros((N_LEGS, 2)),
             np.zeros((N_LEGS, 3)),
@@ -173,7 +187,7 @@ class DiagnoserState:
 
     @property
     def evidence(self) -> np.ndarray:
-        """(6,) each leg's CUSUM, the larger of the two detectors'."""
+        """(6,) each leg's CUSUM, the largest of the detectors'."""
         return np.asarray(self.cusum.max(axis=0))
 
 
@@ -237,9 +251,10 @@ def step(
     phase, part, u = step_phase(state.phase, obs)
     z, fine, mean, slope = residuals(params, templates, obs, part, u)
     if k >= params.startup * ITERATIONS_PER_MC:
-        a = np.stack([anomaly(params, z), anomaly(params, fine)])
+        missing = np.where(part == 1, mean[:, 0] - obs.contact, 0.0)  # stance foot not down
+        a = np.stack([anomaly(params, z), anomaly(params, fine), params.contact_weight * missing])
     else:
-        a = np.zeros((2, N_LEGS))
+        a = np.zeros((DETECTORS, N_LEGS))
     slot = k % ITERATIONS_PER_MC
     window = state.window.copy()
     total = state.total + a - window[slot]
@@ -249,6 +264,7 @@ def step(
         [
             contrast(mean_a[0], params.noise_gain) - params.drift,
             contrast(mean_a[1], params.fine_noise_gain) - params.fine_drift,
+            contrast(mean_a[2]) - params.contact_drift,
         ]
     )
     cusum = np.maximum(0.0, state.cusum + evidence)
