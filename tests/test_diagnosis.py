@@ -237,3 +237,19 @@ def test_a_lag_is_negative_and_a_sag_positive(diagnoser):
     lag = f[:, [dg.FEATURES.index(n) for n in ("lag_bc", "lag_ft")]]
     assert np.all(lag < 0)
     assert np.all(f[:, dg.FEATURES.index("sag_cf")] > 0)
+
+
+@pytest.mark.parametrize(
+    ("spec", "at"), [("short:0=0.5", 0), ("weak:4=0.5", 500), ("slow:2=0.5", 500)]
+)
+def test_graded_damage_of_half_severity_is_named_on_its_leg(diagnoser, spec, at):
+    """The fine detector sees a weak or slow servo at half strength, the contact detector a
+    leg shortened to half, on the leg it strikes and within two MCs; the kind is named."""
+    damage = Damage.parse([spec])
+    injury = damage.injuries[0]
+    result = untold_walk(TRIPOD, damage, at, 5, SETUP)
+    alarm = first_alarm(diagnose(observations(columns_of(result)), diagnoser))
+    assert alarm is not None
+    assert alarm.legs == (injury.leg,) and alarm.kind == injury.kind
+    start = max(at, int(diagnoser.params.startup * ITERATIONS_PER_MC))
+    assert alarm.iteration - start <= 2 * ITERATIONS_PER_MC
