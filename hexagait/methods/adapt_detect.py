@@ -63,17 +63,22 @@ def untold_rhythm(params: adapt.AdaptParams) -> adapt.RhythmRun:
 
 
 def _pass(
-    told: Damage | None, told_at: int | None, setup: Setup, params: adapt.AdaptParams
+    told: Damage | None,
+    told_at: int | None,
+    setup: Setup,
+    params: adapt.AdaptParams,
+    policy: str = LIMP,
 ) -> tuple[adapt.RhythmRun, Any]:
-    """The rules told ``told`` from iteration ``told_at`` (lost legs adapted to, the rest to
-    limp; None: told nothing): their rhythm run and trajectory."""
+    """The rules told ``told`` from iteration ``told_at`` under ``policy`` (lost legs adapted
+    to; the rest kept, dropped or limping; None: told nothing): their rhythm run and
+    trajectory."""
     if told_at is None:
         rhythm = untold_rhythm(params)
         return rhythm, adapt.trajectory_of(rhythm, setup.mapping)
-    amp = Condition(told, LIMP, DIAGNOSED).told() if told is not None else ()
+    amp = Condition(told, policy, DIAGNOSED).told() if told is not None else ()
     rhythm = adapt.simulate_rhythm(amp, told_at, params)
     trajectory = adapt.trajectory_of(rhythm, setup.mapping)
-    if told is not None:
+    if told is not None and policy == LIMP:
         trajectory = adapt.limp_trajectory(trajectory, told, told_at, setup)
     return rhythm, trajectory
 
@@ -84,10 +89,12 @@ def run_detect(
     setup: Setup | None = None,
     params: adapt.AdaptParams | None = None,
     diagnoser: Diagnoser | None = None,
+    policy: str = LIMP,
 ) -> tuple[RunResult, dict[str, Any]]:
     """The thesis protocol with the damage untold: returns the scored walk and its summary
     (``run_adapt``'s fields and ``detect``: the diagnosis, the iteration it was made, the
-    latency in iterations, MCs and seconds)."""
+    latency in iterations, MCs and seconds). ``policy``: what the rules do with a diagnosed
+    damage short of a loss (limp by default; keep or drop as the told method can)."""
     params = params or adapt.AdaptParams()
     design = setup or Setup()
     diagnoser = diagnoser or Diagnoser.shipped()
@@ -105,7 +112,7 @@ def run_detect(
     told = told_damage(alarm) if alarm is not None else None
     if alarm is not None:
         told_at = alarm.iteration + 1
-        rhythm, trajectory = _pass(told, told_at, design, params)
+        rhythm, trajectory = _pass(told, told_at, design, params, policy)
         result = play_untold(trajectory, design, damage, at)
         timeline = diagnose(observations(log_columns(result, dt)), diagnoser)
         again = next((d for d in timeline if d.alarm), None)
@@ -132,7 +139,7 @@ def run_detect(
     data = {
         **adapt.rhythm_summary(result, rhythm, seed, design, phase, at),
         "damage": (damage or Damage()).spec,
-        "policy": "detect",
+        "policy": "detect" if policy == LIMP else f"detect-{policy}",
         "damage_from_start": bool(damage is not None and damage.changes_geometry),
         "detect": detect,
     }

@@ -171,7 +171,7 @@ METHODS: dict[str, MethodEntry] = {
             "#1f77b4",
             online=False,
             runner=f"{_TASKS}:rescore",
-            rank=2,
+            rank=3,
             evolution=True,
             thesis=True,
             role=UPPER_BOUND,
@@ -201,6 +201,16 @@ METHODS: dict[str, MethodEntry] = {
             role=HYBRID,
             figures={TRIALS: 2},
             combines=("adapt", "ite"),
+        ),
+        MethodEntry(
+            "adapt-detect",
+            "rules, told nothing",
+            "#17becf",
+            online=True,
+            runner=f"{_TASKS}:run_rules_untold",
+            rank=2,  # beside the told rules in Table 1
+            policies=RULE_POLICIES,  # what the rules do with a diagnosed damage
+            seed_stream="adapt",  # run r strikes at the told method's run r's instant
         ),
     )
 }

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from hexagait.methods.adapt import run_adapt
+from hexagait.methods.adapt_detect import run_detect
 from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
 from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, run_hybrid
 from hexagait.methods.ite.mboa_run import run_ite
@@ -28,6 +29,7 @@ from hexagait.methods.miguel import run_miguel
 from hexagait.methods.scoring import reward_terms_json, score_rhythm
 from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.damage import Damage
+from hexagait.model.limp import LIMP
 from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
 from hexagait.model.scenario import Scenario
 from hexagait.sim.episode import SCORE_CYCLES, RunResult, Setup, log_columns, window_start
@@ -94,6 +96,19 @@ Runner = Callable[[Setup, Mapping[str, Any], Task], MethodResult]
 def run_rules(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
     """The coordination-rule method (``methods.adapt``)."""
     result, summary = run_adapt(task.condition, task.seed, setup, params["adapt"])
+    return MethodResult(result, {**summary, "trials": 0})
+
+
+def run_rules_untold(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
+    """The coordination-rule method told nothing (``methods.adapt_detect``): the damage
+    strikes untold, and the diagnosis of the robot's own sensing tells the rules; at a damage
+    point they treat a diagnosed damage as the point's policy says, in an amputation
+    scenario as limp (the rules' most capable policy; a lost leg is adapted to under any)."""
+    policy = task.policy if task.damage is not None else LIMP
+    adapt_params = params["adapt"]
+    result, summary = run_detect(
+        task.condition.damage, task.seed, setup, adapt_params, None, policy
+    )
     return MethodResult(result, {**summary, "trials": 0})
 
 
