@@ -153,6 +153,42 @@ def wait_for(predicate, timeout: float, proc: subprocess.Popen | None = None) ->
     return False
 
 
+#: A test that reads /proc (a command's worker processes).
+linux_only = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")
+
+
+def children_of(pid: int) -> set[int]:
+    """The processes ``pid`` started (Linux: /proc)."""
+    out: set[int] = set()
+    for f in Path(f"/proc/{pid}/task").glob("*/children"):
+        try:
+            out |= {int(x) for x in f.read_text().split()}
+        except OSError:
+            pass
+    return out
+
+
+def workers_of(pid: int) -> set[int]:
+    """The pool's worker processes among ``pid``'s children (not the resource tracker)."""
+    out = set()
+    for child in children_of(pid):
+        try:
+            if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes():
+                out.add(child)
+        except OSError:
+            pass
+    return out
+
+
+def alive_pid(pid: int) -> bool:
+    """Running or sleeping; a zombie (ended, not yet reaped by init) counts as gone."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+
+
 def start_command(args: list[str]) -> subprocess.Popen:
     """``hexagait ARGS`` in its own session, so that ``end_command`` kills it with its
     workers."""

@@ -5,11 +5,15 @@ one-line errors for files that are not diagnosable logs."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import end_command, linux_only, start_command, wait_for
 
 from hexagait.cli import main
 from hexagait.infra import logs
@@ -208,3 +212,45 @@ def test_detect_graded_damage_goes_to_limp_and_the_told_walk_repeats_the_untold_
     untold = play_untold(trajectory, SETUP, Damage.parse(["weak:5=0.5"]), at)
     assert np.array_equal(untold.recording.cf_torque[: d + 1], result.recording.cf_torque[: d + 1])
     assert not np.array_equal(untold.recording.cf_torque, result.recording.cf_torque[: untold.n])
+
+
+# -- the study: interrupted, then run again -----------------------------------------------------
+#: The smallest study whose tables are all defined: one seed of each lost leg and graded
+#: damage (the held-out legs 1, 5, 3), 5-MC intact walks, no adapt walk (30 cases).
+TINY_STUDY = ["diagnosis-study", "--lost-seeds", "1", "--graded-seeds", "1"]
+TINY_STUDY += ["--intact-cycles", "5", "--adapt-seeds", "0"]
+
+
+def _study_files(out: Path) -> dict[str, bytes]:
+    files = (p for p in sorted(out.rglob("*")) if p.is_file() and not p.name.startswith("."))
+    return {str(p.relative_to(out)): p.read_bytes() for p in files}  # not the lock: its PID
+
+
+@linux_only
+def test_sigterm_during_the_diagnosis_study_then_again_is_byte_identical(tmp_path):
+    """diagnosis-study keeps its finished cases: SIGTERM ends it with 143 and the line that
+    says to run it again; a second study into the live directory is refused naming the
+    holder; run again, it writes the uninterrupted study's files, byte for byte."""
+    ref = tmp_path / "ref"
+    r = run_cli(*TINY_STUDY, "--out", str(ref))
+    assert r.exit_code == 0, r.stderr
+    out = tmp_path / "study"
+    proc = start_command([*TINY_STUDY, "--out", str(out)])
+    try:
+        assert wait_for(lambda: len(list((out / "cases").glob("*.json"))) >= 3, 180, proc)
+        second = run_cli(*TINY_STUDY, "--out", str(out))
+        assert second.exit_code == 2 and f"process {proc.pid}" in second.stderr
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=60) == 143
+        stderr = proc.stderr.read().decode()  # type: ignore[union-attr]
+        assert stderr.strip().splitlines() == [
+            "hexagait: interrupted by SIGTERM; run it again with the same options to continue"
+        ], stderr
+    finally:
+        end_command(proc)
+    kept = len(list((out / "cases").glob("*.json")))
+    assert 3 <= kept < 30 and not (out / "tables.json").exists()
+    again = run_cli(*TINY_STUDY, "--out", str(out))
+    assert again.exit_code == 0, again.stderr
+    assert again.stdout == r.stdout
+    assert _study_files(out) == _study_files(ref)

@@ -20,11 +20,15 @@ import pytest
 from click.testing import CliRunner
 from conftest import (
     HEXAGAIT,
+    alive_pid,
+    children_of,
     end_command,
+    linux_only,
     run_tiny_study,
     start_command,
     tiny_study_config,
     wait_for,
+    workers_of,
 )
 
 from hexagait.cli import main
@@ -36,45 +40,12 @@ from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.sim.episode import Setup
 from hexagait.study import StudyConfig, run_study
 
-linux_only = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")
-
 EVOLVE = ["evolve", "--leg", "0", "--population", "6", "--min-population", "4"]
 STUDY = ["experiment", "--runs", "1", "--generations", "2", "--population", "6"]
 STUDY += ["--min-population", "4", "--methods", "adapt,evolve", "--legs", "0"]
 
 
 # -- helpers -------------------------------------------------------------------------------
-def _children(pid: int) -> set[int]:
-    out: set[int] = set()
-    for f in Path(f"/proc/{pid}/task").glob("*/children"):
-        try:
-            out |= {int(x) for x in f.read_text().split()}
-        except OSError:
-            pass
-    return out
-
-
-def _workers(pid: int) -> set[int]:
-    """The pool's worker processes among ``pid``'s children (not the resource tracker)."""
-    out = set()
-    for child in _children(pid):
-        try:
-            if b"spawn_main" in Path(f"/proc/{child}/cmdline").read_bytes():
-                out.add(child)
-        except OSError:
-            pass
-    return out
-
-
-def _alive(pid: int) -> bool:
-    """Running or sleeping; a zombie (ended, not yet reaped by init) counts as gone."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] not in ("Z", "X")
-
-
 def _generation(out: Path) -> int:
     try:
         return json.loads((out / "checkpoint.json").read_text())["state"]["generation"]
@@ -118,11 +89,11 @@ def study_reference(tmp_path_factory) -> bytes:
 def test_kill_9_of_the_parent_takes_its_workers_along(args, tmp_path):
     proc = start_command([*args, "--workers", "2", "--out", str(tmp_path / "out")])
     try:
-        assert wait_for(lambda: len(_workers(proc.pid)) == 2, 180, proc), proc.stderr.read()
-        everyone = _children(proc.pid)  # the workers and multiprocessing's resource tracker
+        assert wait_for(lambda: len(workers_of(proc.pid)) == 2, 180, proc), proc.stderr.read()
+        everyone = children_of(proc.pid)  # the workers and multiprocessing's resource tracker
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        assert wait_for(lambda: not any(_alive(w) for w in everyone), 10)
+        assert wait_for(lambda: not any(alive_pid(w) for w in everyone), 10)
     finally:
         end_command(proc)
 
@@ -136,7 +107,7 @@ def test_a_pool_left_by_an_exception_kills_its_busy_workers():
     with pytest.raises(ArithmeticError), pool:
         raise ArithmeticError("the parent fails")
     assert time.monotonic() - t0 < 10, "waited for the 60 s tasks"
-    assert wait_for(lambda: not any(_alive(p) for p in pids), 10), pids
+    assert wait_for(lambda: not any(alive_pid(p) for p in pids), 10), pids
     # the pool's manager thread fails the running futures once it sees the workers gone
     assert wait_for(lambda: all(f.done() for f in futures), 10)
 
@@ -358,19 +329,20 @@ def test_a_read_only_output_directory_fails_cleanly(tmp_path):
 
 # -- 4. signals --------------------------------------------------------------------------------
 @linux_only
-def test_sigint_during_experiment_then_resume_is_byte_identical(study_reference, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_experiment_then_resume_is_byte_identical(sig, study_reference, tmp_path):
     out = tmp_path / "study"
     proc = start_command([*STUDY, "--workers", "2", "--out", str(out)])
     try:
         assert wait_for(lambda: any((out / "runs").glob("*.json")), 180, proc)
-        workers = _workers(proc.pid)
-        os.kill(proc.pid, signal.SIGINT)
-        assert proc.wait(timeout=30) == 130
+        workers = workers_of(proc.pid)
+        os.kill(proc.pid, sig)
+        assert proc.wait(timeout=30) == 128 + sig
         line = _one_line(proc.stderr.read().decode())
-        assert (
-            line == "hexagait: interrupted by SIGINT; continue with the same options and --resume"
+        assert line == (
+            f"hexagait: interrupted by {sig.name}; continue with the same options and --resume"
         )
-        assert not any(_alive(w) for w in workers)
+        assert not any(alive_pid(w) for w in workers)
     finally:
         end_command(proc)
     assert not (out / "results.csv").exists()  # interrupted before the end
@@ -404,12 +376,12 @@ def test_a_signal_during_evolve_then_resume_is_byte_identical(
     proc = start_command(args)
     try:
         assert wait_for(lambda: _generation(tmp_path) >= 1, 180, proc)
-        workers = _workers(proc.pid)
+        workers = workers_of(proc.pid)
         os.kill(proc.pid, sig)
         assert proc.wait(timeout=30) == 128 + sig
         line = _one_line(proc.stderr.read().decode())
         assert line.startswith(f"hexagait: interrupted by {sig.name}; ")
-        assert not any(_alive(w) for w in workers)
+        assert not any(alive_pid(w) for w in workers)
     finally:
         end_command(proc)
     stopped_at = _generation(tmp_path)

@@ -14,7 +14,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import end_command, kill_9_when, start_command, wait_for
+from conftest import (
+    alive_pid,
+    end_command,
+    kill_9_when,
+    linux_only,
+    start_command,
+    wait_for,
+    workers_of,
+)
 
 pytest.importorskip("ribs")
 pytest.importorskip("sklearn")
@@ -268,7 +276,7 @@ def test_kill_9_and_resume_gives_the_uninterrupted_map(reference, tmp_path):
     assert r.exit_code == 2 and "seed" in r.stderr
 
 
-@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs /proc")
+@linux_only
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_a_signal_during_map_exits_128_plus_it_and_resumes_to_the_same_map(
     sig, reference, tmp_path
@@ -531,3 +539,26 @@ def test_rewalk_finds_each_scenarios_best_elite(reference, tmp_path):
         assert row["best_intact_r_gp"] == bmap.r_gp[row["best_row"]]
     assert (out / "rewalk.json").is_file()
     assert list(elite_sample(bmap, None, 0)) == list(range(len(bmap)))
+
+
+@linux_only
+def test_sigterm_during_rewalk_exits_143_and_leaves_no_rewalk_json(reference, tmp_path):
+    """rewalk keeps nothing until its end (a rerun starts over): SIGTERM ends it with 143 and
+    the one line without a resume hint, its workers gone and no rewalk.json, half or whole."""
+    ref, _ = reference
+    out = tmp_path / "rewalk"
+    legs = "0,4,2,0+3,0+5,0+1"  # every elite on six scenarios: far longer than the wait
+    proc = start_command(
+        ["rewalk", "--map", str(ref), "--legs", legs, "--workers", "1", "--out", str(out)]
+    )
+    try:
+        assert wait_for(lambda: len(workers_of(proc.pid)) == 1, 180, proc)
+        workers = workers_of(proc.pid)
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=60) == 143
+        stderr = proc.stderr.read().decode()  # type: ignore[union-attr]
+        assert stderr.strip().splitlines() == ["hexagait: interrupted by SIGTERM"], stderr
+        assert not any(alive_pid(w) for w in workers)
+    finally:
+        end_command(proc)
+    assert not out.exists() or not list(out.iterdir())

@@ -5,7 +5,9 @@ exactly one JSON object with ``--json``) and writes its files atomically. Bad in
 one line on stderr and exit status 2; a failed run (robot tipped over, simulation blew up) is
 reported in the summary and exits with status 3.
 
-``base`` holds the group and the shared options; each other module adds its commands to it.
+``base`` holds the group and the shared options, ``long`` the one driver of the long
+commands (executor, progress bar, interrupt, lock, report); each other module adds its
+commands to the group.
 """
 
 from hexagait.cli import (

@@ -33,6 +33,10 @@ from hexagait.sim.engines import DEFAULT_ENGINE, ENGINES
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
+#: What an interrupt's line adds for a run continued with --resume (``user_errors``) ...
+RESUME_HINT = "; continue with the same options and --resume"
+#: ... and for one that keeps its finished work when run again with the same options.
+RERUN_HINT = "; run it again with the same options to continue"
 
 LEG_HELP = "Amputated leg label 0..5 (repeat for several): 0 FL, 1 FR, 2 HL, 3 HR, 4 ML, 5 MR."
 
@@ -89,7 +93,11 @@ def user_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             _fail(in_flags(str(e)))  # the library names its parameters, the command its flags
         except KeyboardInterrupt as e:
             signum = getattr(e, "signum", signal.SIGINT)
-            hint = "; continue with the same options and --resume" if "resume" in kwargs else ""
+            # the long-command driver (cli.long) says how its run continues; before it
+            # started, a command with --resume continues with it
+            hint = getattr(e, "hint", None)
+            if hint is None:
+                hint = RESUME_HINT if "resume" in kwargs else ""
             name = signal.Signals(signum).name
             click.echo(f"hexagait: interrupted by {name}{hint}", err=True)
             sys.exit(128 + signum)

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from hexagait.cli import base
+from hexagait.cli.long import LongRun
 
 
 @base.main.command()
@@ -70,7 +71,13 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
     (one JSON record each in OUT/cases/); writes OUT/diagnosis.md and OUT/tables.json.
     """
     from hexagait.infra import logs
-    from hexagait.study.diagnosis import DiagnosisStudyConfig, markdown, run_study, tables
+    from hexagait.study.diagnosis import (
+        TABLES_FORMAT,
+        DiagnosisStudyConfig,
+        markdown,
+        run_study,
+        tables,
+    )
 
     out = out or Path("runs") / "diagnosis-study"
     config = DiagnosisStudyConfig(
@@ -80,12 +87,18 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
         adapt_seeds=adapt_seeds,
     )
 
-    def progress(name: str, record: dict) -> None:
-        click.echo(f"{name:<44} {record['diagnosed']}", err=True)
+    # finished cases are kept: the same command continues an interrupted study
+    with LongRun(hint=base.RERUN_HINT) as drive:
+        drive.hold(out)
+        bar = drive.bar(len(config.cases()), "case", "diagnosis")
 
-    records = run_study(out, config, progress=progress)
-    t = tables(records)
-    logs.write_json(Path(out) / "tables.json", t)
-    text = markdown(t)
-    logs.write_text(Path(out) / "diagnosis.md", text)
-    click.echo(text)
+        def progress(name: str, record: dict) -> None:
+            bar.set_postfix_str(f"{name}: {record['diagnosed']}")
+            bar.update()
+
+        records = run_study(out, config, progress=progress)
+        t = tables(records)
+        logs.write_sidecar(Path(out) / "tables.json", TABLES_FORMAT, **t)
+        text = markdown(t)
+        logs.write_text(Path(out) / "diagnosis.md", text)
+    drive.finish({}, lambda: click.echo(text))

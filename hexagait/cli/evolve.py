@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -10,6 +9,7 @@ from typing import Any
 import click
 
 from hexagait.cli import base
+from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.model.scenario import THESIS_SCENARIOS, Scenario
@@ -75,29 +75,24 @@ def evolve(
     if fresh:
         click.echo(f"hexagait: {in_flags(fresh_note(fresh))}", err=True)
 
-    ex = pool.start(search_setup or setup)
-    show = not target.as_json and sys.stderr.isatty()
     summaries: list[dict[str, Any]] = []
-    with ex:  # an interrupt or error kills the local workers on the way out
+    with LongRun(target.as_json) as drive:
+        ex = drive.start(pool, search_setup or setup)
         for run in runs:
             t0 = time.perf_counter()
-            summaries.append(_run_one(run, ex, batch_size, show))
+            summaries.append(_run_one(drive, run, ex, batch_size))
             if not target.as_json:
                 _report(summaries[-1], run, time.perf_counter() - t0)
 
     for s, d in zip(summaries, dirs, strict=True):
         s["out"] = str(d)
     data = summaries[0] if len(runs) == 1 else {"scenarios": summaries}
-    if target.as_json:
-        base.emit(data, True, lambda: None)
-    if any(s["best"] is None for s in summaries):
-        click.echo("hexagait: run failed: no individual walked without failing", err=True)
-        sys.exit(base.EXIT_RUN_FAILED)
+    failed = any(s["best"] is None for s in summaries)
+    # the human report was printed run by run
+    drive.finish(data, lambda: None, "no individual walked without failing" if failed else None)
 
 
-def _run_one(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
-    from tqdm import tqdm
-
+def _run_one(drive: LongRun, run, pool, batch_size: int | None) -> dict[str, Any]:
     per_gen = run.config.evaluations()
     total = run.config.generations
     leg = ",".join(map(str, run.amputated))
@@ -105,17 +100,7 @@ def _run_one(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
     def desc(finished: int) -> str:  # the generation being simulated
         return f"leg {leg} gen {min(finished + 1, total)}/{total}"
 
-    bar = tqdm(
-        total=sum(per_gen),
-        initial=sum(per_gen[: run.state.generation]),
-        unit="eval",
-        desc=desc(run.state.generation),
-        disable=not show,
-        file=sys.stderr,
-        dynamic_ncols=True,
-    )
-
-    def on_generation(p: dict[str, Any]) -> None:
+    def on_generation(bar, p: dict[str, Any]) -> None:
         bar.set_description(desc(p["generation"]))
         best = p.get("best_so_far", p.get("search_best_so_far"))
         mean = p.get("mean", p.get("search_mean"))
@@ -123,10 +108,15 @@ def _run_one(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
             f"best {best:.1f} mean {mean:.1f}" if best is not None and mean is not None else ""
         )
 
-    try:
-        return run.run(pool, batch_size, bar.update, on_generation)
-    finally:
-        bar.close()
+    return drive.run(
+        run,
+        pool,
+        batch_size,
+        total=sum(per_gen),
+        initial=sum(per_gen[: run.state.generation]),
+        desc=desc(run.state.generation),
+        on_step=on_generation,
+    )
 
 
 def _report(s: dict[str, Any], run, seconds: float) -> None:

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 
 import click
 
 from hexagait.cli import base
+from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution.optimiser import EvolutionConfig
 from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
@@ -135,44 +134,24 @@ def experiment(
     setup = base.setup_from(weights, sim)
     search_setup = base.search_setup_from(setup, search)
     out = out or Path("runs") / "study"
-    ex = pool.start(setup)
-    bars: dict[str, object] = {}
-    show = not as_json and sys.stderr.isatty()
 
-    def progress(phase: str, done: int, total: int) -> None:
-        if not show:
-            return
-        from tqdm import tqdm
+    with LongRun(as_json) as drive:
+        ex = drive.start(pool, setup)
 
-        bar = bars.get(phase)
-        if bar is None:
-            bar = bars[phase] = tqdm(
-                total=total,
-                desc=phase,
-                unit="run" if phase == "runs" else "gen",
-                leave=True,
-                file=sys.stderr,
-            )
-        bar.n = done  # type: ignore[attr-defined]
-        bar.refresh()  # type: ignore[attr-defined]
+        def progress(phase: str, done: int, total: int) -> None:
+            drive.advance(phase, done, total, "run" if phase == "runs" else "gen")
 
-    t0 = time.perf_counter()
-    try:
-        with ex:
-            data = run_study(
-                config,
-                setup,
-                out,
-                ex,
-                resume=resume,
-                progress=progress,
-                note=_note,
-                search=search_setup,
-            )
-    finally:
-        for bar in bars.values():
-            bar.close()  # type: ignore[attr-defined]
-    data["wall_s"] = time.perf_counter() - t0
+        data = run_study(
+            config,
+            setup,
+            out,
+            ex,
+            resume=resume,
+            progress=progress,
+            note=_note,
+            search=search_setup,
+        )
+    data["wall_s"] = drive.seconds
 
     width = max([9] + [len(tag) + 1 for tag in data["summary"]])
 
@@ -199,4 +178,4 @@ def experiment(
         click.echo(f"results   {data['results']}")
         click.echo(f"wall time {data['wall_s']:.0f} s")
 
-    base.emit(data, as_json, human)
+    drive.finish(data, human)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
 import click
 
 from hexagait.cli import base
+from hexagait.cli.long import LongRun
 from hexagait.infra import logs
+
+#: The format of ``fidelity``'s sidecar, fidelity.json.
+FIDELITY_FORMAT = "hexagait-fidelity/1"
 
 
 def _ladder(text: str | None) -> tuple[tuple[Any, ...], ...] | None:
@@ -80,8 +83,6 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
     cheapest setting within 2 % median and 5 % worst (cost: physics steps times the
     integrator's stages). Writes fidelity.json and fidelity.png into --out.
     """
-    from tqdm import tqdm
-
     if ranking:
         if ladder is not None:
             raise ValueError("--ladder: goes without --ranking (the ranking panel has its own)")
@@ -99,20 +100,11 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
         )
     out = logs.ensure_dir(out or Path("runs") / "fidelity")
     walks = panel()
-    bar = tqdm(
-        total=len(steps) * len(walks),
-        unit="walk",
-        desc="fidelity",
-        disable=as_json or not sys.stderr.isatty(),
-        file=sys.stderr,
-    )
-    ex = pool.start(setup)
-    try:
-        with ex:
-            data = run_fidelity(setup, ex, steps, walks, bar.update)
-    finally:
-        bar.close()
-    logs.write_json(out / "fidelity.json", data)
+    with LongRun(as_json, hint="") as drive:  # nothing is kept: a rerun starts over
+        ex = drive.start(pool, setup)
+        bar = drive.bar(len(steps) * len(walks), "walk", "fidelity")
+        data = run_fidelity(setup, ex, steps, walks, bar.update)
+    logs.write_sidecar(out / "fidelity.json", FIDELITY_FORMAT, **data)
 
     figure = save_fidelity(data, out / "fidelity.png")
     data["files"] = {"json": str(out / "fidelity.json"), "figure": str(figure)}
@@ -139,13 +131,11 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
         click.echo(f"recommended  {data['recommended'] or 'none within 2 % / 5 %'}  (* = within)")
         click.echo(f"files        {figure}, {out / 'fidelity.json'}")
 
-    base.emit(data, as_json, human)
+    drive.finish(data, human)
 
 
 def _ranking(rhythms: int, seed: int, pool, out: Path | None, as_json: bool, setup) -> None:
     """``fidelity --ranking``: the ranking panel (``study.ranking``) and its files."""
-    from tqdm import tqdm
-
     from hexagait.study.ranking import (
         CANDIDATES,
         GROUPS,
@@ -157,17 +147,9 @@ def _ranking(rhythms: int, seed: int, pool, out: Path | None, as_json: bool, set
 
     out = out or Path("runs") / "fidelity-ranking"
     settings = set(CANDIDATES.values()) | set(JUDGES.values())
-    bar = tqdm(
-        total=len(settings) * len(GROUPS) * rhythms,
-        unit="walk",
-        desc="ranking",
-        disable=as_json or not sys.stderr.isatty(),
-        file=sys.stderr,
-    )
-    try:
-        with pool.start(setup) as ex:
-            data = run_ranking(setup, ex, rhythms, seed, on_batch=bar.update)
-    finally:
-        bar.close()
+    with LongRun(as_json, hint="") as drive:
+        ex = drive.start(pool, setup)
+        bar = drive.bar(len(settings) * len(GROUPS) * rhythms, "walk", "ranking")
+        data = run_ranking(setup, ex, rhythms, seed, on_batch=bar.update)
     data["files"] = {k: str(p) for k, p in write_ranking(out, data).items()}
-    base.emit(data, as_json, lambda: click.echo(ranking_markdown(data), nl=False))
+    drive.finish(data, lambda: click.echo(ranking_markdown(data), nl=False))

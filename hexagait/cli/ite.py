@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import click
 
 from hexagait.cli import base
+from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options
 from hexagait.methods.ite.map_run import MapConfig
 from hexagait.methods.ite.mboa import IteParams
@@ -29,6 +29,8 @@ _MAP_OPTIONS = (
     "iso_sigma",
     "line_sigma",
 )
+#: The format of ``rewalk``'s sidecar, rewalk.json.
+REWALK_FORMAT = "hexagait-rewalk/1"
 _ITE_OPTIONS = ("max_trials", "kappa", "rho", "length_scale", "noise", "stop_fraction")
 
 
@@ -111,44 +113,30 @@ def map_command(
     search_setup = base.search_setup_from(setup, search)
     run = MapRun(config, seed, setup, out, search_setup, condition)
     run.open(resume)
-    ex = pool.start(search_setup or setup)
-    show = not target.as_json and sys.stderr.isatty()
-    t0 = time.perf_counter()
-    with ex:  # an interrupt (SIGINT 130, SIGTERM 143) or error stops the workers on the way out
-        summary = _run_map(run, ex, batch_size, show)
-    seconds = time.perf_counter() - t0
-    if not no_plot and summary["elites"]:
-        _plot_map(out)
-    summary["out"] = str(out)
-    base.emit(summary, target.as_json, lambda: _report_map(summary, run, seconds))
-    if summary["best"] is None:
-        click.echo("hexagait: run failed: no episode walked without failing", err=True)
-        sys.exit(base.EXIT_RUN_FAILED)
 
-
-def _run_map(run, pool, batch_size: int | None, show: bool) -> dict[str, Any]:
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=run.config.evaluations,
-        initial=run.evaluated,
-        unit="eval",
-        desc="map",
-        disable=not show,
-        file=sys.stderr,
-        dynamic_ncols=True,
-    )
-
-    def on_step(p: dict[str, Any]) -> None:
+    def on_step(bar, p: dict[str, Any]) -> None:
         best = p.get("best", p.get("search_best"))
         bar.set_postfix_str(
             f"elites {p['elites']} best {best:.1f}" if best is not None else "no elite"
         )
 
-    try:
-        return run.run(pool, batch_size, bar.update, on_step)
-    finally:
-        bar.close()
+    with LongRun(target.as_json) as drive:
+        ex = drive.start(pool, search_setup or setup)
+        summary = drive.run(
+            run,
+            ex,
+            batch_size,
+            total=run.config.evaluations,
+            initial=run.evaluated,
+            desc="map",
+            on_step=on_step,
+        )
+        seconds = drive.seconds
+    if not no_plot and summary["elites"]:
+        _plot_map(out)
+    summary["out"] = str(out)
+    failed = "no episode walked without failing" if summary["best"] is None else None
+    drive.finish(summary, lambda: _report_map(summary, run, seconds), failed)
 
 
 def _plot_map(out: Path) -> None:
@@ -349,7 +337,7 @@ def rewalk_command(
     need_extra()
     from hexagait.infra import logs
     from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.rewalk import rewalk
+    from hexagait.methods.ite.rewalk import elite_sample, rewalk
     from hexagait.sim.episode import environment
 
     scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
@@ -364,9 +352,19 @@ def rewalk_command(
         medians = {legs: evolution_median(legs, [study]) for legs in scenarios}
     base_dir = map_path if map_path.is_dir() else map_path.parent
     out = target.out_or(base_dir / f"rewalk-{setup.sim.engine}")
-    with pool.start(setup) as ex:
+    walks = len(scenarios) * len(elite_sample(bmap, sample, seed))
+    with LongRun(target.as_json, hint="") as drive:  # nothing is kept: a rerun starts over
+        ex = drive.start(pool, setup)
+        bar = drive.bar(walks, "walk", "rewalk")
         results = rewalk(
-            bmap, scenarios, setup, ex, sample=sample, seed=seed, batch_size=batch_size
+            bmap,
+            scenarios,
+            setup,
+            ex,
+            sample=sample,
+            seed=seed,
+            batch_size=batch_size,
+            on_batch=bar.update,
         )
     rows = []
     for r in results:
@@ -388,7 +386,7 @@ def rewalk_command(
                 else 100.0 * r.best_r_gp / med,
             }
         )
-    data = {
+    sections = {
         "scenarios": rows,
         "config": {
             "map": str(map_path),
@@ -401,10 +399,8 @@ def rewalk_command(
         "setup": setup.as_dict(),
         "environment": environment(setup.sim.engine),
     }
-    logs.write_json(logs.ensure_dir(out) / "rewalk.json", data)
-    base.emit(
-        {"scenarios": rows, "out": str(out)}, target.as_json, lambda: _report_rewalk(rows, out)
-    )
+    logs.write_sidecar(logs.ensure_dir(out) / "rewalk.json", REWALK_FORMAT, **sections)
+    drive.finish({"scenarios": rows, "out": str(out)}, lambda: _report_rewalk(rows, out))
 
 
 def _report_rewalk(rows: list[dict[str, Any]], out: Path) -> None:

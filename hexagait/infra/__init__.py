@@ -1,7 +1,14 @@
 """Infrastructure every layer may use: atomic files, locks on output directories, executors."""
 
 from hexagait.infra.lock import LockedError, OutputLock, locked
-from hexagait.infra.logs import OutputError, read_columns, write_columns, write_json
+from hexagait.infra.logs import (
+    OutputError,
+    read_columns,
+    read_sidecar,
+    write_columns,
+    write_json,
+    write_sidecar,
+)
 from hexagait.infra.parallel import make_executor, map_batches
 
 __all__ = [
@@ -12,6 +19,8 @@ __all__ = [
     "make_executor",
     "map_batches",
     "read_columns",
+    "read_sidecar",
     "write_columns",
     "write_json",
+    "write_sidecar",
 ]

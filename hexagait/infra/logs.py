@@ -1,4 +1,5 @@
-"""Run logs: the per-iteration CSV, the JSON sidecar, and atomic file writing.
+"""Run logs: the per-iteration CSV, the JSON sidecars (one writer, ``write_sidecar``), and
+atomic file writing.
 
 Every file is written to a temporary name in its final directory and renamed into place, so
 a crash or a bad input never leaves a half-written file behind. Floats are written with 17
@@ -11,6 +12,7 @@ import contextlib
 import csv
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator, Mapping
 from importlib import metadata
@@ -98,6 +100,36 @@ def to_json(data: Mapping[str, Any], indent: int | None = 2) -> str:
 
 def write_json(path: Path, data: Mapping[str, Any]) -> Path:
     return write_text(path, to_json(data) + "\n")
+
+
+#: A sidecar's ``format``: ``hexagait-<kind>/<version>``, e.g. ``hexagait-log/1``.
+SIDECAR_FORMAT = re.compile(r"hexagait-[a-z][a-z-]*/[1-9][0-9]*")
+
+
+def write_sidecar(path: Path, fmt: str, **sections: Any) -> Path:
+    """**The** writer of every JSON sidecar: ``{"format": fmt, **sections}``, ``format`` the
+    first key and the sections in the order given (each caller passes them in a fixed order),
+    indented as ``write_json`` writes, so that a sidecar of a format and one written before
+    sidecars carried it differ by exactly the ``format`` line."""
+    if not SIDECAR_FORMAT.fullmatch(fmt):
+        raise ValueError(f"sidecar format {fmt!r} is not of the form hexagait-<kind>/<n>")
+    if "format" in sections:
+        raise ValueError("a sidecar's `format` is its own argument, not a section")
+    return write_json(path, {"format": fmt, **sections})
+
+
+def read_sidecar(path: Path, fmt: str, what: str = "sidecar") -> dict[str, Any]:
+    """A sidecar written by ``write_sidecar`` with ``fmt``, or one written before sidecars
+    carried their format (no ``format`` key: read as it is, so that older run directories
+    still resume and report); a sidecar of another format, or not a JSON object, raises one
+    ValueError naming the file."""
+    data = read_json(path, what)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a readable {what} (not a JSON object)")
+    found = data.get("format", fmt)
+    if found != fmt:
+        raise ValueError(f"{path}: not a readable {what} (format {found!r}, expected {fmt})")
+    return data
 
 
 def read_json(path: Path, what: str = "JSON file") -> Any:

@@ -284,6 +284,9 @@ def log_columns(result: RunResult, control_dt: float) -> dict[str, np.ndarray]:
     return cols
 
 
+#: The format of a run's sidecar, ``<name>.json`` beside its log (``write_run``).
+LOG_FORMAT = "hexagait-log/1"
+
 #: What a reader needs of a run log (``log_columns`` writes more); ``is_log_header`` and
 #: ``read_log`` are the one rule for what a run log is.
 LOG_REQUIRED = (
@@ -334,15 +337,17 @@ def write_run(
     config: dict[str, Any],
     setup: Setup,
 ) -> dict[str, Path]:
-    """Write ``<name>.csv`` and ``<name>.json`` into ``out``; returns their paths."""
+    """Write ``<name>.csv`` and ``<name>.json`` (the sidecar, ``LOG_FORMAT``) into ``out``;
+    returns their paths."""
     out = logs.ensure_dir(out)
     csv_path = logs.write_columns(out / f"{name}.csv", log_columns(result, setup.sim.control_dt))
-    sidecar = {
-        "summary": summary,
-        "config": config,
-        "setup": setup.as_dict(),
-        "environment": environment(setup.sim.engine),
-        "log": csv_path.name,
-    }
-    json_path = logs.write_json(out / f"{name}.json", sidecar)
+    json_path = logs.write_sidecar(
+        out / f"{name}.json",
+        LOG_FORMAT,
+        summary=summary,
+        config=config,
+        setup=setup.as_dict(),
+        environment=environment(setup.sim.engine),
+        log=csv_path.name,
+    )
     return {"csv": csv_path, "json": json_path}

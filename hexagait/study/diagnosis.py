@@ -35,6 +35,10 @@ from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD
 from hexagait.sim.config import apply_sim_options
 from hexagait.sim.episode import Setup, log_columns
 
+#: The format of the study's sidecar, ``study.json`` (its configuration and identity).
+FORMAT = "hexagait-diagnosis-study/1"
+#: The format of ``tables.json`` (``tables``).
+TABLES_FORMAT = "hexagait-diagnosis-tables/1"
 #: The legs the study reports on (the mirror legs of the tuning legs 0, 4, 2).
 REPORT_LEGS = (1, 5, 3)
 #: Graded damages at severity 0.5 (a locked CF joint at 0.5 rad), ``{J}`` the leg.
@@ -207,7 +211,7 @@ def run_study(
         if progress is not None:
             progress(case.name, record)
         records.append(record)
-    logs.write_json(Path(out) / "study.json", {"config": asdict(config), "identity": ident})
+    logs.write_sidecar(Path(out) / "study.json", FORMAT, config=asdict(config), identity=ident)
     return records
 
 

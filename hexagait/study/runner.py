@@ -31,6 +31,7 @@ from hexagait.analysis.stats import statistics
 from hexagait.infra import logs
 from hexagait.infra.lock import locked
 from hexagait.infra.resume import refuse_other_settings, refuse_overwrite, run_identity
+from hexagait.methods.evolution.run import FORMAT as EVOLUTION_FORMAT
 from hexagait.methods.evolution.run import run_evolution
 from hexagait.methods.ite.map_file import MAP_CSV, BehaviourMap, read_map
 from hexagait.model.damage import POLICIES, Damage
@@ -466,7 +467,6 @@ def _run_evolutions(
 
 def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[str, Any]) -> None:
     manifest: dict[str, Any] = {
-        "format": files.FORMAT,
         "config": study.config.as_dict(),
         "setup": study.setup.as_dict(),
         "environment": environment(study.setup.sim.engine),
@@ -492,7 +492,7 @@ def _write_manifest(study: StudyRun, evolutions: dict[str, Any], summary: dict[s
             "reference": "reference/",
         },
     }
-    logs.write_json(study.out / "experiment.json", manifest)
+    logs.write_sidecar(study.out / "experiment.json", files.FORMAT, **manifest)
 
 
 def _scenario_index(config: StudyConfig, tag: str) -> int:
@@ -530,7 +530,8 @@ def _check_rescored(
         if ev_dir not in by_dir:
             path = ev_dir / "evolve.json"
             try:
-                by_dir[ev_dir] = logs.read_json(path, "evolution sidecar")["summary"]["top"]
+                side = logs.read_sidecar(path, EVOLUTION_FORMAT, "evolution sidecar")
+                by_dir[ev_dir] = side["summary"]["top"]
             except (KeyError, TypeError):
                 raise ValueError(f"{path}: not an evolution sidecar (no summary.top)") from None
         expected = by_dir[ev_dir][rank]["r_gp"]

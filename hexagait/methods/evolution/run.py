@@ -275,7 +275,7 @@ class EvolutionRun(ResumableRun):
 
     def _save(self) -> None:
         logs.write_columns(self.out / INDIVIDUALS, self._individuals())
-        logs.write_json(self.out / SIDECAR, self.sidecar())
+        logs.write_sidecar(self.out / SIDECAR, FORMAT, **self.sidecar())
         data: dict[str, Any] = {
             "state": state_to_json(self.state),
             "individuals": {c: [_none(v) for v in vals] for c, vals in self.rows.items()},

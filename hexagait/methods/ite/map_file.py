@@ -12,7 +12,6 @@ robot; ``map_columns`` turns an archive's elites into ``map.csv``'s columns.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -74,7 +73,7 @@ def write_map(
         c = np.asarray(centroids, dtype=float)
         logs.write_columns(Path(out) / CENTROIDS_CSV, {f"d{k}": c[:, k] for k in range(N_LEGS)})
     logs.write_columns(Path(out) / MAP_CSV, columns)
-    logs.write_json(Path(out) / SIDECAR, sidecar)
+    logs.write_sidecar(Path(out) / SIDECAR, FORMAT, **sidecar)
 
 
 def read_map(path: Path) -> BehaviourMap:
@@ -92,8 +91,8 @@ def read_map(path: Path) -> BehaviourMap:
     side = path.with_name(SIDECAR)
     if side.exists():
         try:
-            config = json.loads(side.read_text()).get("config", {})
-        except (OSError, ValueError):
+            config = logs.read_sidecar(side, FORMAT, "map sidecar").get("config", {})
+        except ValueError:
             config = {}
     genome = config.get("map", {}).get("genome", "unknown")
     gaits = []

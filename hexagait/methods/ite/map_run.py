@@ -42,7 +42,7 @@ from hexagait.methods.ite.genome import (
     evaluate_batch,
     genome_dim,
 )
-from hexagait.methods.ite.map_file import CENTROIDS_CSV, FORMAT, MAP_CSV, map_columns, write_map
+from hexagait.methods.ite.map_file import CENTROIDS_CSV, MAP_CSV, map_columns, write_map
 from hexagait.methods.ite.scheduler_state import restore, scheduler_data
 from hexagait.model.condition import NO_DAMAGE, Condition
 from hexagait.model.legs import N_LEGS
@@ -532,7 +532,6 @@ class MapRun(ResumableRun):
 
     def sidecar(self) -> dict[str, Any]:
         return {
-            "format": FORMAT,
             "summary": self.summary(),
             "config": {"command": "map", **self.identity},
             "descriptor": self._descriptor(),
