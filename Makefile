@@ -68,7 +68,7 @@ _study:
 # PyBullet the study of legs 0, 4, 2 and the two-leg S2-S4 (0+3, 0+5, 0+1) with every method
 # (the rules + IT&E hybrid too), IT&E one run per map and scenario (five); IT&E from each engine's seed-0 map
 # alone; a sample of each seed-0 map's elites re-walked on every scenario; the tables
-# (docs/figures/ite-study/ite.md) and the study's figures. Every step resumes (--resume);
+# (docs/figures/ite-study/ite.md) and the study's figures. Every map and study resumes (--resume);
 # `rm -rf runs/ite-study` starts afresh.
 ITE_DIR  := runs/ite-study
 ITE_MAP  := $(BIN)/hexagait map --genome rhythm --archive cvt --cells 4000 --initial 1000 \

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import click
 
 from hexagait.cli.base import (
-    emit,
     executor_options,
     json_option,
     main,
@@ -17,6 +15,7 @@ from hexagait.cli.base import (
     sim_option,
     user_errors,
 )
+from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options
 from hexagait.study.protocol import BenchmarkConfig
 
@@ -73,8 +72,6 @@ def benchmark(
 
     Each run is one task of the executor (local processes, or a Dask cluster whose workers
     can import the agents' modules); the files do not depend on which."""
-    from tqdm import tqdm
-
     from hexagait.gym.benchmark import (
         REFERENCES,
         RUNNER_METHODS,
@@ -108,14 +105,9 @@ def benchmark(
         from hexagait.study.protocol import split_setup
 
         setup = split_setup(setup, config.split)
-    bar = tqdm(
-        total=len(methods) * len(chosen) * runs,
-        unit="run",
-        desc="benchmark",
-        file=sys.stderr,
-        disable=as_json or None,
-    )
-    with bar, pool.start(setup) as ex:
+    with LongRun(as_json) as drive:
+        ex = drive.start(pool, setup)
+        bar = drive.bar(len(methods) * len(chosen) * runs, "run", "benchmark")
         scores = run_benchmark(
             methods,
             out,
@@ -143,4 +135,4 @@ def benchmark(
         click.echo((out / TABLE).read_text(), nl=False)
         click.echo(f"scores    {out / SCORES}")
 
-    emit(data, as_json, human)
+    drive.finish(data, human)

@@ -1,5 +1,5 @@
-"""**The** driver of every long command (``evolve``, ``map``, ``experiment``, ``rewalk``,
-``diagnosis-study``, ``fidelity``): what each did by hand, once.
+"""**The** driver of every long command (``evolve``, ``map``, ``experiment``, ``benchmark``,
+``rewalk``, ``diagnosis-study``, ``fidelity``): what each did by hand, once.
 
 A command opens its run first (``infra.resume``: the lock and the checkpoint, so that a bad
 ``--out`` or other settings are refused before the first simulation), then drives it::
