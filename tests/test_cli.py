@@ -152,3 +152,57 @@ def test_calibrate_writes_the_weights_file(tmp_path):
     data = json.loads(r.stdout)
     assert data["matches_shipped_default"] is True
     assert json.loads(out.read_text())["beta"] == data["beta"]
+
+
+# -- the long-command driver (cli.long) ----------------------------------------------------------
+class _Pool:
+    """A ``Workers`` stand-in whose executor records how its block ended."""
+
+    def __init__(self) -> None:
+        self.exited: list[type | None] = []
+
+    def start(self, setup):
+        pool = self
+
+        class Executor:
+            def __enter__(self):
+                return self
+
+            def __exit__(self, kind, error, tb):
+                pool.exited.append(kind)
+                return False
+
+        return Executor()
+
+
+def test_the_driver_stops_its_executor_marks_an_interrupt_and_ends_a_failed_run(capsys, tmp_path):
+    """An interrupt leaves the block with the executor stopped, the bars closed, the lock
+    taken by ``hold`` released and the command's hint on it; ``finish`` reports, then exits
+    with EXIT_RUN_FAILED and one line saying why."""
+    import signal
+
+    from hexagait.cli import base
+    from hexagait.cli.long import LongRun
+    from hexagait.infra.lock import LockedError, OutputLock
+
+    assert not LongRun(as_json=True).show  # --json: never a bar
+    assert not LongRun().show  # stderr is not a terminal under pytest
+    pool = _Pool()
+    with pytest.raises(KeyboardInterrupt) as caught:
+        with LongRun(hint=base.RERUN_HINT) as drive:
+            drive.start(pool, None)
+            drive.hold(tmp_path)
+            drive.bar(10, "walk", "test")  # closed on the way out
+            with pytest.raises(LockedError, match="in use"):
+                OutputLock(tmp_path).acquire()
+            raise base.Interrupted(signal.SIGTERM)
+    assert caught.value.hint == base.RERUN_HINT and caught.value.signum == signal.SIGTERM
+    assert len(pool.exited) == 1 and issubclass(pool.exited[0], KeyboardInterrupt)
+    OutputLock(tmp_path).acquire().release()  # the block released the lock
+    with pytest.raises(SystemExit) as ended:
+        LongRun().finish({"r_gp": None}, lambda: print("report"), "nothing walked")
+    assert ended.value.code == base.EXIT_RUN_FAILED
+    out = capsys.readouterr()
+    assert out.out == "report\n" and out.err == "hexagait: run failed: nothing walked\n"
+    LongRun(as_json=True).finish({"r_gp": 1.0}, lambda: print("report"))
+    assert json.loads(capsys.readouterr().out) == {"r_gp": 1.0}

@@ -7,20 +7,19 @@ rendered by posing a fresh robot frame by frame; nothing is simulated again.
 from __future__ import annotations
 
 import io
-import json
 import os
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from hexagait.infra.logs import atomic_open, read_columns
+from hexagait.infra.logs import atomic_open, read_columns, read_sidecar
 from hexagait.model.damage import Damage
 from hexagait.model.legs import LEG_NAMES, N_LEGS
 from hexagait.model.rhythm import ITERATIONS_PER_MC
 from hexagait.model.robot import Morphology, Servo, urdf_path
 from hexagait.sim._pybullet import pybullet
-from hexagait.sim.episode import JOINT_COLUMNS
+from hexagait.sim.episode import JOINT_COLUMNS, LOG_FORMAT
 
 
 def _morphology(log: Path) -> Morphology:
@@ -29,7 +28,7 @@ def _morphology(log: Path) -> Morphology:
     if not sidecar.is_file():
         return Morphology()
     try:
-        m = dict(json.loads(sidecar.read_text())["setup"]["morphology"])
+        m = dict(read_sidecar(sidecar, LOG_FORMAT, "run sidecar")["setup"]["morphology"])
         m["servo"] = Servo(**m["servo"])
         for key in ("corner_pivot", "body_size", "body_waist", "tibia_scale"):
             if key not in m:  # logs written before the key existed
