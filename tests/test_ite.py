@@ -541,6 +541,18 @@ def test_rewalk_finds_each_scenarios_best_elite(reference, tmp_path):
     assert list(elite_sample(bmap, None, 0)) == list(range(len(bmap)))
 
 
+def _walking(workers: set[int]) -> bool:
+    """Whether a worker has started its simulation (PyBullet's library is mapped): signalled
+    while a worker is still being spawned, it would print the spawn's own EOFError."""
+    for w in workers:
+        try:
+            if b"pybullet" in Path(f"/proc/{w}/maps").read_bytes():
+                return True
+        except OSError:
+            pass
+    return False
+
+
 @linux_only
 def test_sigterm_during_rewalk_exits_143_and_leaves_no_rewalk_json(reference, tmp_path):
     """rewalk keeps nothing until its end (a rerun starts over): SIGTERM ends it with 143 and
@@ -552,7 +564,7 @@ def test_sigterm_during_rewalk_exits_143_and_leaves_no_rewalk_json(reference, tm
         ["rewalk", "--map", str(ref), "--legs", legs, "--workers", "1", "--out", str(out)]
     )
     try:
-        assert wait_for(lambda: len(workers_of(proc.pid)) == 1, 180, proc)
+        assert wait_for(lambda: _walking(workers_of(proc.pid)), 180, proc)
         workers = workers_of(proc.pid)
         os.kill(proc.pid, signal.SIGTERM)
         assert proc.wait(timeout=60) == 143
