@@ -457,10 +457,11 @@ def run_benchmark(
         # agents that describe themselves (IT&E: its map), by row
         "agents": {name: d for name, agent in methods if (d := described(agent))},
     }
-    sidecar = {
-        "config": config,
-        "setup": setup.as_dict(),
-        "environment": environment(setup.sim.engine),
-    }
-    logs.write_json(out / SIDECAR, sidecar)
+    logs.write_sidecar(
+        out / SIDECAR,
+        "hexagait-benchmark/1",
+        config=config,
+        setup=setup.as_dict(),
+        environment=environment(setup.sim.engine),
+    )
     return scores

@@ -188,7 +188,9 @@ def run_alpha_sweep(
         "conditions": conditions,
     }
     if out is not None:
-        logs.write_json(out / "sweep.json", {"summary": summary, "params": params.as_dict()})
+        logs.write_sidecar(
+            out / "sweep.json", "hexagait-alpha-sweep/1", summary=summary, params=params.as_dict()
+        )
         logs.write_text(out / "sweep.csv", sweep_csv(summary))
     return summary
 

@@ -266,7 +266,7 @@ def write_ranking(out: Path, data: dict[str, Any]) -> dict[str, Path]:
     setting and group) and ``ranking.md`` (``ranking_markdown``) into ``out``."""
     out = logs.ensure_dir(Path(out))
     paths = {"json": out / "ranking.json", "csv": out / "ranking.csv", "md": out / "ranking.md"}
-    logs.write_json(paths["json"], data)
+    logs.write_sidecar(paths["json"], "hexagait-ranking/1", **data)
     with logs.atomic_open(paths["csv"]) as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(COLUMNS)

@@ -138,7 +138,7 @@ def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     data = run(setup)
     data["sim"] = setup.sim.as_dict()
     data["matches_shipped_default"] = tuple(data["beta"]) == CALIBRATED_BETA
-    logs.write_json(out, data)
+    logs.write_sidecar(out, "hexagait-calibration/1", **data)
     data["file"] = str(out)
 
     def human() -> None:

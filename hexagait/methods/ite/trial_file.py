@@ -17,6 +17,7 @@ from hexagait.sim.episode import Setup, environment
 
 TRIALS_CSV = "trials.csv"
 SIDECAR = "ite.json"
+FORMAT = "hexagait-ite/1"
 
 
 def trial_row(
@@ -69,16 +70,15 @@ def write_ite(
             vals = [STATUS_CODES.get(v, 3) for v in vals]
         cols[c] = np.array([math.nan if v is None else v for v in vals], dtype=float)
     csv_path = logs.write_columns(out / TRIALS_CSV, cols)
-    json_path = logs.write_json(
+    json_path = logs.write_sidecar(
         out / SIDECAR,
-        {
-            "summary": summary,
-            "history": history,
-            "config": {"command": "ite", **config},
-            "setup": setup.as_dict(),
-            "environment": environment(setup.sim.engine),
-            "status_codes": STATUS_CODES,
-            "files": {"trials": TRIALS_CSV},
-        },
+        FORMAT,
+        summary=summary,
+        history=history,
+        config={"command": "ite", **config},
+        setup=setup.as_dict(),
+        environment=environment(setup.sim.engine),
+        status_codes=STATUS_CODES,
+        files={"trials": TRIALS_CSV},
     )
     return {"csv": csv_path, "json": json_path}
