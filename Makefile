@@ -134,15 +134,15 @@ _priors:
 	$(BIN)/hexagait priors-manifest $(PRIOR_DIR)
 
 # The diagnosis study (docs/diagnosis.md): lost legs and graded damage on the held-out legs
-# 1, 5, 3 struck at seeded instants, and intact walking on every ground; finished cases are
-# kept (`rm -rf runs/diagnosis-study` starts afresh). The docs' table is the reduced run
-# `hexagait diagnosis-study --lost-seeds 5 --graded-seeds 2 --adapt-seeds 2`.
+# 1, 5, 3 struck at seeded instants (10 seeds each), and over 10 minutes of intact walking on
+# every ground (three reference gaits of 200 MCs each, and adapt --detect); finished cases are
+# kept (`rm -rf runs/diagnosis-study` starts afresh). docs/diagnosis.md's table is this run's.
 diagnosis-study: install
 	$(TIMED)
 
 _diagnosis-study:
 	$(BIN)/hexagait diagnosis-study --out runs/diagnosis-study --lost-seeds 10 --graded-seeds 10 \
-	  --adapt-seeds 5
+	  --adapt-seeds 5 --intact-cycles 200
 
 # The diagnoser's shipped data (docs/diagnosis.md): the intact templates from the reference
 # gaits, then the kinds' signatures from damages on the tuning legs 0, 4, 2.

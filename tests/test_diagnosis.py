@@ -299,3 +299,30 @@ def test_sigterm_during_the_diagnosis_study_then_again_is_byte_identical(tmp_pat
     assert again.exit_code == 0, again.stderr
     assert again.stdout == r.stdout
     assert _study_files(out) == _study_files(ref)
+
+
+def test_a_study_without_graded_damage_has_no_interval_for_it_and_its_tables_are_json():
+    """A study of lost legs alone (``--graded-seeds 0``): the graded-damage accuracy is
+    absent (None), not NaN, which JSON cannot hold."""
+    import json
+
+    from hexagait.study.diagnosis import markdown, tables
+
+    lost = [
+        {
+            "type": "damage",
+            "kind": "lost",
+            "leg": leg,
+            "diagnosed_leg": leg,
+            "diagnosed_kind": "lost",
+            "diagnosed": f"lost:{leg}",
+            "latency_s": 0.3,
+        }
+        for leg in (1, 5, 3)
+    ]
+    intact = [{"type": "intact", "ground": "flat", "alarm_iteration": None, "watched_s": 60.0}]
+    t = tables(lost + intact)
+    assert t["balanced_accuracy_leg_graded"] is None
+    assert t["lost"]["identified"]["point"] == 1.0
+    json.dumps(t, allow_nan=False)
+    assert "n/a (no case)" in markdown(t)

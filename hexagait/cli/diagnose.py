@@ -75,7 +75,7 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
         TABLES_FORMAT,
         DiagnosisStudyConfig,
         markdown,
-        run_study,
+        run_diagnosis_study,
         tables,
     )
 
@@ -96,7 +96,7 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
             bar.set_postfix_str(f"{name}: {record['diagnosed']}")
             bar.update()
 
-        records = run_study(out, config, progress=progress)
+        records = run_diagnosis_study(out, config, progress=progress)
         t = tables(records)
         logs.write_sidecar(Path(out) / "tables.json", TABLES_FORMAT, **t)
         text = markdown(t)

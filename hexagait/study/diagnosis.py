@@ -196,7 +196,7 @@ def run_case(case: DamageCase | IntactCase, diagnoser: Diagnoser) -> dict[str, A
     }
 
 
-def run_study(
+def run_diagnosis_study(
     out: Path,
     config: DiagnosisStudyConfig | None = None,
     diagnoser: Diagnoser | None = None,
@@ -216,7 +216,11 @@ def run_study(
                 old = logs.read_json(path, "case record")
             except ValueError:
                 old = None
-            if isinstance(old, dict) and old.get("identity") == ident:
+            # kept only if made by this diagnoser for this very case (its cycles too)
+            if isinstance(old, dict) and (old.get("identity"), old.get("case")) == (
+                ident,
+                asdict(case),
+            ):
                 record = old
         if record is None:
             record = {**run_case(case, diagnoser), "identity": ident}
@@ -230,6 +234,12 @@ def run_study(
 
 def _label(leg: int | None, kind: str | None) -> str:
     return "none" if kind is None else f"{kind}"
+
+
+def _interval(interval: Any) -> dict[str, float] | None:
+    """An interval as plain data, None where there was no case to measure (a study without
+    graded damage, say): JSON has no NaN."""
+    return None if np.isnan(interval.point) else dict(interval.__dict__)
 
 
 def tables(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
@@ -284,8 +294,8 @@ def tables(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     return {
         "lost": {
             "n": len(lost),
-            "identified": rate_ci(lost_hit, seeded("diagnosis|lost")).__dict__,
-            "within_1mc": rate_ci(lost_in_time, seeded("diagnosis|lost-1mc")).__dict__,
+            "identified": _interval(rate_ci(lost_hit, seeded("diagnosis|lost"))),
+            "within_1mc": _interval(rate_ci(lost_in_time, seeded("diagnosis|lost-1mc"))),
             "latency_s": {
                 "median": float(np.median(lat)) if len(lat) else None,
                 "max": float(lat.max()) if len(lat) else None,
@@ -297,17 +307,22 @@ def tables(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
             "counts": kind_matrix.tolist(),
         },
         "leg_kind": leg_kind,
-        "balanced_accuracy_kind": balanced_accuracy_ci(
-            truth_kind, pred_kind, seeded("diagnosis|kind")
-        ).__dict__,
-        "balanced_accuracy_leg_graded": balanced_accuracy_ci(
-            [str(r["leg"]) for r in graded],
-            [str(r["diagnosed_leg"]) if r["diagnosed_leg"] is not None else "none" for r in graded],
-            seeded("diagnosis|leg-graded"),
-        ).__dict__,
-        "balanced_accuracy_leg": balanced_accuracy_ci(
-            leg_truth, leg_pred, seeded("diagnosis|leg")
-        ).__dict__,
+        "balanced_accuracy_kind": _interval(
+            balanced_accuracy_ci(truth_kind, pred_kind, seeded("diagnosis|kind"))
+        ),
+        "balanced_accuracy_leg_graded": _interval(
+            balanced_accuracy_ci(
+                [str(r["leg"]) for r in graded],
+                [
+                    str(r["diagnosed_leg"]) if r["diagnosed_leg"] is not None else "none"
+                    for r in graded
+                ],
+                seeded("diagnosis|leg-graded"),
+            )
+        ),
+        "balanced_accuracy_leg": _interval(
+            balanced_accuracy_ci(leg_truth, leg_pred, seeded("diagnosis|leg"))
+        ),
         "false_alarms": grounds,
     }
 
@@ -315,8 +330,10 @@ def tables(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
 def markdown(t: dict[str, Any]) -> str:
     """The tables of docs/diagnosis.md."""
 
-    def ci(d: dict[str, float]) -> str:
-        return f"{d['point']:.2f} [{d['low']:.2f}, {d['high']:.2f}]"
+    def ci(d: dict[str, float] | None) -> str:
+        return (
+            "n/a (no case)" if d is None else f"{d['point']:.2f} [{d['low']:.2f}, {d['high']:.2f}]"
+        )
 
     lines = [
         f"Lost leg: identified {ci(t['lost']['identified'])} of {t['lost']['n']} walks, "
