@@ -215,3 +215,43 @@ def test_the_method_name_rule_catches_what_it_names():
         line for line, _ in _method_name_uses(ast.parse(code), {"adapt", "ite", "evolve", "miguel"})
     ]
     assert lines == [1, 2, 3, 4]
+
+
+def test_cross_layer_imports_go_through_faces():
+    """A module reaches another layer only through a package's face (its ``__init__``: the
+    layer's, or a subpackage's such as ``hexagait.methods.ite``), never into that layer's
+    modules: a layer may then rearrange its modules without its users noticing. Within a layer,
+    modules import each other directly."""
+    modules = _modules()
+    faces = {name for name, path in modules.items() if path.name == "__init__.py"}
+    bypass = []
+    for name, path in modules.items():
+        own = _layer(name)
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                targets = [node.module]
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                continue
+            bypass += [
+                f"{name}:{node.lineno} imports {t}"
+                for t in targets
+                if t.startswith("hexagait.") and _layer(t) != own and t not in faces
+            ]
+    assert not bypass, "\n".join(sorted(bypass))
+
+
+def test_every_faces_names_load():
+    """Each face's ``__all__`` names load (a lazy face imports their owners on first use)."""
+    import importlib
+
+    missing = []
+    for name, path in _modules().items():
+        if path.name != "__init__.py" or name == "hexagait":
+            continue
+        package = importlib.import_module(name)
+        missing += [
+            f"{name}.{n}" for n in getattr(package, "__all__", ()) if not hasattr(package, n)
+        ]
+    assert not missing, missing

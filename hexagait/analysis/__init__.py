@@ -1,31 +1,154 @@
 """NumPy over arrays, no files and no drawing: statistics, evidence (intervals, tests),
 pair maps, paths, expected rewards."""
 
-from hexagait.analysis.evidence import (
-    Comparison,
-    Interval,
-    a12,
-    compare,
-    holm,
-    iqm_ci,
-    median_ci,
-    seeded,
-    verdict,
-)
-from hexagait.analysis.stats import correlation, generation_stats, normal_pdf, statistics
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from hexagait.infra import lazy_names
+
+if TYPE_CHECKING:
+    from hexagait.analysis.damage import (
+        Crossing,
+        LimpComparison,
+        Spread,
+        compare_limp,
+        crossing,
+        percent_of,
+        spread,
+    )
+    from hexagait.analysis.diagnosis import balanced_accuracy_ci, confusion, rate_ci
+    from hexagait.analysis.evidence import (
+        NAN_INTERVAL,
+        RUN_COUNTS,
+        Comparison,
+        Interval,
+        Verdict,
+        a12,
+        compare,
+        holm,
+        interval_verdict,
+        iqm_ci,
+        median_ci,
+        runs_to_settle,
+        seeded,
+        spearman_ci,
+        std_ratio_ci,
+        top_overlap,
+        verdict,
+    )
+    from hexagait.analysis.maps import (
+        MAP_BANDWIDTH,
+        MAP_CELLS,
+        MAP_SUPPORT,
+        measured_samples,
+        pair_points,
+        smoothed_map,
+    )
+    from hexagait.analysis.paths import final_cycle, forward_path, thinning, worst_median_best
+    from hexagait.analysis.stats import correlation, generation_stats, normal_pdf, statistics
+    from hexagait.analysis.trials import (
+        best_so_far,
+        column_quantiles,
+        evolution_curve,
+        trial_curves,
+    )
+
+#: Each public name and the module that owns it; a name loads on first use (PEP 562).
+_OWNERS = {
+    "Comparison": "hexagait.analysis.evidence",
+    "Crossing": "hexagait.analysis.damage",
+    "Interval": "hexagait.analysis.evidence",
+    "LimpComparison": "hexagait.analysis.damage",
+    "MAP_BANDWIDTH": "hexagait.analysis.maps",
+    "MAP_CELLS": "hexagait.analysis.maps",
+    "MAP_SUPPORT": "hexagait.analysis.maps",
+    "NAN_INTERVAL": "hexagait.analysis.evidence",
+    "RUN_COUNTS": "hexagait.analysis.evidence",
+    "Spread": "hexagait.analysis.damage",
+    "Verdict": "hexagait.analysis.evidence",
+    "a12": "hexagait.analysis.evidence",
+    "balanced_accuracy_ci": "hexagait.analysis.diagnosis",
+    "best_so_far": "hexagait.analysis.trials",
+    "column_quantiles": "hexagait.analysis.trials",
+    "compare": "hexagait.analysis.evidence",
+    "compare_limp": "hexagait.analysis.damage",
+    "confusion": "hexagait.analysis.diagnosis",
+    "correlation": "hexagait.analysis.stats",
+    "crossing": "hexagait.analysis.damage",
+    "evolution_curve": "hexagait.analysis.trials",
+    "final_cycle": "hexagait.analysis.paths",
+    "forward_path": "hexagait.analysis.paths",
+    "generation_stats": "hexagait.analysis.stats",
+    "holm": "hexagait.analysis.evidence",
+    "interval_verdict": "hexagait.analysis.evidence",
+    "iqm_ci": "hexagait.analysis.evidence",
+    "measured_samples": "hexagait.analysis.maps",
+    "median_ci": "hexagait.analysis.evidence",
+    "normal_pdf": "hexagait.analysis.stats",
+    "pair_points": "hexagait.analysis.maps",
+    "percent_of": "hexagait.analysis.damage",
+    "rate_ci": "hexagait.analysis.diagnosis",
+    "runs_to_settle": "hexagait.analysis.evidence",
+    "seeded": "hexagait.analysis.evidence",
+    "smoothed_map": "hexagait.analysis.maps",
+    "spearman_ci": "hexagait.analysis.evidence",
+    "spread": "hexagait.analysis.damage",
+    "statistics": "hexagait.analysis.stats",
+    "std_ratio_ci": "hexagait.analysis.evidence",
+    "thinning": "hexagait.analysis.paths",
+    "top_overlap": "hexagait.analysis.evidence",
+    "trial_curves": "hexagait.analysis.trials",
+    "verdict": "hexagait.analysis.evidence",
+    "worst_median_best": "hexagait.analysis.paths",
+}
 
 __all__ = [
     "Comparison",
+    "Crossing",
     "Interval",
+    "LimpComparison",
+    "MAP_BANDWIDTH",
+    "MAP_CELLS",
+    "MAP_SUPPORT",
+    "NAN_INTERVAL",
+    "RUN_COUNTS",
+    "Spread",
+    "Verdict",
     "a12",
+    "balanced_accuracy_ci",
+    "best_so_far",
+    "column_quantiles",
     "compare",
+    "compare_limp",
+    "confusion",
     "correlation",
+    "crossing",
+    "evolution_curve",
+    "final_cycle",
+    "forward_path",
     "generation_stats",
     "holm",
+    "interval_verdict",
     "iqm_ci",
+    "measured_samples",
     "median_ci",
     "normal_pdf",
+    "pair_points",
+    "percent_of",
+    "rate_ci",
+    "runs_to_settle",
     "seeded",
+    "smoothed_map",
+    "spearman_ci",
+    "spread",
     "statistics",
+    "std_ratio_ci",
+    "thinning",
+    "top_overlap",
+    "trial_curves",
     "verdict",
+    "worst_median_best",
 ]
+
+__getattr__ = lazy_names(__name__, _OWNERS)

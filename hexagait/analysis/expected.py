@@ -46,8 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hexagait.model.legs import reference_leg
-from hexagait.model.rhythm import P, ominus
+from hexagait.model import P, ominus, reference_leg
 
 PI = math.pi
 THIRD = 2 * math.pi / 3  # P/3, the offset of consecutive legs in a three-leg chain

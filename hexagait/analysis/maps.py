@@ -8,8 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import P, aligned
+from hexagait.model import N_LEGS, P, aligned
 
 #: Measured pair maps: a grid of MAP_CELLS x MAP_CELLS over [0, P)^2 and a Gaussian kernel of
 #: MAP_BANDWIDTH radians; cells with no sample within MAP_SUPPORT bandwidths stay blank.

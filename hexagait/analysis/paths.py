@@ -8,8 +8,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from hexagait.model.legs import N_LEGS, reference_leg
-from hexagait.model.rhythm import ITERATIONS_PER_MC, P
+from hexagait.model import ITERATIONS_PER_MC, N_LEGS, P, reference_leg
 
 #: Paths are drawn with at most this many points each (keeps SVG and PDF files small).
 PATH_POINTS = 300

@@ -11,8 +11,9 @@ importing gymnasium.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from hexagait.infra import lazy_names
 
 if TYPE_CHECKING:
     from hexagait.benchmark.agents import cmaes, make_ite
@@ -24,37 +25,63 @@ if TYPE_CHECKING:
         BenchmarkConfig,
         split_setup,
     )
-    from hexagait.benchmark.run import evaluate, run_benchmark
+    from hexagait.benchmark.run import (
+        REFERENCES,
+        RUNNER_METHODS,
+        SCORES,
+        TABLE,
+        damages_of,
+        evaluate,
+        load_agent,
+        needs_map,
+        reference_agent,
+        run_benchmark,
+        summary_table,
+    )
 
-#: Each public name and the module that owns it.
+#: Each public name and the module that owns it; a name loads on first use (PEP 562).
 _OWNERS = {
-    "BenchmarkConfig": "protocol",
-    "SPLITS": "protocol",
-    "SPLIT_GROUNDS": "protocol",
-    "TEST_DAMAGES": "protocol",
-    "TRAIN_DAMAGES": "protocol",
-    "split_setup": "protocol",
-    "evaluate": "run",
-    "run_benchmark": "run",
-    "cmaes": "agents",
-    "make_ite": "agents",
+    "BenchmarkConfig": "hexagait.benchmark.protocol",
+    "REFERENCES": "hexagait.benchmark.run",
+    "RUNNER_METHODS": "hexagait.benchmark.run",
+    "SCORES": "hexagait.benchmark.run",
+    "SPLITS": "hexagait.benchmark.protocol",
+    "SPLIT_GROUNDS": "hexagait.benchmark.protocol",
+    "TABLE": "hexagait.benchmark.run",
+    "TEST_DAMAGES": "hexagait.benchmark.protocol",
+    "TRAIN_DAMAGES": "hexagait.benchmark.protocol",
+    "cmaes": "hexagait.benchmark.agents",
+    "damages_of": "hexagait.benchmark.run",
+    "evaluate": "hexagait.benchmark.run",
+    "load_agent": "hexagait.benchmark.run",
+    "make_ite": "hexagait.benchmark.agents",
+    "needs_map": "hexagait.benchmark.run",
+    "reference_agent": "hexagait.benchmark.run",
+    "run_benchmark": "hexagait.benchmark.run",
+    "split_setup": "hexagait.benchmark.protocol",
+    "summary_table": "hexagait.benchmark.run",
 }
 
 __all__ = [
+    "BenchmarkConfig",
+    "REFERENCES",
+    "RUNNER_METHODS",
+    "SCORES",
     "SPLITS",
     "SPLIT_GROUNDS",
+    "TABLE",
     "TEST_DAMAGES",
     "TRAIN_DAMAGES",
-    "BenchmarkConfig",
     "cmaes",
+    "damages_of",
     "evaluate",
+    "load_agent",
     "make_ite",
+    "needs_map",
+    "reference_agent",
     "run_benchmark",
     "split_setup",
+    "summary_table",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    if name in _OWNERS:
-        return getattr(import_module(f"hexagait.benchmark.{_OWNERS[name]}"), name)
-    raise AttributeError(f"module 'hexagait.benchmark' has no attribute {name!r}")
+__getattr__ = lazy_names(__name__, _OWNERS)

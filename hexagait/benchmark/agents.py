@@ -25,15 +25,20 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from hexagait.methods.evolution.optimiser import EvolutionConfig, ask, initial_state, tell
-from hexagait.methods.evolution.optimiser import rhythm_of as evolved_rhythm
-from hexagait.methods.ite.map_file import BehaviourMap, read_map
-from hexagait.methods.ite.mboa import IteParams
-from hexagait.methods.ite.mboa_run import run_ite
-from hexagait.model.condition import Condition
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS, free_legs, reference_leg
-from hexagait.model.rhythm import SWING_MAX, SWING_MIN, TRIPOD, P
+from hexagait.methods.evolution import EvolutionConfig, ask, initial_state, tell
+from hexagait.methods.evolution import rhythm_of as evolved_rhythm
+from hexagait.methods.ite import BehaviourMap, IteParams, read_map, run_ite
+from hexagait.model import (
+    N_LEGS,
+    SWING_MAX,
+    SWING_MIN,
+    TRIPOD,
+    Condition,
+    Damage,
+    P,
+    free_legs,
+    reference_leg,
+)
 
 #: CMA-ES's population per generation and initial step (in units of the MC for a phase).
 CMA_POPSIZE = 6

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from hexagait.infra.params import check_ranges, param
-from hexagait.sim.episode import Setup
-from hexagait.sim.terrain import parse_terrain
+from hexagait.infra import check_ranges, param
+from hexagait.sim import Setup, parse_terrain
 
 #: Damages an agent may be tuned on: legs 0, 4 and 2 (the thesis's scenarios) lost or weak.
 TRAIN_DAMAGES = ("lost:0", "lost:4", "lost:2", "weak:0=0.3", "weak:4=0.3", "weak:2=0.3")

@@ -34,7 +34,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from hexagait.analysis.evidence import median_ci, seeded
+from hexagait.analysis import median_ci, seeded
 from hexagait.benchmark.protocol import (
     BUDGET,
     SPLITS,
@@ -46,13 +46,10 @@ from hexagait.benchmark.protocol import (
     TRAIN_DAMAGES as TRAIN_DAMAGES,  # the protocol's, named here too
 )
 from hexagait.gym import HEXAPOD_ID, RHYTHM_ID
-from hexagait.infra import logs
-from hexagait.infra.parallel import InlineExecutor, capacity
-from hexagait.model.damage import Damage
-from hexagait.sim.episode import Setup, environment
-from hexagait.study.config import StudyConfig, run_seed
-from hexagait.study.methods import METHODS, names
-from hexagait.study.tasks import Task, run_task
+from hexagait.infra import InlineExecutor, capacity, logs
+from hexagait.model import Damage
+from hexagait.sim import Setup, environment
+from hexagait.study import METHODS, StudyConfig, Task, names, run_seed, run_task
 
 #: The environment of each track.
 TRACKS = dict(zip(TRACK_NAMES, (RHYTHM_ID, HEXAPOD_ID), strict=True))

@@ -11,47 +11,71 @@ its options without importing the physics ladders behind the others.
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from hexagait.infra import lazy_names
 
 if TYPE_CHECKING:
-    from hexagait.checks.alpha_sweep import run_alpha_sweep, sweep_markdown
-    from hexagait.checks.calibration import calibrate
-    from hexagait.checks.fidelity import run_fidelity
-    from hexagait.checks.ranking import run_ranking, write_ranking
-    from hexagait.checks.throughput import (
-        ThroughputConfig,
-        run_episode_throughput,
-        run_throughput,
+    from hexagait.checks.alpha_sweep import (
+        parse_alphas,
+        parse_seeds,
+        run_alpha_sweep,
+        sweep_markdown,
     )
+    from hexagait.checks.calibration import calibrate
+    from hexagait.checks.fidelity import DEFAULT_LADDER, panel, run_fidelity
+    from hexagait.checks.ranking import (
+        CANDIDATES,
+        GROUPS,
+        JUDGES,
+        ranking_markdown,
+        run_ranking,
+        write_ranking,
+    )
+    from hexagait.checks.throughput import ThroughputConfig, run_episode_throughput, run_throughput
+    from hexagait.checks.throughput_gym import tripod_steps
 
-#: Each public name and the module that owns it.
+#: Each public name and the module that owns it; a name loads on first use (PEP 562).
 _OWNERS = {
-    "run_alpha_sweep": "alpha_sweep",
-    "sweep_markdown": "alpha_sweep",
-    "calibrate": "calibration",
-    "run_fidelity": "fidelity",
-    "run_ranking": "ranking",
-    "write_ranking": "ranking",
-    "ThroughputConfig": "throughput",
-    "run_episode_throughput": "throughput",
-    "run_throughput": "throughput",
+    "CANDIDATES": "hexagait.checks.ranking",
+    "DEFAULT_LADDER": "hexagait.checks.fidelity",
+    "GROUPS": "hexagait.checks.ranking",
+    "JUDGES": "hexagait.checks.ranking",
+    "ThroughputConfig": "hexagait.checks.throughput",
+    "calibrate": "hexagait.checks.calibration",
+    "panel": "hexagait.checks.fidelity",
+    "parse_alphas": "hexagait.checks.alpha_sweep",
+    "parse_seeds": "hexagait.checks.alpha_sweep",
+    "ranking_markdown": "hexagait.checks.ranking",
+    "run_alpha_sweep": "hexagait.checks.alpha_sweep",
+    "run_episode_throughput": "hexagait.checks.throughput",
+    "run_fidelity": "hexagait.checks.fidelity",
+    "run_ranking": "hexagait.checks.ranking",
+    "run_throughput": "hexagait.checks.throughput",
+    "sweep_markdown": "hexagait.checks.alpha_sweep",
+    "tripod_steps": "hexagait.checks.throughput_gym",
+    "write_ranking": "hexagait.checks.ranking",
 }
 
 __all__ = [
+    "CANDIDATES",
+    "DEFAULT_LADDER",
+    "GROUPS",
+    "JUDGES",
     "ThroughputConfig",
-    "run_alpha_sweep",
     "calibrate",
+    "panel",
+    "parse_alphas",
+    "parse_seeds",
+    "ranking_markdown",
+    "run_alpha_sweep",
     "run_episode_throughput",
     "run_fidelity",
     "run_ranking",
     "run_throughput",
     "sweep_markdown",
+    "tripod_steps",
     "write_ranking",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    if name in _OWNERS:
-        return getattr(import_module(f"hexagait.checks.{_OWNERS[name]}"), name)
-    raise AttributeError(f"module 'hexagait.checks' has no attribute {name!r}")
+__getattr__ = lazy_names(__name__, _OWNERS)

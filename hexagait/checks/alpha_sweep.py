@@ -18,12 +18,8 @@ from hexagait.methods.miguel import (
     config,
     run_miguel,
 )
-from hexagait.model.condition import Condition
-from hexagait.model.rules import check_walkable
-from hexagait.sim.episode import (
-    Setup,
-    check_cycles,
-)
+from hexagait.model import Condition, check_walkable
+from hexagait.sim import Setup, check_cycles
 
 
 # -- the feedback-weight sweep ------------------------------------------------------------------
@@ -90,7 +86,7 @@ def _sweep_run(
     """Run a batch of (condition, seed) of a sweep in this process (top level: picklable)."""
     from pathlib import Path
 
-    from hexagait.sim.episode import write_run
+    from hexagait.sim import write_run
 
     rows = []
     for cond, seed in batch:
@@ -149,8 +145,7 @@ def run_alpha_sweep(
     from functools import partial
     from pathlib import Path
 
-    from hexagait.infra import logs
-    from hexagait.infra.parallel import make_executor, map_batches
+    from hexagait.infra import logs, make_executor, map_batches
 
     legs = check_walkable(amputated)
     setup = setup or Setup()
@@ -197,7 +192,7 @@ def run_alpha_sweep(
 
 def sweep_csv(summary: dict[str, Any]) -> str:
     """One row per run of a sweep: condition, seed, r_GP, speed and the reward terms."""
-    from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
+    from hexagait.sim import TERM_COLUMNS, TERM_NAMES
 
     def cell(v: Any) -> str:
         return "" if v is None else repr(v) if isinstance(v, float) else str(v)

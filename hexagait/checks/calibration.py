@@ -16,11 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.methods.scoring import score_rhythm
-from hexagait.model.condition import NO_DAMAGE
-from hexagait.model.rhythm import REFERENCE_GAITS
-from hexagait.sim.episode import Setup
-from hexagait.sim.reward import ALPHA, TERM_NAMES, RewardWeights, r_gp
+from hexagait.methods import score_rhythm
+from hexagait.model import NO_DAMAGE, REFERENCE_GAITS
+from hexagait.sim import ALPHA, TERM_NAMES, RewardWeights, Setup, r_gp
 
 
 def beta_for(mean_magnitude: float) -> float:

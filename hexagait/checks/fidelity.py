@@ -29,14 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.parallel import map_batches
-from hexagait.methods.scoring import score_rhythms
-from hexagait.model.condition import Condition
-from hexagait.model.legs import MIRROR
-from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm, P
-from hexagait.sim.config import SimConfig
-from hexagait.sim.episode import RunResult, Setup, window_start
-from hexagait.sim.slip import slip_ratios
+from hexagait.infra import map_batches
+from hexagait.methods import score_rhythms
+from hexagait.model import MIRROR, REFERENCE_GAITS, Condition, GaitRhythm, P
+from hexagait.sim import RunResult, Setup, SimConfig, slip_ratios, window_start
 
 #: Fixed rhythms with one leg lost (swing starts phi_0..phi_5, '-' legs are ignored): two
 #: rhythms that exposed the old servo's step dependence, the evolution's best rhythm of each

@@ -31,15 +31,11 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis.evidence import seeded, spearman_ci, top_overlap
-from hexagait.infra import logs
-from hexagait.infra.parallel import map_batches
-from hexagait.methods.scoring import score_rhythms
-from hexagait.model.condition import Condition
-from hexagait.model.damage import Damage
-from hexagait.model.rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
-from hexagait.sim.config import apply_sim_options
-from hexagait.sim.episode import SCORE_CYCLES, Setup
+from hexagait.analysis import seeded, spearman_ci, top_overlap
+from hexagait.infra import logs, map_batches
+from hexagait.methods import score_rhythms
+from hexagait.model import SWING_MAX, SWING_MIN, Condition, Damage, GaitRhythm, P
+from hexagait.sim import SCORE_CYCLES, Setup, apply_sim_options
 
 #: The judges a user may pick with --sim: PyBullet's default and MuJoCo's default (RK4 5 ms).
 JUDGES: dict[str, tuple[str, ...]] = {

@@ -28,13 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
-from hexagait.methods.scoring import score_rhythm, score_rhythms
-from hexagait.model.condition import NO_DAMAGE
-from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
-from hexagait.model.trajectory import fixed_rhythm
-from hexagait.sim.episode import Setup, batched, play, score, simulation
-from hexagait.sim.terrain import parse_terrain
+from hexagait.infra import check_ranges, param
+from hexagait.methods import score_rhythm, score_rhythms
+from hexagait.model import ITERATIONS_PER_MC, NO_DAMAGE, TRIPOD, fixed_rhythm
+from hexagait.sim import Setup, batched, parse_terrain, play, score, simulation
 
 #: The clocks of the loop timings: all the loops run in this process, on one thread.
 _CLOCK: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
@@ -195,7 +192,7 @@ def run_episode_throughput(
     engine; ``threads`` is "every core" (default: this process's cores). On a terrain other
     than flat, ``terrain_cost`` is each path's median ratio of its time on the terrain over
     its time on flat ground, timed in the same repeats (and ``terrain_cost_range``)."""
-    from hexagait.sim.mujoco_batch import default_threads
+    from hexagait.sim import default_threads
 
     setup = setup or Setup()
     cores = threads or default_threads()

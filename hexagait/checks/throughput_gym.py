@@ -10,9 +10,8 @@ import gymnasium
 import numpy as np
 
 from hexagait.gym import HEXAPOD_ID
-from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
-from hexagait.model.trajectory import fixed_rhythm
-from hexagait.sim.episode import Setup
+from hexagait.model import ITERATIONS_PER_MC, TRIPOD, fixed_rhythm
+from hexagait.sim import Setup
 
 
 def tripod_steps(setup: Setup, cycles: int, now: Callable[[], float] = time.perf_counter) -> float:

@@ -10,7 +10,7 @@ import click
 from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options
 from hexagait.infra import logs
-from hexagait.methods.adapt import AdaptParams
+from hexagait.methods import AdaptParams
 
 
 @base.main.command()
@@ -49,8 +49,8 @@ def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> 
     the same instant (a shortened leg from the start); the method is told only of lost legs,
     with --policy drop of the damaged ones too, and with --policy limp of the damage itself.
     """
-    from hexagait.methods.adapt import run_adapt, validate
-    from hexagait.model.legs import reference_leg
+    from hexagait.methods import run_adapt, validate
+    from hexagait.model import reference_leg
 
     params = config_from(AdaptParams, settings, ["max_cycles", "settle_tolerance"])
     condition = base.condition_from(legs, damage, policy)
@@ -93,7 +93,7 @@ def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> 
 
 def _detect(condition, seed, target, plot, gui, params: AdaptParams) -> None:
     """``adapt --detect``: the damage untold, the diagnosis drives the rules."""
-    from hexagait.methods.adapt_detect import run_detect
+    from hexagait.methods import run_detect
 
     if condition.policy != "keep":
         raise ValueError("--policy: not with --detect (the diagnosis picks lost or limp)")

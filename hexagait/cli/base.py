@@ -23,13 +23,12 @@ from typing import TYPE_CHECKING, Any
 import click
 
 if TYPE_CHECKING:
-    from hexagait.sim.episode import Setup
+    from hexagait.sim import Setup
 
 from hexagait.cli.options import in_flags
 from hexagait.infra import logs
-from hexagait.model.damage import POLICIES
-from hexagait.model.limp import RULE_POLICIES
-from hexagait.sim.engines import DEFAULT_ENGINE, ENGINES
+from hexagait.model import POLICIES, RULE_POLICIES
+from hexagait.sim import DEFAULT_ENGINE, ENGINES
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
@@ -125,7 +124,7 @@ def finish_run(
     """The end of every single-run command: write ``log.csv`` and ``log.json`` into ``out``,
     draw the run's figure with ``plot``, print the summary (``--json`` or ``human(data,
     paths)``) and exit with EXIT_RUN_FAILED when the run tipped over or blew up."""
-    from hexagait.sim.episode import write_run
+    from hexagait.sim import write_run
 
     paths = write_run(out, "log", result, summary, config, setup)
     data = {**summary, "log": str(paths["csv"])}
@@ -138,7 +137,7 @@ def finish_run(
 
 
 def walkable_legs(values: tuple[int, ...]) -> tuple[int, ...]:
-    from hexagait.model.rules import check_walkable
+    from hexagait.model import check_walkable
 
     return check_walkable(values)
 
@@ -217,7 +216,7 @@ class Workers:
 
     def tls(self) -> Any:
         """The certificate files as one ``infra.parallel.Tls`` (None without any)."""
-        from hexagait.infra.parallel import Tls
+        from hexagait.infra import Tls
 
         if self.tls_ca_file is None and self.tls_cert is None and self.tls_key is None:
             return None
@@ -237,8 +236,8 @@ class Workers:
         """The executor (``infra.parallel.make_executor``), every worker process with its
         simulation of ``setup`` (``sim.episode.simulation``; a search's setup, when there is
         one: a worker builds the judge's engine when it first walks on it)."""
-        from hexagait.infra.parallel import make_executor
-        from hexagait.sim.episode import simulation
+        from hexagait.infra import make_executor
+        from hexagait.sim import simulation
 
         return make_executor(
             self.kind, self.workers, self.scheduler, simulation, (setup,), tls=self.tls()
@@ -429,7 +428,7 @@ def run_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 def search_option(fn: Callable[..., Any]) -> Callable[..., Any]:
     """--search-sim NAME=VALUE|fast (repeatable): the settings a search's episodes run on,
     given to the command as one ``search`` tuple (empty: the search runs on --sim)."""
-    from hexagait.sim.config import SEARCH_PRESETS
+    from hexagait.sim import SEARCH_PRESETS
 
     presets = "; ".join(f"{k} is {' '.join(v)}" for k, v in SEARCH_PRESETS.items())
     return click.option(
@@ -449,7 +448,7 @@ def search_setup_from(setup: Setup, search: tuple[str, ...]) -> Setup | None:
     None without any."""
     if not search:
         return None
-    from hexagait.sim.config import apply_search_options
+    from hexagait.sim import apply_search_options
 
     config, morphology = apply_search_options(search, setup.sim, setup.morphology)
     return dataclasses.replace(setup, sim=config, morphology=morphology)
@@ -457,7 +456,7 @@ def search_setup_from(setup: Setup, search: tuple[str, ...]) -> Setup | None:
 
 def damage_from(specs: tuple[str, ...]):
     """The parsed ``--damage`` specs, or None when none was given."""
-    from hexagait.model.damage import Damage
+    from hexagait.model import Damage
 
     return Damage.parse(specs) if specs else None
 
@@ -465,7 +464,7 @@ def damage_from(specs: tuple[str, ...]):
 def condition_from(legs: tuple[int, ...], specs: tuple[str, ...], policy: str = "keep"):
     """The command line's --leg, --damage and --policy as one ``Condition`` (each --leg J
     folded into the damage as lost:J; checked walkable)."""
-    from hexagait.model.condition import Condition
+    from hexagait.model import Condition
 
     return Condition.of(legs, damage_from(specs), policy)
 
@@ -475,7 +474,7 @@ def run_dir(command: str, condition: Any, seed: int, mode: str = "") -> Path:
     ``runs/<command>/<scenario file tag><mode>-seed<S>`` (``Scenario.of_condition``: an
     amputation 'leg0', a damage with its policy 'weak4=0.5-keep', an amputation with a damage
     'lost0+weak4=0.5-keep'; ``mode`` such as '-detect' keeps another way of running apart)."""
-    from hexagait.model.scenario import Scenario
+    from hexagait.model import Scenario
 
     tag = Scenario.of_condition(condition).file_tag
     return Path("runs") / command / f"{tag}{mode}-seed{seed}"
@@ -483,9 +482,7 @@ def run_dir(command: str, condition: Any, seed: int, mode: str = "") -> Path:
 
 def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:
     """The Setup a command runs with: reward weights, ``--sim`` settings and ``--gui``."""
-    from hexagait.sim.config import apply_sim_options
-    from hexagait.sim.episode import Setup
-    from hexagait.sim.reward import load_weights
+    from hexagait.sim import Setup, apply_sim_options, load_weights
 
     config, morphology = apply_sim_options(sim)
     return Setup(sim=config, morphology=morphology, weights=load_weights(weights), gui=gui)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from hexagait.benchmark.protocol import BenchmarkConfig
+from hexagait.benchmark import BenchmarkConfig
 from hexagait.cli.base import (
     executor_options,
     json_option,
@@ -72,7 +72,7 @@ def benchmark(
 
     Each run is one task of the executor (local processes, or a Dask cluster whose workers
     can import the agents' modules); the files do not depend on which."""
-    from hexagait.benchmark.run import (
+    from hexagait.benchmark import (
         REFERENCES,
         RUNNER_METHODS,
         SCORES,
@@ -104,7 +104,7 @@ def benchmark(
     chosen = damages_of(damages or SPLITS[config.split])
     setup = setup_from("calibrated", sim)
     if not damages:  # a split's damages on its ground
-        from hexagait.benchmark.protocol import split_setup
+        from hexagait.benchmark import split_setup
 
         setup = split_setup(setup, config.split)
     with LongRun(as_json) as drive:

@@ -21,7 +21,7 @@ def diagnose(log, as_json) -> None:
     torques, joint angles, roll and pitch), never the damage vector, and prints the verdict
     (leg, kind, severity, confidence, when the alarm was raised) and one line per MC.
     """
-    from hexagait.methods.diagnosis.offline import diagnose_log
+    from hexagait.methods.diagnosis import diagnose_log
 
     data = diagnose_log(log)
 
@@ -71,7 +71,7 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
     (one JSON record each in OUT/cases/); writes OUT/diagnosis.md and OUT/tables.json.
     """
     from hexagait.infra import logs
-    from hexagait.study.diagnosis import (
+    from hexagait.study import (
         TABLES_FORMAT,
         DiagnosisStudyConfig,
         markdown,

@@ -11,8 +11,8 @@ import click
 from hexagait.cli import base
 from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options, in_flags
-from hexagait.methods.evolution.optimiser import EvolutionConfig
-from hexagait.model.scenario import THESIS_SCENARIOS, Scenario
+from hexagait.methods.evolution import EvolutionConfig
+from hexagait.model import THESIS_SCENARIOS, Scenario
 
 _D: dict[str, Any] = {"show_default": True}
 
@@ -49,7 +49,7 @@ def evolve(
     With --search-sim the generations run on the search's settings and the search's 30 best
     are walked again on --sim; the reported bests are those re-walks.
     """
-    from hexagait.methods.evolution.run import EvolutionRun, fresh_note
+    from hexagait.methods.evolution import EvolutionRun, fresh_note
 
     config = config_from(EvolutionConfig, evolution)
     setup = target.setup()

@@ -9,9 +9,9 @@ import click
 from hexagait.cli import base
 from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options, in_flags
-from hexagait.methods.evolution.optimiser import EvolutionConfig
-from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
-from hexagait.study.config import DAMAGE_EVOLUTION, MAP_METHODS, StudyConfig
+from hexagait.methods.evolution import EvolutionConfig
+from hexagait.model import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
+from hexagait.study import DAMAGE_EVOLUTION, MAP_METHODS, StudyConfig
 
 _EVOLUTION = ("generations", "population", "min_population")
 

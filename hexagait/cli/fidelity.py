@@ -17,7 +17,7 @@ FIDELITY_FORMAT = "hexagait-fidelity/1"
 
 def _ladder(text: str | None) -> tuple[tuple[Any, ...], ...] | None:
     """'0.005:10,0.0025:10:RK4' -> ((0.005, 10), (0.0025, 10, 'RK4'))."""
-    from hexagait.sim.config import MUJOCO_INTEGRATORS
+    from hexagait.sim import MUJOCO_INTEGRATORS
 
     if text is None:
         return None
@@ -88,8 +88,8 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
             raise ValueError("--ladder: goes without --ranking (the ranking panel has its own)")
         _ranking(rhythms, seed, pool, out, as_json, base.setup_from(weights, sim))
         return
-    from hexagait.checks.fidelity import DEFAULT_LADDER, panel, run_fidelity
-    from hexagait.figures.fidelity import save_fidelity
+    from hexagait.checks import DEFAULT_LADDER, panel, run_fidelity
+    from hexagait.figures import save_fidelity
 
     steps = _ladder(ladder) or DEFAULT_LADDER
     setup = base.setup_from(weights, sim)
@@ -136,7 +136,7 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
 
 def _ranking(rhythms: int, seed: int, pool, out: Path | None, as_json: bool, setup) -> None:
     """``fidelity --ranking``: the ranking panel (``checks.ranking``) and its files."""
-    from hexagait.checks.ranking import (
+    from hexagait.checks import (
         CANDIDATES,
         GROUPS,
         JUDGES,

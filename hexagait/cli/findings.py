@@ -47,13 +47,13 @@ def findings(studies, names, out, power, as_json) -> None:
     A severity study (experiment --damage) gives a table of drop against keep at every damage
     point and method instead.
     """
-    from hexagait.study.evidence import score_rows
-    from hexagait.study.files import read_results
-    from hexagait.study.findings import (
+    from hexagait.study import (
         findings_table,
         holding,
         medians_table,
         policy_table,
+        read_results,
+        score_rows,
         settle_table,
         study_findings,
     )

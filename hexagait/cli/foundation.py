@@ -9,11 +9,11 @@ from typing import Any
 
 import click
 
-from hexagait.checks.throughput import ThroughputConfig
+from hexagait.checks import ThroughputConfig
 from hexagait.cli import base
 from hexagait.cli.options import config_from, config_options
 from hexagait.infra import logs
-from hexagait.model.scenario import Scenario
+from hexagait.model import Scenario
 
 
 # -- rules -----------------------------------------------------------------------------------
@@ -23,8 +23,7 @@ from hexagait.model.scenario import Scenario
 @base.user_errors
 def rules(legs: tuple[int, ...], as_json: bool) -> None:
     """Leg relations after amputation (coordination rules + CCARs)."""
-    from hexagait.model.legs import LEG_NAMES
-    from hexagait.model.rules import relations
+    from hexagait.model import LEG_NAMES, relations
 
     rel = relations(legs)
     data = rel.as_json()
@@ -78,7 +77,7 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @base.user_errors
 def score(gait, phases, swing, legs, damage, cycles, seed, target, gui) -> None:
     """Score one fixed gait rhythm with the reward function."""
-    from hexagait.methods.scoring import rhythm_from_options, score_rhythm, summary
+    from hexagait.methods import rhythm_from_options, score_rhythm, summary
 
     condition = base.condition_from(legs, damage)
     amputated = condition.told()
@@ -129,8 +128,8 @@ def _report(data: dict[str, Any], paths: dict[str, Path]) -> None:
 @base.user_errors
 def calibrate(out: Path | None, as_json: bool, sim: tuple[str, ...]) -> None:
     """Derive the reward normalisers beta from the intact reference gaits."""
-    from hexagait.checks.calibration import calibrate as run
-    from hexagait.sim.reward import CALIBRATED_BETA
+    from hexagait.checks import calibrate as run
+    from hexagait.sim import CALIBRATED_BETA
 
     out = out or Path("runs") / "calibration.json"
     logs.ensure_dir(out.parent)
@@ -182,11 +181,11 @@ def throughput(
     them, with each engine's defaults and the --sim settings. With a --sim terrain other
     than flat, each path is also timed on flat ground in the same repeats, and its cost on
     the terrain printed as the ratio."""
-    from hexagait.checks.throughput import run_episode_throughput, run_throughput
+    from hexagait.checks import run_episode_throughput, run_throughput
 
     loops = {}
     if with_gym:
-        from hexagait.checks.throughput_gym import tripod_steps
+        from hexagait.checks import tripod_steps
 
         loops["gym"] = tripod_steps
     config = config_from(ThroughputConfig, settings)

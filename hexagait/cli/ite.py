@@ -12,9 +12,8 @@ import click
 from hexagait.cli import base
 from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options
-from hexagait.methods.ite.map_run import MapConfig
-from hexagait.methods.ite.mboa import IteParams
-from hexagait.model.scenario import Scenario
+from hexagait.methods.ite import IteParams, MapConfig
+from hexagait.model import Scenario
 
 _D: dict[str, Any] = {"show_default": True}
 #: The options' order in --help.
@@ -99,7 +98,7 @@ def map_command(
     walked again on --sim.
     """
     need_extra()
-    from hexagait.methods.ite.map_run import MapRun
+    from hexagait.methods.ite import MapRun
 
     config = config_from(MapConfig, settings, _MAP_OPTIONS)
     genome = config.genome.replace("+", "-")
@@ -140,8 +139,8 @@ def map_command(
 
 
 def _plot_map(out: Path) -> None:
-    from hexagait.figures.ite import save_map
-    from hexagait.methods.ite.map_file import read_map
+    from hexagait.figures import save_map
+    from hexagait.methods.ite import read_map
 
     save_map(read_map(out), out / "map.png")
 
@@ -208,9 +207,7 @@ def ite_command(
     map built on a damaged robot, `map --damage`). Writes trials.csv and ite.json into --out.
     """
     need_extra()
-    from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.mboa_run import run_ite
-    from hexagait.methods.ite.trial_file import write_ite
+    from hexagait.methods.ite import read_map, run_ite, write_ite
 
     condition = base.condition_from(legs, damage, policy)
     if not condition.damage.injuries:
@@ -246,8 +243,7 @@ def ite_command(
 
 def _ite_priors(condition, priors_dir: Path, told: bool, seed: int, target, params) -> None:
     """``ite --priors``: M-BOA over a set of maps (``methods.ite.priors``)."""
-    from hexagait.methods.ite.priors import read_priors, run_priors
-    from hexagait.methods.ite.trial_file import TRIAL_COLUMNS, write_ite
+    from hexagait.methods.ite import TRIAL_COLUMNS, read_priors, run_priors, write_ite
 
     priors = read_priors(priors_dir)
     setup = target.setup()
@@ -337,17 +333,15 @@ def rewalk_command(
     directory, rewalk-<engine>)."""
     need_extra()
     from hexagait.infra import logs
-    from hexagait.methods.ite.map_file import read_map
-    from hexagait.methods.ite.rewalk import elite_sample, rewalk
-    from hexagait.sim.episode import environment
+    from hexagait.methods.ite import elite_sample, read_map, rewalk_elites
+    from hexagait.sim import environment
 
     scenarios = tuple(Scenario.from_tag(part.strip()).lost for part in legs.split(","))
     bmap = read_map(map_path)
     setup = target.setup()
     medians = {}
     if study_dir is not None:
-        from hexagait.study.files import load_study
-        from hexagait.study.ite_report import evolution_median
+        from hexagait.study import evolution_median, load_study
 
         study = load_study(study_dir)
         medians = {legs: evolution_median(legs, [study]) for legs in scenarios}
@@ -357,7 +351,7 @@ def rewalk_command(
     with LongRun(target.as_json, hint="") as drive:  # nothing is kept: a rerun starts over
         ex = drive.start(pool, setup)
         bar = drive.bar(walks, "walk", "rewalk")
-        results = rewalk(
+        results = rewalk_elites(
             bmap,
             scenarios,
             setup,
@@ -445,14 +439,17 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
     maps, and how far the trials moved the GP from the map (docs/ite.md). With rules + IT&E
     runs, also the hybrid against the rule method and IT&E alone within 1, 3 and 5 trials."""
     from hexagait.infra import logs
-    from hexagait.study.budgets import BUDGETS, budget_pairs, budget_table, hybrid
-    from hexagait.study.files import load_study
-    from hexagait.study.ite_report import (
+    from hexagait.study import (
+        BUDGETS,
         as_data,
+        budget_pairs,
+        budget_table,
         cells_markdown,
         gap_markdown,
         gap_tests,
+        hybrid,
         ite_cells,
+        load_study,
     )
 
     study = load_study(study_dir)
@@ -499,6 +496,6 @@ def ite_report_command(study_dir, evolution_dirs, gap_dir, out, as_json) -> None
 def priors_manifest_command(directory: Path) -> None:
     """Write DIRECTORY/manifest.csv: each map of a prior set (a subdirectory as `hexagait map`
     writes it) with its damage, episodes, elites, QD score and best r_GP."""
-    from hexagait.methods.ite.priors import write_manifest
+    from hexagait.methods.ite import write_manifest
 
     click.echo(write_manifest(directory))

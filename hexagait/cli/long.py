@@ -36,8 +36,8 @@ import click
 from hexagait.cli import base
 
 if TYPE_CHECKING:
-    from hexagait.infra.resume import ResumableRun
-    from hexagait.sim.episode import Setup
+    from hexagait.infra import ResumableRun
+    from hexagait.sim import Setup
 
 
 class LongRun:
@@ -85,7 +85,7 @@ class LongRun:
     def hold(self, out: Path) -> None:
         """Hold ``out``'s lock (``infra.lock``) for the block: a second run into it is refused
         naming this one's PID."""
-        from hexagait.infra.lock import locked
+        from hexagait.infra import locked
 
         self._stack.enter_context(locked(out))
 

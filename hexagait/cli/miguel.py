@@ -11,7 +11,7 @@ from hexagait.cli import base
 from hexagait.cli.options import config_options
 from hexagait.infra import logs
 from hexagait.methods.miguel import DEFAULT_CYCLES, MiguelParams
-from hexagait.model.scenario import Scenario
+from hexagait.model import Scenario
 
 
 @base.main.command()
@@ -82,8 +82,8 @@ def miguel(
     the median r_GP per alpha; every run's files go to --out/<condition>/seed<S>/ and the
     summary to --out/sweep.json and sweep.csv.
     """
-    from hexagait.checks.alpha_sweep import parse_alphas, parse_seeds
-    from hexagait.sim.episode import check_cycles
+    from hexagait.checks import parse_alphas, parse_seeds
+    from hexagait.sim import check_cycles
 
     condition = base.condition_from(legs, damage)
     amputated = condition.told()
@@ -152,7 +152,7 @@ def _single(condition, seed, cycles, params, setup, out, as_json) -> None:
 
 
 def _sweep(amputated, alphas, seeds, learners, drive, cycles, setup, where, out, as_json) -> None:
-    from hexagait.checks.alpha_sweep import run_alpha_sweep
+    from hexagait.checks import run_alpha_sweep
 
     params = MiguelParams(drive=drive)
     out = out or Path("runs") / "miguel-sweep" / f"{Scenario(amputated).file_tag}-{drive}"

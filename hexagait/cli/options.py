@@ -17,7 +17,7 @@ from typing import Any
 
 import click
 
-from hexagait.infra.params import Param, described, is_integer
+from hexagait.infra import Param, described, is_integer
 
 
 def _flag(name: str, prefix: str) -> str:
@@ -167,7 +167,7 @@ def command_flags() -> dict[str, str]:
         if argument in flags:
             flags.setdefault(library, flags[argument])
     if "sim" in flags:  # the settings --sim NAME=VALUE sets
-        from hexagait.sim.config import MODEL_FIELDS, SERVO_FIELDS, SIM_FIELDS
+        from hexagait.sim import MODEL_FIELDS, SERVO_FIELDS, SIM_FIELDS
 
         for name in SIM_FIELDS + SERVO_FIELDS + MODEL_FIELDS:
             flags.setdefault(name, f"--sim {name}")

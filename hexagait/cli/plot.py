@@ -11,9 +11,9 @@ from hexagait.cli import base
 
 def _kind(path: Path) -> tuple[str, Path]:
     """('study', results.csv) or ('run', log.csv); ValueError for anything else."""
-    from hexagait.infra.logs import read_header
-    from hexagait.sim.episode import is_log_header
-    from hexagait.study.files import is_results_header
+    from hexagait.infra import read_header
+    from hexagait.sim import is_log_header
+    from hexagait.study import is_results_header
 
     if path.is_dir():
         results = path / "results.csv"
@@ -50,8 +50,8 @@ def plot(inputs: tuple[str, ...], out: Path | None, fmt: str) -> None:
     its adaptation figure. The written files are printed, one per line.
     """
     from hexagait.figures import check_format, plot_run, plot_study
-    from hexagait.sim.episode import read_log
-    from hexagait.study.files import load_study
+    from hexagait.sim import read_log
+    from hexagait.study import load_study
 
     check_format(fmt)
     # read and check every input before writing anything

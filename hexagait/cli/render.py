@@ -39,7 +39,7 @@ def render(log, out, start_mc, end_mc, speed, fps, size, max_frames, damage) -> 
     The robot is drawn as the run's sidecar describes it; --damage short:J=F draws a leg
     shortened on top of that (the other kinds are in the logged joint angles).
     """
-    from hexagait.figures.render import render_log
+    from hexagait.figures import render_log
 
     if not log.is_file():
         raise ValueError(f"{log}: no such file")

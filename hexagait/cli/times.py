@@ -18,8 +18,8 @@ BENCH_EPISODES = 3
 def bench_figure(episodes: int = BENCH_EPISODES) -> float:
     """PyBullet episodes of the intact tripod (5 MCs, lean sensing, as the evolution scores
     them) per CPU-second of this process, after one warm-up episode."""
-    from hexagait.methods.scoring import score_rhythm
-    from hexagait.model.rhythm import TRIPOD
+    from hexagait.methods import score_rhythm
+    from hexagait.model import TRIPOD
 
     score_rhythm(TRIPOD, full=False)
     start = time.process_time()
@@ -54,7 +54,7 @@ def timed(target: str, command: tuple[str, ...], times_file: Path, readme: Path)
     Every make target that takes minutes runs through this, so the times that README.md
     quotes are the ones its runs wrote (docs/times.csv).
     """
-    from hexagait.infra.times import measure, read_times, update_readme, write_times
+    from hexagait.infra import measure, read_times, update_readme, write_times
 
     times = read_times(times_file)
     row = measure(target, command, bench_figure, Path.cwd())

@@ -22,7 +22,7 @@ import sys
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from hexagait.figures import (
     adaptation,
@@ -37,10 +37,8 @@ from hexagait.figures import (
 )
 from hexagait.figures.common import FORMATS, check_format, figure_name
 from hexagait.figures.run import plot_run
-from hexagait.infra.logs import ensure_dir
-from hexagait.study.files import LoadedStudy, NoData, load_study
-
-__all__ = ["FORMATS", "OUTPUTS", "Output", "check_format", "plot_run", "plot_study"]
+from hexagait.infra import ensure_dir, lazy_names
+from hexagait.study import LoadedStudy, NoData, load_study
 
 
 class Output(NamedTuple):
@@ -122,3 +120,30 @@ def plot_study(
             continue
         written += result if isinstance(result, list) else [result]
     return written
+
+
+if TYPE_CHECKING:
+    from hexagait.figures.fidelity import save_fidelity
+    from hexagait.figures.ite import save_map
+    from hexagait.figures.render import render_log
+
+#: The names that load on first use (PEP 562), and the module that owns each.
+_OWNERS = {
+    "render_log": "hexagait.figures.render",
+    "save_fidelity": "hexagait.figures.fidelity",
+    "save_map": "hexagait.figures.ite",
+}
+
+__all__ = [
+    "FORMATS",
+    "OUTPUTS",
+    "Output",
+    "check_format",
+    "plot_run",
+    "plot_study",
+    "render_log",
+    "save_fidelity",
+    "save_map",
+]
+
+__getattr__ = lazy_names(__name__, _OWNERS)

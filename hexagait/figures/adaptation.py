@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.analysis.stats import correlation
+from hexagait.analysis import correlation
 from hexagait.figures.common import (
     fig_path,
     method_colour,
@@ -19,9 +19,8 @@ from hexagait.figures.common import (
     save,
     scenario_rows,
 )
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy
-from hexagait.study.methods import ADAPTATION, drawn_in
+from hexagait.model import Scenario
+from hexagait.study import ADAPTATION, LoadedStudy, drawn_in
 
 
 def draw_scatter(

@@ -15,11 +15,9 @@ import matplotlib.layout_engine
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.infra.logs import atomic_open
-from hexagait.model.rhythm import P
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import REPLICATE_BESTS, LoadedStudy, NoData
-from hexagait.study.methods import METHODS
+from hexagait.infra import atomic_open
+from hexagait.model import P, Scenario
+from hexagait.study import METHODS, REPLICATE_BESTS, LoadedStudy, NoData
 
 #: One colour per leg, used in every figure.
 LEG_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")

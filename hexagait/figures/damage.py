@@ -21,25 +21,22 @@ from pathlib import Path
 import numpy as np
 from matplotlib.axes import Axes
 
-from hexagait.analysis.damage import (
+from hexagait.analysis import (
     Crossing,
+    Interval,
     LimpComparison,
     Spread,
     compare_limp,
     crossing,
     percent_of,
+    seeded,
     spread,
 )
-from hexagait.analysis.evidence import Interval, seeded
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
-from hexagait.infra.logs import write_text
-from hexagait.model.damage import Damage
-from hexagait.model.limp import LIMP, RULE_POLICIES
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.sim.episode import SCORE_CYCLES
-from hexagait.sim.reward import RAW_COLUMNS
-from hexagait.study.files import LoadedStudy, NoData
-from hexagait.study.methods import METHODS
+from hexagait.infra import write_text
+from hexagait.model import ITERATIONS_PER_MC, LIMP, RULE_POLICIES, Damage
+from hexagait.sim import RAW_COLUMNS, SCORE_CYCLES
+from hexagait.study import METHODS, LoadedStudy, NoData
 
 #: What the ladder's value means, per kind (its axis label) and whether a smaller value is
 #: the worse damage (the axis is then inverted, so that severity rises to the right).

@@ -11,11 +11,10 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.analysis.stats import generation_stats
+from hexagait.analysis import generation_stats
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy, NoData
-from hexagait.study.methods import BEST_PER_GENERATION, UPPER_BOUND, by_role, drawn_in
+from hexagait.model import Scenario
+from hexagait.study import BEST_PER_GENERATION, UPPER_BOUND, LoadedStudy, NoData, by_role, drawn_in
 
 
 def draw_individuals(ax: Axes, ind: Mapping[str, np.ndarray], title: str) -> None:

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.infra.logs import atomic_open
+from hexagait.infra import atomic_open
 
 
 def draw_deviations(ax: Axes, data: dict[str, Any]) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from hexagait.analysis.paths import final_cycle, worst_median_best
+from hexagait.analysis import final_cycle, worst_median_best
 from hexagait.figures.common import (
     SCENARIO_FIGURES,
     fig_path,
@@ -19,10 +19,8 @@ from hexagait.figures.common import (
     save,
 )
 from hexagait.figures.run import gait_diagram
-from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, P, leg_phase
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy, NoData, Run
-from hexagait.study.methods import GAITS, drawn_in
+from hexagait.model import ITERATIONS_PER_MC, REFERENCE_GAITS, P, Scenario, leg_phase
+from hexagait.study import GAITS, LoadedStudy, NoData, Run, drawn_in
 
 
 # -- Fig. 2: reference gaits -----------------------------------------------------------------

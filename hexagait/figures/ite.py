@@ -9,10 +9,9 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.image import AxesImage
 
-from hexagait.infra.logs import atomic_open
-from hexagait.methods.ite.genome import BINS, DUTY_RANGE
-from hexagait.methods.ite.map_file import BehaviourMap
-from hexagait.model.legs import N_LEGS
+from hexagait.infra import atomic_open
+from hexagait.methods.ite import BINS, DUTY_RANGE, BehaviourMap
+from hexagait.model import N_LEGS
 
 
 def draw_map(ax: Axes, bmap: BehaviourMap) -> AxesImage:

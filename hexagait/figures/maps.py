@@ -15,11 +15,11 @@ from matplotlib.colors import Colormap, Normalize
 from matplotlib.figure import Figure
 from matplotlib.image import AxesImage
 
-from hexagait.analysis import expected
-from hexagait.analysis.maps import (
+from hexagait.analysis import (
     MAP_BANDWIDTH,
     MAP_CELLS,
     MAP_SUPPORT,
+    expected,
     measured_samples,
     pair_points,
     smoothed_map,
@@ -33,11 +33,8 @@ from hexagait.figures.common import (
     phase_axis,
     save,
 )
-from hexagait.model.legs import N_LEGS, SHORT_NAMES
-from hexagait.model.rhythm import P
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy, NoData, Run
-from hexagait.study.methods import METHODS, PAIR_MAPS, drawn_in
+from hexagait.model import N_LEGS, SHORT_NAMES, P, Scenario
+from hexagait.study import METHODS, PAIR_MAPS, LoadedStudy, NoData, Run, drawn_in
 
 
 def study_samples(study: LoadedStudy, legs: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:

@@ -13,10 +13,10 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.analysis.paths import forward_path, thinning
+from hexagait.analysis import forward_path, thinning
 from hexagait.figures.common import fig_path, method_label, new_figure, save, scenario_rows
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy
+from hexagait.model import Scenario
+from hexagait.study import LoadedStudy
 
 #: A path to draw: (x, y) turned to start at the origin heading +y, and its r_GP (nan: the
 #: run failed).

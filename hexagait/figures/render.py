@@ -13,13 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from hexagait.infra.logs import atomic_open, read_columns, read_sidecar
-from hexagait.model.damage import Damage
-from hexagait.model.legs import LEG_NAMES, N_LEGS
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.model.robot import Morphology, Servo, urdf_path
-from hexagait.sim._pybullet import pybullet
-from hexagait.sim.episode import JOINT_COLUMNS, LOG_FORMAT
+from hexagait.infra import atomic_open, read_columns, read_sidecar
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    LEG_NAMES,
+    N_LEGS,
+    Damage,
+    Morphology,
+    Servo,
+    urdf_path,
+)
+from hexagait.sim import JOINT_COLUMNS, LOG_FORMAT, pybullet
 
 
 def _morphology(log: Path) -> Morphology:

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.analysis.stats import normal_pdf, statistics
+from hexagait.analysis import normal_pdf, statistics
 from hexagait.figures.common import (
     OTHER_COLOUR,
     fig_path,
@@ -23,11 +23,8 @@ from hexagait.figures.common import (
     scenario_rows,
 )
 from hexagait.figures.tables import pair_rows
-from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, P
-from hexagait.model.scenario import Scenario
-from hexagait.study.evidence import PairTest, median_interval
-from hexagait.study.files import LoadedStudy, NoData
-from hexagait.study.methods import METHODS
+from hexagait.model import ITERATIONS_PER_MC, REFERENCE_GAITS, P, Scenario
+from hexagait.study import METHODS, LoadedStudy, NoData, PairTest, median_interval
 
 #: The reference gaits' colours in Fig. 6.
 GAIT_COLOURS = dict(zip(REFERENCE_GAITS, ("#1f77b4", "#ff7f0e", "#2ca02c"), strict=True))

@@ -15,9 +15,16 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from hexagait.figures.common import DIAGRAM_ORDER, LEG_COLOURS, PHASE_TICKS, new_figure, save
-from hexagait.model.legs import LEG_NAMES, N_LEGS, SHORT_NAMES, reference_leg
-from hexagait.model.rhythm import ITERATIONS_PER_MC, P, aligned
-from hexagait.sim.episode import read_log
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    LEG_NAMES,
+    N_LEGS,
+    SHORT_NAMES,
+    P,
+    aligned,
+    reference_leg,
+)
+from hexagait.sim import read_log
 
 
 def gait_diagram(

@@ -13,20 +13,21 @@ from pathlib import Path
 
 import numpy as np
 
-from hexagait.analysis.stats import statistics
+from hexagait.analysis import statistics
 from hexagait.figures.common import method_label
-from hexagait.infra.logs import write_text
-from hexagait.model.limp import RULE_POLICIES
-from hexagait.model.scenario import Scenario
-from hexagait.sim.reward import TERM_NAMES
-from hexagait.study.evidence import (
+from hexagait.infra import write_text
+from hexagait.model import RULE_POLICIES, Scenario
+from hexagait.sim import TERM_NAMES
+from hexagait.study import (
+    LoadedStudy,
+    NoData,
     PairTest,
+    Run,
     iqm_interval,
     median_interval,
     score_rows,
     study_pairs,
 )
-from hexagait.study.files import LoadedStudy, NoData, Run
 
 TABLE_COLUMNS = (
     "legs",

@@ -21,11 +21,10 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from hexagait.analysis.trials import column_quantiles, evolution_curve, trial_curves
+from hexagait.analysis import column_quantiles, evolution_curve, trial_curves
 from hexagait.figures.common import fig_path, method_colour, method_label, new_figure, save
-from hexagait.model.scenario import Scenario
-from hexagait.study.files import LoadedStudy, NoData
-from hexagait.study.methods import METHODS, TRIALS, drawn_in, table_order
+from hexagait.model import Scenario
+from hexagait.study import METHODS, TRIALS, LoadedStudy, NoData, drawn_in, table_order
 
 
 def zero_trial_methods() -> dict[str, float]:

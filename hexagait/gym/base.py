@@ -15,11 +15,15 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from hexagait.model.damage import Damage
-from hexagait.model.rules import check_walkable
-from hexagait.sim.config import apply_sim_options
-from hexagait.sim.episode import Setup, damaged_setup, simulation
-from hexagait.sim.reward import RewardWeights, load_weights
+from hexagait.model import Damage, check_walkable
+from hexagait.sim import (
+    RewardWeights,
+    Setup,
+    apply_sim_options,
+    damaged_setup,
+    load_weights,
+    simulation,
+)
 
 #: Which environment last reset each engine instance (by the instance's id): two
 #: environments in one process share the engine, so only the last one to reset may step.

@@ -28,12 +28,17 @@ import gymnasium
 import numpy as np
 
 from hexagait.gym.base import HexapodBase, count
-from hexagait.model.legs import N_LEGS, damage_vector
-from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm
-from hexagait.model.trajectory import Trajectory, fixed_rhythm
-from hexagait.sim.engine import Readings
-from hexagait.sim.episode import SCORE_CYCLES, score
-from hexagait.sim.reward import TERM_NAMES, step_terms
+from hexagait.model import (
+    DT,
+    ITERATIONS_PER_MC,
+    N_LEGS,
+    REFERENCE_GAITS,
+    GaitRhythm,
+    Trajectory,
+    damage_vector,
+    fixed_rhythm,
+)
+from hexagait.sim import SCORE_CYCLES, TERM_NAMES, Readings, score, step_terms
 
 N_JOINTS = 3 * N_LEGS
 #: The observation's parts in order, with their sizes.

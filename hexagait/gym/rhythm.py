@@ -28,13 +28,10 @@ import gymnasium
 import numpy as np
 
 from hexagait.gym.base import HexapodBase, count
-from hexagait.methods.ite.genome import SCALE_MAX, SCALE_MIN, Gait, score_gait
-from hexagait.methods.scoring import reward_terms_json
-from hexagait.model.condition import Condition
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
-from hexagait.sim.reward import TERM_NAMES
+from hexagait.methods import reward_terms_json
+from hexagait.methods.ite import SCALE_MAX, SCALE_MIN, Gait, score_gait
+from hexagait.model import N_LEGS, SWING_MAX, SWING_MIN, Condition, Damage, GaitRhythm, P
+from hexagait.sim import TERM_NAMES
 
 SUMMARY_PARTS = ("r_gp", "speed", *(f"r_gp_{name}" for name in TERM_NAMES), "failed")
 #: Trials per episode by default: "a few dozen", the scale of IT&E's adaptations.

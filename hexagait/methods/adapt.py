@@ -33,45 +33,42 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
+from hexagait.infra import check_ranges, param
 from hexagait.methods.scoring import summary
-from hexagait.model.condition import Condition
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS, SIDE, damage_vector
-from hexagait.model.limp import LIMP, leg_limps, posture_targets
-from hexagait.model.primitives import JointMapping, PrimitiveState
-from hexagait.model.rhythm import (
+from hexagait.model import (
     DT,
     ITERATIONS_PER_MC,
+    LIMP,
+    N_LEGS,
     RBF_GAMMA,
+    SIDE,
     SWING_MAX,
     SWING_MIN,
     TRIPOD,
+    Condition,
+    Damage,
     GaitRhythm,
+    JointMapping,
     P,
+    PrimitiveState,
+    Relations,
+    Trajectory,
     aligned,
+    build,
+    damage_vector,
+    danger,
+    in_violation,
+    leg_limps,
+    mc_phases,
     ominus,
+    over_safe,
+    posture_targets,
     rbf_activations,
+    relations,
     swing_from_phase,
     update_swing_indicator,
 )
-from hexagait.model.rules import (
-    Relations,
-    danger,
-    in_violation,
-    over_safe,
-    relations,
-)
-from hexagait.model.trajectory import Trajectory, build, mc_phases
-from hexagait.sim.episode import (
-    RunResult,
-    Setup,
-    damaged_setup,
-    phases_json,
-    play,
-    score,
-    window_start,
-)
+from hexagait.sim import RunResult, Setup, damaged_setup, phases_json, play, score, window_start
 
 
 @dataclass(frozen=True)

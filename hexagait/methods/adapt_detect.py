@@ -26,12 +26,8 @@ from hexagait.methods.diagnosis import diagnoser as dg
 from hexagait.methods.diagnosis.episodes import play_untold
 from hexagait.methods.diagnosis.observation import observations
 from hexagait.methods.diagnosis.offline import Diagnoser, diagnose
-from hexagait.model.condition import DIAGNOSED, Condition
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.limp import LIMP
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.sim.episode import RunResult, Setup, log_columns
+from hexagait.model import DIAGNOSED, ITERATIONS_PER_MC, LIMP, N_LEGS, Condition, Damage
+from hexagait.sim import RunResult, Setup, log_columns
 
 
 def diagnosis_columns(timeline: list[dg.Diagnosis]) -> dict[str, np.ndarray]:

@@ -12,12 +12,18 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.legs import damage_vector
-from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, GaitRhythm, P
-from hexagait.model.robot import Morphology
-from hexagait.model.trajectory import fixed_rhythm
-from hexagait.sim.episode import (
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    NO_DAMAGE,
+    REFERENCE_GAITS,
+    Condition,
+    GaitRhythm,
+    Morphology,
+    P,
+    damage_vector,
+    fixed_rhythm,
+)
+from hexagait.sim import (
     SCORE_CYCLES,
     RunResult,
     Setup,
@@ -27,10 +33,10 @@ from hexagait.sim.episode import (
     play,
     play_batch,
     score,
+    slip_ratios,
+    term_contributions,
     window_start,
 )
-from hexagait.sim.reward import term_contributions
-from hexagait.sim.slip import slip_ratios
 
 
 def score_rhythm(

@@ -1,30 +1,172 @@
 """The physics: the engines (a base, a registry; PyBullet, MuJoCo from an extra), episodes,
 the reward, foot slip."""
 
-from hexagait.sim.config import SimConfig, apply_sim_options
-from hexagait.sim.engine import Engine
-from hexagait.sim.engines import ENGINES, EngineCapabilities
-from hexagait.sim.episode import RunResult, Setup, play, score, simulation, write_run
-from hexagait.sim.recording import Recording
-from hexagait.sim.reward import TERM_NAMES, RewardWeights, r_gp, reward_terms
-from hexagait.sim.world import Simulation
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from hexagait.infra import lazy_names
+
+if TYPE_CHECKING:
+    from hexagait.sim._pybullet import pybullet
+    from hexagait.sim.config import (
+        MODEL_FIELDS,
+        MUJOCO_INTEGRATORS,
+        SEARCH_PRESETS,
+        SERVO_FIELDS,
+        SIM_FIELDS,
+        SimConfig,
+        apply_search_options,
+        apply_sim_options,
+    )
+    from hexagait.sim.engine import Engine, Readings
+    from hexagait.sim.engines import DEFAULT_ENGINE, ENGINES, EngineCapabilities
+    from hexagait.sim.episode import (
+        JOINT_COLUMNS,
+        LOG_FORMAT,
+        LOG_REQUIRED,
+        SCORE_CYCLES,
+        RunResult,
+        Setup,
+        batched,
+        check_cycles,
+        damaged_setup,
+        environment,
+        is_log_header,
+        log_columns,
+        phases_json,
+        play,
+        play_batch,
+        read_log,
+        score,
+        simulation,
+        window_start,
+        write_run,
+    )
+    from hexagait.sim.mujoco_batch import default_threads
+    from hexagait.sim.recording import Recording
+    from hexagait.sim.reward import (
+        ALPHA,
+        CALIBRATED_BETA,
+        RAW_COLUMNS,
+        TERM_COLUMNS,
+        TERM_NAMES,
+        RewardWeights,
+        load_weights,
+        r_gp,
+        reward_terms,
+        step_terms,
+        term_contributions,
+    )
+    from hexagait.sim.slip import slip_ratios
+    from hexagait.sim.terrain import parse_terrain
+    from hexagait.sim.world import Simulation
+
+#: Each public name and the module that owns it; a name loads on first use (PEP 562).
+_OWNERS = {
+    "ALPHA": "hexagait.sim.reward",
+    "CALIBRATED_BETA": "hexagait.sim.reward",
+    "DEFAULT_ENGINE": "hexagait.sim.engines",
+    "ENGINES": "hexagait.sim.engines",
+    "Engine": "hexagait.sim.engine",
+    "EngineCapabilities": "hexagait.sim.engines",
+    "JOINT_COLUMNS": "hexagait.sim.episode",
+    "LOG_FORMAT": "hexagait.sim.episode",
+    "LOG_REQUIRED": "hexagait.sim.episode",
+    "MODEL_FIELDS": "hexagait.sim.config",
+    "MUJOCO_INTEGRATORS": "hexagait.sim.config",
+    "RAW_COLUMNS": "hexagait.sim.reward",
+    "Readings": "hexagait.sim.engine",
+    "Recording": "hexagait.sim.recording",
+    "RewardWeights": "hexagait.sim.reward",
+    "RunResult": "hexagait.sim.episode",
+    "SCORE_CYCLES": "hexagait.sim.episode",
+    "SEARCH_PRESETS": "hexagait.sim.config",
+    "SERVO_FIELDS": "hexagait.sim.config",
+    "SIM_FIELDS": "hexagait.sim.config",
+    "Setup": "hexagait.sim.episode",
+    "SimConfig": "hexagait.sim.config",
+    "Simulation": "hexagait.sim.world",
+    "TERM_COLUMNS": "hexagait.sim.reward",
+    "TERM_NAMES": "hexagait.sim.reward",
+    "apply_search_options": "hexagait.sim.config",
+    "apply_sim_options": "hexagait.sim.config",
+    "batched": "hexagait.sim.episode",
+    "check_cycles": "hexagait.sim.episode",
+    "damaged_setup": "hexagait.sim.episode",
+    "default_threads": "hexagait.sim.mujoco_batch",
+    "environment": "hexagait.sim.episode",
+    "is_log_header": "hexagait.sim.episode",
+    "load_weights": "hexagait.sim.reward",
+    "log_columns": "hexagait.sim.episode",
+    "parse_terrain": "hexagait.sim.terrain",
+    "phases_json": "hexagait.sim.episode",
+    "play": "hexagait.sim.episode",
+    "play_batch": "hexagait.sim.episode",
+    "pybullet": "hexagait.sim._pybullet",
+    "r_gp": "hexagait.sim.reward",
+    "read_log": "hexagait.sim.episode",
+    "reward_terms": "hexagait.sim.reward",
+    "score": "hexagait.sim.episode",
+    "simulation": "hexagait.sim.episode",
+    "slip_ratios": "hexagait.sim.slip",
+    "step_terms": "hexagait.sim.reward",
+    "term_contributions": "hexagait.sim.reward",
+    "window_start": "hexagait.sim.episode",
+    "write_run": "hexagait.sim.episode",
+}
 
 __all__ = [
+    "ALPHA",
+    "CALIBRATED_BETA",
+    "DEFAULT_ENGINE",
     "ENGINES",
-    "TERM_NAMES",
     "Engine",
     "EngineCapabilities",
+    "JOINT_COLUMNS",
+    "LOG_FORMAT",
+    "LOG_REQUIRED",
+    "MODEL_FIELDS",
+    "MUJOCO_INTEGRATORS",
+    "RAW_COLUMNS",
+    "Readings",
     "Recording",
     "RewardWeights",
     "RunResult",
+    "SCORE_CYCLES",
+    "SEARCH_PRESETS",
+    "SERVO_FIELDS",
+    "SIM_FIELDS",
     "Setup",
     "SimConfig",
     "Simulation",
+    "TERM_COLUMNS",
+    "TERM_NAMES",
+    "apply_search_options",
     "apply_sim_options",
+    "batched",
+    "check_cycles",
+    "damaged_setup",
+    "default_threads",
+    "environment",
+    "is_log_header",
+    "load_weights",
+    "log_columns",
+    "parse_terrain",
+    "phases_json",
     "play",
+    "play_batch",
+    "pybullet",
     "r_gp",
+    "read_log",
     "reward_terms",
     "score",
     "simulation",
+    "slip_ratios",
+    "step_terms",
+    "term_contributions",
+    "window_start",
     "write_run",
 ]
+
+__getattr__ = lazy_names(__name__, _OWNERS)

@@ -9,8 +9,7 @@ from collections.abc import Iterable
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.model.robot import Morphology, Servo
+from hexagait.model import ITERATIONS_PER_MC, Morphology, Servo
 from hexagait.sim.engines import DEFAULT_ENGINE, engine_entry
 from hexagait.sim.terrain import parse_terrain
 

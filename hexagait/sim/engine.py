@@ -25,11 +25,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from hexagait.model.actuator import ServoArrays, uniform_servos
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.model.robot import Morphology
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    N_LEGS,
+    Damage,
+    Morphology,
+    ServoArrays,
+    uniform_servos,
+)
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engines import ENGINES, EngineCapabilities, EngineEntry
 from hexagait.sim.recording import Recording, check_failure

@@ -18,12 +18,15 @@ from typing import Any
 import numpy as np
 
 from hexagait.infra import logs
-from hexagait.model.damage import Damage
-from hexagait.model.legs import JOINTS, N_LEGS
-from hexagait.model.primitives import JointMapping
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.model.robot import Morphology
-from hexagait.model.trajectory import Trajectory
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    JOINTS,
+    N_LEGS,
+    Damage,
+    JointMapping,
+    Morphology,
+    Trajectory,
+)
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engine import Engine
 from hexagait.sim.engines import DEFAULT_ENGINE, ENGINES

@@ -36,10 +36,15 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.actuator import ServoArrays
-from hexagait.model.damage import Damage
-from hexagait.model.legs import LEG_NAMES, N_LEGS
-from hexagait.model.robot import Morphology, _box_inertia, _rod_inertia_x
+from hexagait.model import (
+    LEG_NAMES,
+    N_LEGS,
+    Damage,
+    Morphology,
+    ServoArrays,
+    _box_inertia,
+    _rod_inertia_x,
+)
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engine import LOCK_TORQUE
 from hexagait.sim.terrain import ground, parse_terrain, spawn

@@ -27,11 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.actuator import uniform_servos
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.model.robot import Morphology
+from hexagait.model import ITERATIONS_PER_MC, N_LEGS, Damage, Morphology, uniform_servos
 from hexagait.sim.config import SimConfig
 from hexagait.sim.engine import N_JOINTS
 from hexagait.sim.mjcf import (

@@ -29,8 +29,7 @@ from types import ModuleType
 
 import numpy as np
 
-from hexagait.model.damage import Damage
-from hexagait.model.rhythm import ITERATIONS_PER_MC
+from hexagait.model import ITERATIONS_PER_MC, Damage
 from hexagait.sim.engine import Engine
 from hexagait.sim.engines import ENGINES
 from hexagait.sim.mjcf import (
@@ -105,7 +104,7 @@ class MujocoSimulation(Engine):
 
     def bare_steps(self, n: int) -> None:
         # unpowered, as PyBullet's bare steps (its torques last one step): both collapse alike
-        from hexagait.model.actuator import servo_arrays
+        from hexagait.model import servo_arrays
 
         m, d, substeps, step = self.model, self.data, self.config.engine_substeps, self._mj.mj_step
         joints = np.ones(len(d.qpos) - QPOS_JOINTS)

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.rhythm import ITERATIONS_PER_MC
+from hexagait.model import ITERATIONS_PER_MC
 from hexagait.sim.recording import Recording, heading
 
 #: What each term measures, in the order r1..r5 (the keys of ``reward_terms`` in the JSON).

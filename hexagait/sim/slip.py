@@ -23,8 +23,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hexagait.model.legs import N_LEGS
-from hexagait.model.robot import Morphology
+from hexagait.model import N_LEGS, Morphology
 from hexagait.sim.recording import Recording
 
 

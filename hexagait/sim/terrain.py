@@ -31,8 +31,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from hexagait.model.legs import N_LEGS
-from hexagait.model.robot import Morphology
+from hexagait.model import N_LEGS, Morphology
 
 #: The terrain forms, for one-line errors (as ``model.damage.VALID_FORMS``).
 VALID_FORMS = (

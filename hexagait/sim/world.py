@@ -26,10 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.model.actuator import servo_torque
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.robot import urdf_path
+from hexagait.model import N_LEGS, Damage, servo_torque, urdf_path
 from hexagait.sim._pybullet import pybullet
 from hexagait.sim.engine import CF_JOINTS, LOCK_TORQUE, N_JOINTS, Engine
 from hexagait.sim.terrain import ground as terrain_ground

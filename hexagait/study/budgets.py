@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hexagait.analysis.evidence import compare, holm, seeded
-from hexagait.model.scenario import Scenario
+from hexagait.analysis import compare, holm, seeded
+from hexagait.model import Scenario
 from hexagait.study.evidence import PairTest
 from hexagait.study.files import (
     LoadedStudy,

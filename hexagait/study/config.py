@@ -16,18 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
-from hexagait.methods.adapt import AdaptParams
-from hexagait.methods.evolution.optimiser import EvolutionConfig
-from hexagait.methods.evolution.run import TOP
-from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, ENTRIES
-from hexagait.methods.ite.mboa import IteParams
+from hexagait.infra import check_ranges, param
+from hexagait.methods import AdaptParams
+from hexagait.methods.evolution import TOP, EvolutionConfig
+from hexagait.methods.ite import DEFAULT_ENTRY, ENTRIES, IteParams
 from hexagait.methods.miguel import DEFAULT_CYCLES as MIGUEL_CYCLES
 from hexagait.methods.miguel import MiguelParams
-from hexagait.model.damage import Damage, parse_ladder
-from hexagait.model.rules import check_walkable
-from hexagait.model.scenario import THESIS_SCENARIOS
-from hexagait.sim.episode import check_cycles
+from hexagait.model import THESIS_SCENARIOS, Damage, check_walkable, parse_ladder
+from hexagait.sim import check_cycles
 from hexagait.study.methods import METHODS as REGISTRY
 from hexagait.study.methods import RULES, by_role, entry, names
 

@@ -21,19 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis.diagnosis import balanced_accuracy_ci, confusion, rate_ci
-from hexagait.analysis.evidence import seeded
+from hexagait.analysis import balanced_accuracy_ci, confusion, rate_ci, seeded
 from hexagait.infra import logs
-from hexagait.methods.adapt_detect import run_detect
+from hexagait.methods import run_detect
+from hexagait.methods.diagnosis import Diagnoser, diagnose, observations, untold_walk
 from hexagait.methods.diagnosis import signatures as sigs
 from hexagait.methods.diagnosis import templates as tpl
-from hexagait.methods.diagnosis.episodes import untold_walk
-from hexagait.methods.diagnosis.observation import observations
-from hexagait.methods.diagnosis.offline import Diagnoser, diagnose
-from hexagait.model.damage import Damage
-from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD
-from hexagait.sim.config import apply_sim_options
-from hexagait.sim.episode import Setup, log_columns
+from hexagait.model import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, Damage
+from hexagait.sim import Setup, apply_sim_options, log_columns
 
 #: The format of the study's sidecar, ``study.json`` (its configuration and identity).
 FORMAT = "hexagait-diagnosis-study/1"

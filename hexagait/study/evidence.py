@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis.evidence import (
+from hexagait.analysis import (
     Comparison,
     Interval,
     Verdict,

@@ -29,12 +29,17 @@ from typing import Any
 import numpy as np
 
 from hexagait.infra import logs
-from hexagait.methods.evolution.run import COLUMNS as INDIVIDUAL_FILE_COLUMNS
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
-from hexagait.model.scenario import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
-from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
+from hexagait.methods.evolution import COLUMNS as INDIVIDUAL_FILE_COLUMNS
+from hexagait.model import (
+    FAILURE_CLASSES,
+    ITERATIONS_PER_MC,
+    N_LEGS,
+    REFERENCE_GAITS,
+    THESIS_SCENARIOS,
+    Damage,
+    Scenario,
+)
+from hexagait.sim import TERM_COLUMNS, TERM_NAMES
 from hexagait.study.methods import (
     BY_TRIALS,
     HYBRID,

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis.evidence import (
+from hexagait.analysis import (
     NAN_INTERVAL,
     RUN_COUNTS,
     Interval,

@@ -18,9 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis.evidence import Comparison, Interval, compare, holm, median_ci, seeded
-from hexagait.analysis.trials import best_so_far
-from hexagait.model.scenario import Scenario
+from hexagait.analysis import Comparison, Interval, best_so_far, compare, holm, median_ci, seeded
+from hexagait.model import Scenario
 from hexagait.study.evidence import median_interval
 from hexagait.study.files import LoadedStudy, read_record, record_file, run_name
 from hexagait.study.methods import BY_TRIALS, UPPER_BOUND, by_role

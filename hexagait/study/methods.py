@@ -24,9 +24,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from hexagait.model.damage import POLICIES
-from hexagait.model.limp import RULE_POLICIES
-from hexagait.sim.episode import RunResult
+from hexagait.model import POLICIES, RULE_POLICIES
+from hexagait.sim import RunResult
 
 
 @dataclass(frozen=True)

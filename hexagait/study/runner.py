@@ -27,18 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis.stats import statistics
-from hexagait.infra import logs
-from hexagait.infra.lock import locked
-from hexagait.infra.resume import refuse_other_settings, refuse_overwrite, run_identity
-from hexagait.methods.evolution.run import FORMAT as EVOLUTION_FORMAT
-from hexagait.methods.evolution.run import run_evolution
-from hexagait.methods.ite.map_file import MAP_CSV, BehaviourMap, read_map
-from hexagait.model.damage import POLICIES, Damage
-from hexagait.model.limp import RULE_POLICIES
-from hexagait.model.rhythm import REFERENCE_GAITS
-from hexagait.model.scenario import Scenario
-from hexagait.sim.episode import Setup, environment
+from hexagait.analysis import statistics
+from hexagait.infra import locked, logs, refuse_other_settings, refuse_overwrite, run_identity
+from hexagait.methods.evolution import FORMAT as EVOLUTION_FORMAT
+from hexagait.methods.evolution import run_evolution
+from hexagait.methods.ite import MAP_CSV, BehaviourMap, read_map
+from hexagait.model import POLICIES, REFERENCE_GAITS, RULE_POLICIES, Damage, Scenario
+from hexagait.sim import Setup, environment
 from hexagait.study import files
 from hexagait.study.config import StudyConfig, policies, run_seed, seed_method, task_methods
 from hexagait.study.methods import METHODS, UPPER_BOUND, by_role, entry

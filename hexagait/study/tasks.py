@@ -20,20 +20,26 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.methods.adapt import run_adapt
-from hexagait.methods.adapt_detect import run_detect
-from hexagait.methods.ite.genome import MapEvaluation, measured, score_gait
-from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, run_hybrid
-from hexagait.methods.ite.mboa_run import run_ite
+from hexagait.methods import reward_terms_json, run_adapt, run_detect, score_rhythm
+from hexagait.methods.ite import (
+    DEFAULT_ENTRY,
+    MapEvaluation,
+    measured,
+    run_hybrid,
+    run_ite,
+    score_gait,
+)
 from hexagait.methods.miguel import run_miguel
-from hexagait.methods.scoring import reward_terms_json, score_rhythm
-from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.damage import Damage
-from hexagait.model.limp import LIMP
-from hexagait.model.rhythm import REFERENCE_GAITS, GaitRhythm
-from hexagait.model.scenario import Scenario
-from hexagait.sim.episode import SCORE_CYCLES, RunResult, Setup, log_columns, window_start
-from hexagait.sim.reward import TERM_COLUMNS, TERM_NAMES
+from hexagait.model import LIMP, NO_DAMAGE, REFERENCE_GAITS, Condition, Damage, GaitRhythm, Scenario
+from hexagait.sim import (
+    SCORE_CYCLES,
+    TERM_COLUMNS,
+    TERM_NAMES,
+    RunResult,
+    Setup,
+    log_columns,
+    window_start,
+)
 from hexagait.study.files import PATH_COLUMNS, run_name
 from hexagait.study.methods import METHODS, MethodResult
 

@@ -32,11 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
+from hexagait.infra import check_ranges, param
 from hexagait.methods.diagnosis import templates as tpl
 from hexagait.methods.diagnosis.observation import Observation, PhaseState, step_phase
-from hexagait.model.legs import MIRROR, N_LEGS, ROW, SIDE
-from hexagait.model.rhythm import ITERATIONS_PER_MC
+from hexagait.model import ITERATIONS_PER_MC, MIRROR, N_LEGS, ROW, SIDE
 
 #: Leg-local channels (indices into ``templates.CHANNELS``): contact, CF torque, q bc/cf/ft.
 LOCAL = (0, 1, 2, 3, 4)

@@ -14,11 +14,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from hexagait.model.damage import Damage
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import ITERATIONS_PER_MC, GaitRhythm
-from hexagait.model.trajectory import Trajectory, fixed_rhythm
-from hexagait.sim.episode import RunResult, Setup, damaged_setup, play, score
+from hexagait.model import ITERATIONS_PER_MC, N_LEGS, Damage, GaitRhythm, Trajectory, fixed_rhythm
+from hexagait.sim import RunResult, Setup, damaged_setup, play, score
 
 
 def joint_damage(damage: Damage | None) -> Damage | None:

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hexagait.model.legs import JOINTS, N_LEGS
-from hexagait.model.rhythm import DT, ITERATIONS_PER_MC, P
+from hexagait.model import DT, ITERATIONS_PER_MC, JOINTS, N_LEGS, P
 
 #: The log columns the diagnoser reads (besides the optional joint angles).
 REQUIRED_COLUMNS = (

@@ -19,8 +19,8 @@ from hexagait.methods.diagnosis import diagnoser as dg
 from hexagait.methods.diagnosis import signatures as sigs
 from hexagait.methods.diagnosis import templates as tpl
 from hexagait.methods.diagnosis.observation import Observation, missing_columns, observations
-from hexagait.model.rhythm import ITERATIONS_PER_MC
-from hexagait.sim.episode import LOG_REQUIRED
+from hexagait.model import ITERATIONS_PER_MC
+from hexagait.sim import LOG_REQUIRED
 
 
 @dataclass(frozen=True)

@@ -25,10 +25,16 @@ from hexagait.methods.diagnosis import diagnoser as dg
 from hexagait.methods.diagnosis import templates as tpl
 from hexagait.methods.diagnosis.episodes import untold_walk
 from hexagait.methods.diagnosis.observation import observations
-from hexagait.model.damage import FRACTION_KINDS, KINDS, LOCK_RANGE, Damage
-from hexagait.model.legs import JOINTS
-from hexagait.model.rhythm import ITERATIONS_PER_MC, TRIPOD
-from hexagait.sim.episode import Setup, log_columns
+from hexagait.model import (
+    FRACTION_KINDS,
+    ITERATIONS_PER_MC,
+    JOINTS,
+    KINDS,
+    LOCK_RANGE,
+    TRIPOD,
+    Damage,
+)
+from hexagait.sim import Setup, log_columns
 
 PATH = Path(__file__).with_name("signatures.json")
 #: The legs the diagnoser is tuned on; their mirror legs are held out.

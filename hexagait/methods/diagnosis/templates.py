@@ -21,10 +21,8 @@ import numpy as np
 
 from hexagait.infra import logs
 from hexagait.methods.diagnosis.observation import Observation, PhaseState, step_phase
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import ITERATIONS_PER_MC, REFERENCE_GAITS
-from hexagait.model.trajectory import fixed_rhythm
-from hexagait.sim.episode import Setup, log_columns, play, score
+from hexagait.model import ITERATIONS_PER_MC, N_LEGS, REFERENCE_GAITS, fixed_rhythm
+from hexagait.sim import Setup, log_columns, play, score
 
 #: Step-phase bins per part.
 BINS = 20

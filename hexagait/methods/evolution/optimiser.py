@@ -30,9 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
-from hexagait.model.legs import N_LEGS, free_legs, reference_leg
-from hexagait.model.rhythm import SWING_MAX, SWING_MIN, GaitRhythm, P
+from hexagait.infra import check_ranges, param
+from hexagait.model import N_LEGS, SWING_MAX, SWING_MIN, GaitRhythm, P, free_legs, reference_leg
 
 
 def _exact(x: float) -> Fraction:

@@ -26,17 +26,17 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra import logs
-from hexagait.infra.resume import (
+from hexagait.infra import (
     STATUS_CODES,
     ResumableRun,
     RunDirectory,
     first_line,
+    logs,
     run_identity,
     run_resumable,
 )
-from hexagait.infra.resume import fresh_note as _fresh_note
-from hexagait.infra.resume import read_checkpoint as _read_checkpoint
+from hexagait.infra import fresh_note as _fresh_note
+from hexagait.infra import read_checkpoint as _read_checkpoint
 from hexagait.methods.evolution.optimiser import (
     EvolutionConfig,
     EvolutionState,
@@ -49,10 +49,8 @@ from hexagait.methods.evolution.optimiser import (
     tell,
 )
 from hexagait.methods.scoring import rhythm_reward_terms, score_rhythms
-from hexagait.model.condition import Condition
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import GaitRhythm
-from hexagait.sim.episode import SCORE_CYCLES, Setup, damaged_setup, environment
+from hexagait.model import N_LEGS, Condition, GaitRhythm
+from hexagait.sim import SCORE_CYCLES, Setup, damaged_setup, environment
 
 CHECKPOINT = "checkpoint.json"
 INDIVIDUALS = "individuals.csv"

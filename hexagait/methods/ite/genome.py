@@ -20,11 +20,21 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.legs import N_LEGS, damage_vector, free_legs
-from hexagait.model.rhythm import ITERATIONS_PER_MC, SWING_MAX, SWING_MIN, GaitRhythm, P
-from hexagait.model.trajectory import Trajectory, fixed_rhythm
-from hexagait.sim.episode import (
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    N_LEGS,
+    NO_DAMAGE,
+    SWING_MAX,
+    SWING_MIN,
+    Condition,
+    GaitRhythm,
+    P,
+    Trajectory,
+    damage_vector,
+    fixed_rhythm,
+    free_legs,
+)
+from hexagait.sim import (
     SCORE_CYCLES,
     RunResult,
     Setup,

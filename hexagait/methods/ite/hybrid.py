@@ -31,9 +31,8 @@ from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gai
 from hexagait.methods.ite.map_file import BehaviourMap
 from hexagait.methods.ite.mboa import IteParams
 from hexagait.methods.ite.mboa_run import Known, run_ite
-from hexagait.model.condition import Condition
-from hexagait.model.rhythm import GaitRhythm
-from hexagait.sim.episode import RunResult, Setup
+from hexagait.model import Condition, GaitRhythm
+from hexagait.sim import RunResult, Setup
 
 ENTRIES = ("observation", "trial", "guide")
 DEFAULT_ENTRY = "guide"

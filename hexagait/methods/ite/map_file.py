@@ -20,8 +20,7 @@ import numpy as np
 
 from hexagait.infra import logs
 from hexagait.methods.ite.genome import Gait, decode
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import GaitRhythm
+from hexagait.model import N_LEGS, GaitRhythm
 
 MAP_CSV = "map.csv"
 CENTROIDS_CSV = "centroids.csv"

@@ -27,11 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
-from hexagait.infra.resume import (
+from hexagait.infra import (
     ResumableRun,
     RunDirectory,
+    check_ranges,
     first_line,
+    param,
     run_identity,
     run_resumable,
 )
@@ -44,13 +45,8 @@ from hexagait.methods.ite.genome import (
 )
 from hexagait.methods.ite.map_file import CENTROIDS_CSV, MAP_CSV, map_columns, write_map
 from hexagait.methods.ite.scheduler_state import restore, scheduler_data
-from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.legs import N_LEGS
-from hexagait.sim.episode import (
-    SCORE_CYCLES,
-    Setup,
-    environment,
-)
+from hexagait.model import N_LEGS, NO_DAMAGE, Condition
+from hexagait.sim import SCORE_CYCLES, Setup, environment
 
 FAILED_OBJECTIVE = -1e13
 THRESHOLD_MIN = -1e12

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
+from hexagait.infra import check_ranges, param
 
 #: IteParams.length_scale's choices: rho relative to the map's spread, or absolute
 LENGTH_SCALES = ("map", "cube")

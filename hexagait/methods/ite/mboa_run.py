@@ -28,9 +28,8 @@ from hexagait.methods.ite.mboa import (
     tell,
 )
 from hexagait.methods.ite.trial_file import trial_row
-from hexagait.model.condition import Condition
-from hexagait.model.damage import POLICIES
-from hexagait.sim.episode import SCORE_CYCLES, Setup
+from hexagait.model import POLICIES, Condition
+from hexagait.sim import SCORE_CYCLES, Setup
 
 
 @dataclass(frozen=True)

@@ -46,9 +46,8 @@ from hexagait.methods.ite.mboa import (
 )
 from hexagait.methods.ite.mboa_run import MAP_BEST, adaptation_summary, gait_json
 from hexagait.methods.ite.trial_file import trial_row
-from hexagait.model.condition import Condition
-from hexagait.model.damage import POLICIES
-from hexagait.sim.episode import Setup
+from hexagait.model import POLICIES, Condition
+from hexagait.sim import Setup
 
 INTACT = "intact"
 
@@ -251,8 +250,7 @@ def prior_classes() -> tuple[tuple[int, ...], ...]:
     """The damage classes ``make priors`` builds a map for, as the legs lost: each single
     leg (0-5), then Mailer et al.'s S2-S4 (``FAILURE_CLASSES``) and their mirror images
     (``MIRROR``: left and right swapped), each class once."""
-    from hexagait.model.legs import MIRROR, N_LEGS
-    from hexagait.model.scenario import FAILURE_CLASSES
+    from hexagait.model import FAILURE_CLASSES, MIRROR, N_LEGS
 
     classes: list[tuple[int, ...]] = [(leg,) for leg in range(N_LEGS)]
     for legs in FAILURE_CLASSES.values():
@@ -291,7 +289,7 @@ def write_manifest(directory: Path) -> Path:
     for a value not known, e.g. an unfinished map's judged best)."""
     import csv
 
-    from hexagait.infra.logs import atomic_open
+    from hexagait.infra import atomic_open
 
     rows = manifest_rows(directory)
     if not rows:

@@ -1,7 +1,7 @@
 """A map's elites re-walked on a damaged robot: the best gait any search over the map can
 find for that damage, the bound on what M-BOA can reach (docs/ite.md).
 
-``rewalk`` walks the elites (all, or a seeded sample of them) with the scenario's legs lost,
+``rewalk_elites`` walks the elites (all, or a seeded sample of them) with the scenario's legs lost,
 through an executor in batches (``genome.evaluate_gaits``: one batched call per task on an
 engine that batches), and returns each scenario's best elite. A sample gives a lower bound of
 the map's best.
@@ -15,11 +15,11 @@ from functools import partial
 
 import numpy as np
 
-from hexagait.infra.parallel import map_batches
+from hexagait.infra import map_batches
 from hexagait.methods.ite.genome import evaluate_gaits
 from hexagait.methods.ite.map_file import BehaviourMap
-from hexagait.model.rules import check_walkable
-from hexagait.sim.episode import Setup
+from hexagait.model import check_walkable
+from hexagait.sim import Setup
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ def elite_sample(bmap: BehaviourMap, sample: int | None, seed: int) -> np.ndarra
     return np.sort(rng.choice(n, size=sample, replace=False))
 
 
-def rewalk(
+def rewalk_elites(
     bmap: BehaviourMap,
     scenarios: Sequence[Sequence[int]],
     setup: Setup,

@@ -10,10 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra import logs
-from hexagait.infra.resume import STATUS_CODES
-from hexagait.model.legs import N_LEGS
-from hexagait.sim.episode import Setup, environment
+from hexagait.infra import STATUS_CODES, logs
+from hexagait.model import N_LEGS
+from hexagait.sim import Setup, environment
 
 TRIALS_CSV = "trials.csv"
 SIDECAR = "ite.json"

@@ -46,12 +46,9 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.infra.params import check_ranges, param
-from hexagait.model.legs import N_LEGS
-from hexagait.model.rhythm import P
-from hexagait.sim.episode import (
-    SCORE_CYCLES,
-)
+from hexagait.infra import check_ranges, param
+from hexagait.model import N_LEGS, P
+from hexagait.sim import SCORE_CYCLES
 
 DEFAULT_CYCLES = 25
 #: The learner variants (``MiguelParams.learner``); the first is the default.

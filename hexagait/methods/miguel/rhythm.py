@@ -26,9 +26,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hexagait.methods.miguel.dynamics import MiguelParams, oscillator_step
-from hexagait.model.legs import N_LEGS, reference_leg
-from hexagait.model.primitives import PrimitiveState, cf_swing, primitive_step
-from hexagait.model.rhythm import ITERATIONS_PER_MC, RBF_WINDOW, P, aligned
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    N_LEGS,
+    RBF_WINDOW,
+    P,
+    PrimitiveState,
+    aligned,
+    cf_swing,
+    primitive_step,
+    reference_leg,
+)
 
 
 # -- derived rhythm -----------------------------------------------------------------------------

@@ -39,18 +39,17 @@ from hexagait.methods.miguel.rhythm import (
     rhythm_per_mc,
     uniform_phase,
 )
-from hexagait.model.condition import NO_DAMAGE, Condition
-from hexagait.model.legs import N_LEGS, damage_vector
-from hexagait.model.rhythm import ITERATIONS_PER_MC, P
-from hexagait.model.trajectory import Trajectory, mc_phases
-from hexagait.sim.episode import (
-    RunResult,
-    Setup,
-    check_cycles,
-    damaged_setup,
-    score,
-    simulation,
+from hexagait.model import (
+    ITERATIONS_PER_MC,
+    N_LEGS,
+    NO_DAMAGE,
+    Condition,
+    P,
+    Trajectory,
+    damage_vector,
+    mc_phases,
 )
+from hexagait.sim import RunResult, Setup, check_cycles, damaged_setup, score, simulation
 
 
 # -- an episode ---------------------------------------------------------------------------------
