@@ -58,8 +58,10 @@ def test_a_good_enough_observation_stops_mboa_before_any_trial():
     assert metrics.stop == "target"  # a trial that meets the test ends it
 
 
-def test_the_hybrid_is_appended_last():
-    assert list(METHODS) == ["adapt", "miguel", "evolve", "ite", "ite+rules"]  # seed order
+def test_the_hybrid_is_appended_after_the_older_methods():
+    """The registry's order is the seed order: a method is appended, never inserted, so every
+    older method's runs keep their seeds."""
+    assert list(METHODS)[:5] == ["adapt", "miguel", "evolve", "ite", "ite+rules"]
 
 
 @pytest.fixture(scope="module")
