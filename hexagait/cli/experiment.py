@@ -11,7 +11,7 @@ from hexagait.cli.long import LongRun
 from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution import EvolutionConfig
 from hexagait.model import FAILURE_CLASSES, THESIS_SCENARIOS, Scenario
-from hexagait.study import DAMAGE_EVOLUTION, MAP_METHODS, StudyConfig
+from hexagait.study import DAMAGE_EVOLUTION, MAP_METHODS, METHODS, StudyConfig
 
 _EVOLUTION = ("generations", "population", "min_population")
 
@@ -45,8 +45,9 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
     "--methods",
     default=None,
     metavar="M,M,...",
-    help="Any of adapt, miguel, evolve, ite, ite+rules (the rules + IT&E hybrid) [default: "
-    "adapt,miguel,evolve, and ite too when --map is given].",
+    help="Any of "
+    + ", ".join(f"{name} ({e.label})" for name, e in METHODS.items())
+    + " [default: adapt,miguel,evolve, and ite too when --map is given].",
 )
 @base.map_option(
     "ite: a behaviour map (map.csv from `hexagait map`, or its directory); repeatable: "
