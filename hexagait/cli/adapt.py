@@ -14,9 +14,6 @@ from hexagait.methods import AdaptParams
 
 
 @base.main.command()
-@base.leg_option
-@base.damage_option
-@base.rule_policy_option
 @click.option(
     "--seed",
     type=int,
@@ -40,7 +37,8 @@ from hexagait.methods import AdaptParams
     help="Also draw the adaptation figure (PNG) next to the log.",
 )
 @base.user_errors
-def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> None:
+@base.condition_options(base.rule_policy_option)
+def adapt(condition, seed, target, plot, gui, detect, **settings) -> None:
     """Adapt the rhythm online after losing legs (coordination rules + CCARs).
 
     Protocol (thesis 5.5): two MCs of tripod, the legs are lost at a random instant of MC 3
@@ -53,7 +51,6 @@ def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> 
     from hexagait.model import reference_leg
 
     params = config_from(AdaptParams, settings, ["max_cycles", "settle_tolerance"])
-    condition = base.condition_from(legs, damage, policy)
     if detect:
         return _detect(condition, seed, target, plot, gui, params)
     told = validate(condition, params)
@@ -65,7 +62,7 @@ def adapt(legs, damage, policy, seed, target, plot, gui, detect, **settings) -> 
         "command": "adapt",
         "amputated": list(told),
         "damage": condition.spec,
-        "policy": policy,
+        "policy": condition.policy,
         "seed": seed,
         "params": params.as_dict(),
     }

@@ -469,6 +469,27 @@ def condition_from(legs: tuple[int, ...], specs: tuple[str, ...], policy: str = 
     return Condition.of(legs, damage_from(specs), policy)
 
 
+def condition_options(
+    policy: Callable[..., Any] | None = None,
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """--leg, --damage and (with ``policy``, one of the policy options) --policy as the one
+    keyword argument ``condition`` (``condition_from``): the command never sees the pieces.
+    Decorate below ``user_errors``, so that a bad condition is its one line."""
+
+    def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(fn)
+        def wrapper(*args: Any, legs: tuple[int, ...], damage: tuple[str, ...], **kw: Any) -> Any:
+            chosen = kw.pop("policy", "keep")
+            return fn(*args, condition=condition_from(legs, damage, chosen), **kw)
+
+        for option in (policy, damage_option, leg_option):
+            if option is not None:
+                wrapper = option(wrapper)
+        return wrapper
+
+    return decorate
+
+
 def run_dir(command: str, condition: Any, seed: int, mode: str = "") -> Path:
     """**The** default directory of one run of ``command`` under ``condition``:
     ``runs/<command>/<scenario file tag><mode>-seed<S>`` (``Scenario.of_condition``: an

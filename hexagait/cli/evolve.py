@@ -18,9 +18,6 @@ _D: dict[str, Any] = {"show_default": True}
 
 
 @base.main.command()
-@base.leg_option
-@base.damage_option
-@base.policy_option
 @click.option("--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **_D)
 @config_options(EvolutionConfig)
 @base.executor_options
@@ -29,10 +26,9 @@ _D: dict[str, Any] = {"show_default": True}
 @base.run_options
 @base.search_option
 @base.user_errors
+@base.condition_options(base.policy_option)
 def evolve(
-    legs,
-    damage,
-    policy,
+    condition,
     seed,
     pool,
     batch_size,
@@ -54,7 +50,6 @@ def evolve(
     config = config_from(EvolutionConfig, evolution)
     setup = target.setup()
     search_setup = base.search_setup_from(setup, search)
-    condition = base.condition_from(legs, damage, policy)
     if condition.damage.injuries:
         conditions = [condition]
         root = target.out_or(base.run_dir("evolve", condition, seed))

@@ -56,8 +56,6 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
     help="Six swing starts in radians ('-' for an amputated leg).",
 )
 @click.option("--swing", type=float, default=None, help="Swing duration in [pi/3, pi].")
-@base.leg_option
-@base.damage_option
 @click.option(
     "--cycles",
     type=int,
@@ -75,11 +73,11 @@ def rules(legs: tuple[int, ...], as_json: bool) -> None:
 @base.run_options
 @base.gui_option
 @base.user_errors
-def score(gait, phases, swing, legs, damage, cycles, seed, target, gui) -> None:
+@base.condition_options()
+def score(gait, phases, swing, condition, cycles, seed, target, gui) -> None:
     """Score one fixed gait rhythm with the reward function."""
     from hexagait.methods import rhythm_from_options, score_rhythm, summary
 
-    condition = base.condition_from(legs, damage)
     amputated = condition.told()
     rhythm = rhythm_from_options(gait, phases, swing, amputated)
     setup = target.setup(gui)

@@ -63,9 +63,6 @@ def need_extra() -> None:
 
 
 @base.main.command("map")
-@base.leg_option
-@base.damage_option
-@base.policy_option
 @click.option("--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **_D)
 @config_options(MapConfig, _MAP_OPTIONS)
 @base.executor_options
@@ -75,10 +72,9 @@ def need_extra() -> None:
 @base.run_options
 @base.search_option
 @base.user_errors
+@base.condition_options(base.policy_option)
 def map_command(
-    legs,
-    damage,
-    policy,
+    condition,
     seed,
     pool,
     batch_size,
@@ -102,7 +98,6 @@ def map_command(
 
     config = config_from(MapConfig, settings, _MAP_OPTIONS)
     genome = config.genome.replace("+", "-")
-    condition = base.condition_from(legs, damage, policy)
     setup = target.setup()
     if condition.damage.injuries:
         default = base.run_dir("map", condition, seed, f"-{genome}")
@@ -173,9 +168,6 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 
 
 @base.main.command("ite")
-@base.leg_option
-@base.damage_option
-@base.policy_option
 @_ite_map_option
 @click.option(
     "--priors",
@@ -194,9 +186,8 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
 @base.user_errors
-def ite_command(
-    legs, damage, policy, map_path, priors_dir, untold, seed, target, **settings
-) -> None:
+@base.condition_options(base.policy_option)
+def ite_command(condition, map_path, priors_dir, untold, seed, target, **settings) -> None:
     """Adapt to a lost leg, or to any --damage, with M-BOA over a behaviour map (Cully et
     al. 2015).
 
@@ -209,7 +200,6 @@ def ite_command(
     need_extra()
     from hexagait.methods.ite import read_map, run_ite, write_ite
 
-    condition = base.condition_from(legs, damage, policy)
     if not condition.damage.injuries:
         raise ValueError("--leg J or --damage is required (the leg that is lost or damaged)")
     if (map_path is None) == (priors_dir is None):
@@ -227,7 +217,7 @@ def ite_command(
     summary, history = run_ite(bmap, condition, seed, setup, params)
     config = {
         "amputated": list(amputated),
-        **({} if injury is None else {"damage": condition.damage.spec, "policy": policy}),
+        **({} if injury is None else {"damage": condition.damage.spec, "policy": condition.policy}),
         "seed": seed,
         "ite": params.as_dict(),
         "map": str(map_path),

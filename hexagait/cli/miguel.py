@@ -15,8 +15,6 @@ from hexagait.model import Scenario
 
 
 @base.main.command()
-@base.leg_option
-@base.damage_option
 @click.option(
     "--seed",
     type=click.IntRange(min=0),
@@ -58,9 +56,9 @@ from hexagait.model import Scenario
 @base.run_options
 @base.gui_option
 @base.user_errors
+@base.condition_options()
 def miguel(
-    legs,
-    damage,
+    condition,
     seed,
     cycles,
     fixed_alpha,
@@ -85,7 +83,6 @@ def miguel(
     from hexagait.checks import parse_alphas, parse_seeds
     from hexagait.sim import check_cycles
 
-    condition = base.condition_from(legs, damage)
     amputated = condition.told()
     check_cycles(cycles)
     alphas = parse_alphas(fixed_alpha) if fixed_alpha is not None else ()
