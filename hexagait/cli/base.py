@@ -372,6 +372,19 @@ def batch_size_option(unit: str, split: str) -> Callable[[Callable[..., Any]], C
     )
 
 
+def search_run_options(unit: str, split: str) -> Callable[[Callable[..., Any]], Any]:
+    """The options of a resumable search (``evolve``, ``map``): the executor's, --batch-size
+    of ``unit`` per task and --resume from the checkpoint in --out."""
+    resume = click.option(
+        "--resume", is_flag=True, help="Continue the run in --out from its checkpoint."
+    )
+
+    def decorate(fn: Callable[..., Any]) -> Any:
+        return executor_options(batch_size_option(unit, split)(resume(fn)))
+
+    return decorate
+
+
 def _policy_option(choices: tuple[str, ...], text: str) -> Callable[..., Any]:
     return click.option(
         "--policy", type=click.Choice(choices), default="keep", show_default=True, help=text

@@ -20,9 +20,7 @@ _D: dict[str, Any] = {"show_default": True}
 @base.main.command()
 @click.option("--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **_D)
 @config_options(EvolutionConfig)
-@base.executor_options
-@base.batch_size_option("Simulations", "generation")
-@click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
+@base.search_run_options("Simulations", "generation")
 @base.run_options
 @base.search_option
 @base.user_errors

@@ -40,15 +40,17 @@ def _ladder(text: str | None) -> tuple[tuple[Any, ...], ...] | None:
     return tuple(out)
 
 
-@base.main.command()
-@click.option(
-    "--ladder",
-    default=None,
-    metavar="DT:IT[:INTEGRATOR],...",
-    help="Settings to compare as physics_dt:solver_iterations, optionally :MuJoCo integrator "
+LADDER_HELP = (
+    "Settings to compare as physics_dt:solver_iterations, optionally :MuJoCo integrator "
     "(RK4, implicitfast, implicit, Euler) "
-    "[default: 5 ms with 5/10/50 iterations, 2.5 ms with 10/50, 1.25, 0.625 and 0.3125 ms].",
+    "[default: 5 ms with 5/10/50 iterations, 2.5 ms with 10/50, 1.25, 0.625 and 0.3125 ms]."
 )
+RHYTHMS_HELP = "--ranking: random rhythms per group."
+_D: dict[str, Any] = {"show_default": True}
+
+
+@base.main.command()
+@click.option("--ladder", default=None, metavar="DT:IT[:INTEGRATOR],...", help=LADDER_HELP)
 @click.option(
     "--ranking",
     is_flag=True,
@@ -57,13 +59,7 @@ def _ladder(text: str | None) -> tuple[tuple[Any, ...], ...] | None:
     "MuJoCo's defaults): Spearman rho with its 95 % interval, the overlap of the top 10 %, "
     "CPU per episode. Writes ranking.json, ranking.csv and ranking.md.",
 )
-@click.option(
-    "--rhythms",
-    type=click.IntRange(min=10),
-    default=200,
-    show_default=True,
-    help="--ranking: random rhythms per group.",
-)
+@click.option("--rhythms", type=click.IntRange(min=10), default=200, help=RHYTHMS_HELP, **_D)
 @click.option(
     "--seed", type=int, default=30, show_default=True, help="--ranking: the rhythms' seed."
 )
@@ -136,20 +132,13 @@ def fidelity(ladder, ranking, rhythms, seed, pool, out, as_json, weights, sim) -
 
 def _ranking(rhythms: int, seed: int, pool, out: Path | None, as_json: bool, setup) -> None:
     """``fidelity --ranking``: the ranking panel (``checks.ranking``) and its files."""
-    from hexagait.checks import (
-        CANDIDATES,
-        GROUPS,
-        JUDGES,
-        ranking_markdown,
-        run_ranking,
-        write_ranking,
-    )
+    from hexagait.checks import ranking
 
     out = out or Path("runs") / "fidelity-ranking"
-    settings = set(CANDIDATES.values()) | set(JUDGES.values())
+    settings = set(ranking.CANDIDATES.values()) | set(ranking.JUDGES.values())
     with LongRun(as_json, hint="") as drive:
         ex = drive.start(pool, setup)
-        bar = drive.bar(len(settings) * len(GROUPS) * rhythms, "walk", "ranking")
-        data = run_ranking(setup, ex, rhythms, seed, on_batch=bar.update)
-    data["files"] = {k: str(p) for k, p in write_ranking(out, data).items()}
-    drive.finish(data, lambda: click.echo(ranking_markdown(data), nl=False))
+        bar = drive.bar(len(settings) * len(ranking.GROUPS) * rhythms, "walk", "ranking")
+        data = ranking.run_ranking(setup, ex, rhythms, seed, on_batch=bar.update)
+    data["files"] = {k: str(p) for k, p in ranking.write_ranking(out, data).items()}
+    drive.finish(data, lambda: click.echo(ranking.ranking_markdown(data), nl=False))

@@ -65,9 +65,7 @@ def need_extra() -> None:
 @base.main.command("map")
 @click.option("--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **_D)
 @config_options(MapConfig, _MAP_OPTIONS)
-@base.executor_options
-@base.batch_size_option("Episodes", "ask")
-@click.option("--resume", is_flag=True, help="Continue the run in --out from its checkpoint.")
+@base.search_run_options("Episodes", "ask")
 @click.option("--no-plot", is_flag=True, help="Do not draw map.png.")
 @base.run_options
 @base.search_option
