@@ -41,6 +41,8 @@ N_JOINTS = 3 * N_LEGS
 CF_JOINTS = tuple(3 * leg + 1 for leg in range(N_LEGS))
 #: Torque limit of the hold that keeps a locked joint at its angle (a seized gearbox).
 LOCK_TORQUE = 50.0
+#: A batch of episodes: each one's joint targets, shape (k, 18) (``Engine.play_batch``).
+Targets = Sequence[np.ndarray]
 
 
 def empty_buffers() -> dict[str, list]:
@@ -250,11 +252,7 @@ class Engine(ABC):
         )
 
     def play_batch(
-        self,
-        targets: Sequence[np.ndarray],
-        full: bool = False,
-        damage: Damage | None = None,
-        threads: int = 1,
+        self, targets: Targets, full: bool = False, damage: Damage | None = None, threads: int = 1
     ) -> list[Recording]:
         """Several episodes, each from a fresh world with its targets (shape (k, 18)) and
         ``damage`` from the start, in one call on ``threads`` threads, recorded as ``reset`` +

@@ -24,13 +24,12 @@ MuJoCo is an optional extra (``pip install 'hexagait[mujoco]'``) imported only h
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from types import ModuleType
 
 import numpy as np
 
 from hexagait.model import ITERATIONS_PER_MC, Damage
-from hexagait.sim.engine import Engine
+from hexagait.sim.engine import Engine, Targets
 from hexagait.sim.engines import ENGINES
 from hexagait.sim.mjcf import (
     QPOS_JOINTS,
@@ -115,11 +114,7 @@ class MujocoSimulation(Engine):
         apply_native_servo(m, self.native)  # the servos back
 
     def play_batch(
-        self,
-        targets: Sequence[np.ndarray],
-        full: bool = False,
-        damage: Damage | None = None,
-        threads: int = 1,
+        self, targets: Targets, full: bool = False, damage: Damage | None = None, threads: int = 1
     ) -> list[Recording]:
         """Open-loop episodes of this engine's robot with ``damage`` from the start, through
         ``mujoco.rollout`` on ``threads`` threads (``hexagait.sim.mujoco_batch``)."""
