@@ -59,23 +59,18 @@ def untold_rhythm(params: adapt.AdaptParams) -> adapt.RhythmRun:
 
 
 def _pass(
-    told: Damage | None,
-    told_at: int | None,
-    setup: Setup,
-    params: adapt.AdaptParams,
-    policy: str = LIMP,
+    told: Condition | None, told_at: int | None, setup: Setup, params: adapt.AdaptParams
 ) -> tuple[adapt.RhythmRun, Any]:
-    """The rules told ``told`` from iteration ``told_at`` under ``policy`` (lost legs adapted
-    to; the rest kept, dropped or limping; None: told nothing): their rhythm run and
-    trajectory."""
+    """The rules told the diagnosed condition ``told`` from iteration ``told_at`` (lost legs
+    adapted to; the rest kept, dropped or limping as its policy says; None: told nothing):
+    their rhythm run and trajectory."""
     if told_at is None:
         rhythm = untold_rhythm(params)
         return rhythm, adapt.trajectory_of(rhythm, setup.mapping)
-    amp = Condition(told, policy, DIAGNOSED).told() if told is not None else ()
-    rhythm = adapt.simulate_rhythm(amp, told_at, params)
+    rhythm = adapt.simulate_rhythm(told.told() if told is not None else (), told_at, params)
     trajectory = adapt.trajectory_of(rhythm, setup.mapping)
-    if told is not None and policy == LIMP:
-        trajectory = adapt.limp_trajectory(trajectory, told, told_at, setup)
+    if told is not None and told.policy == LIMP:
+        trajectory = adapt.limp_trajectory(trajectory, told.damage, told_at, setup)
     return rhythm, trajectory
 
 
@@ -108,7 +103,8 @@ def run_detect(
     told = told_damage(alarm) if alarm is not None else None
     if alarm is not None:
         told_at = alarm.iteration + 1
-        rhythm, trajectory = _pass(told, told_at, design, params, policy)
+        diagnosed = Condition(told, policy, DIAGNOSED) if told is not None else None
+        rhythm, trajectory = _pass(diagnosed, told_at, design, params)
         result = play_untold(trajectory, design, damage, at)
         timeline = diagnose(observations(log_columns(result, dt)), diagnoser)
         again = next((d for d in timeline if d.alarm), None)
