@@ -5,8 +5,8 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-slow demo throughput bench lint study ite-study ite-gap priors damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
-  _test _test-slow _demo _throughput _lint _study _ite-study _ite-gap _priors _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
+.PHONY: install test test-serial test-slow demo throughput bench lint study ite-study ite-gap priors damage-study diagnosis-study diagnosis-learn robustness fidelity fidelity-ranking alpha-sweep clean \
+  _test _test-serial _test-slow _demo _throughput _lint _study _ite-study _ite-gap _priors _damage-study _diagnosis-study _diagnosis-learn _robustness _fidelity \
   _fidelity-ranking _alpha-sweep
 
 # Every target that runs the product goes through `hexagait timed`: it runs the target's steps
@@ -28,6 +28,14 @@ test: install
 
 _test:
 	$(BIN)/python -m pytest -q -n auto --dist worksteal
+
+# The same suite in one process: its time against `make test`'s is what the cores buy
+# (both in docs/times.csv).
+test-serial: install
+	$(TIMED)
+
+_test-serial:
+	$(BIN)/python -m pytest -q -p no:xdist
 
 # Opt-in: the long experiments behind the documented claims.
 test-slow: install
