@@ -30,6 +30,8 @@ from hexagait.infra import logs
 from hexagait.model import POLICIES, RULE_POLICIES
 from hexagait.sim import DEFAULT_ENGINE, ENGINES
 
+#: ``**SHOWN`` in a click option: its default shown in --help.
+SHOWN: dict[str, Any] = {"show_default": True}
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
 #: What an interrupt's line adds for a run continued with --resume (``user_errors``) ...

@@ -14,11 +14,11 @@ from hexagait.cli.options import config_from, config_options, in_flags
 from hexagait.methods.evolution import EvolutionConfig
 from hexagait.model import THESIS_SCENARIOS, Scenario
 
-_D: dict[str, Any] = {"show_default": True}
-
 
 @base.main.command()
-@click.option("--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **_D)
+@click.option(
+    "--seed", type=int, default=0, help="Seed of the algorithm's random draws.", **base.SHOWN
+)
 @config_options(EvolutionConfig)
 @base.search_run_options("Simulations", "generation")
 @base.run_options

@@ -46,7 +46,6 @@ LADDER_HELP = (
     "[default: 5 ms with 5/10/50 iterations, 2.5 ms with 10/50, 1.25, 0.625 and 0.3125 ms]."
 )
 RHYTHMS_HELP = "--ranking: random rhythms per group."
-_D: dict[str, Any] = {"show_default": True}
 
 
 @base.main.command()
@@ -59,7 +58,9 @@ _D: dict[str, Any] = {"show_default": True}
     "MuJoCo's defaults): Spearman rho with its 95 % interval, the overlap of the top 10 %, "
     "CPU per episode. Writes ranking.json, ranking.csv and ranking.md.",
 )
-@click.option("--rhythms", type=click.IntRange(min=10), default=200, help=RHYTHMS_HELP, **_D)
+@click.option(
+    "--rhythms", type=click.IntRange(min=10), default=200, help=RHYTHMS_HELP, **base.SHOWN
+)
 @click.option(
     "--seed", type=int, default=30, show_default=True, help="--ranking: the rhythms' seed."
 )

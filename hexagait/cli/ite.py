@@ -15,7 +15,6 @@ from hexagait.cli.options import config_from, config_options
 from hexagait.methods.ite import IteParams, MapConfig
 from hexagait.model import Scenario
 
-_D: dict[str, Any] = {"show_default": True}
 #: The options' order in --help.
 _MAP_OPTIONS = (
     "genome",
@@ -63,7 +62,9 @@ def need_extra() -> None:
 
 
 @base.main.command("map")
-@click.option("--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **_D)
+@click.option(
+    "--seed", type=int, default=0, help="Seed of every random draw of MAP-Elites.", **base.SHOWN
+)
 @config_options(MapConfig, _MAP_OPTIONS)
 @base.search_run_options("Episodes", "ask")
 @click.option("--no-plot", is_flag=True, help="Do not draw map.png.")
@@ -180,7 +181,7 @@ def _report_map(s: dict[str, Any], run, seconds: float) -> None:
     is_flag=True,
     help="With --priors: no map starts for matching the damage; the likelihood alone decides.",
 )
-@click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **_D)
+@click.option("--seed", type=int, default=0, help="Seed of the UCB tie-break.", **base.SHOWN)
 @config_options(IteParams, _ITE_OPTIONS)
 @base.run_options
 @base.user_errors
@@ -295,7 +296,7 @@ def _report_ite(s: dict[str, Any], history: list[dict[str, Any]]) -> None:
     default=None,
     help="Walk this many elites, drawn by --seed, instead of all (a lower bound of the best).",
 )
-@click.option("--seed", type=int, default=0, help="Seed of the --sample draw.", **_D)
+@click.option("--seed", type=int, default=0, help="Seed of the --sample draw.", **base.SHOWN)
 @_study_option(
     "--study",
     "study_dir",

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis import balanced_accuracy_ci, confusion, rate_ci, seeded
+from hexagait.analysis import Interval, balanced_accuracy_ci, confusion, rate_ci, seeded
 from hexagait.infra import logs
 from hexagait.methods import run_detect
 from hexagait.methods.diagnosis import Diagnoser, diagnose, observations, untold_walk
@@ -231,7 +231,7 @@ def _label(leg: int | None, kind: str | None) -> str:
     return "none" if kind is None else f"{kind}"
 
 
-def _interval(interval: Any) -> dict[str, float] | None:
+def _interval(interval: Interval) -> dict[str, float] | None:
     """An interval as plain data, None where there was no case to measure (a study without
     graded damage, say): JSON has no NaN."""
     return None if np.isnan(interval.point) else dict(interval.__dict__)
