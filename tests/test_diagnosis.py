@@ -261,7 +261,7 @@ def test_graded_damage_of_half_severity_is_named_on_its_leg(diagnoser, spec, at)
 
 # -- the study: interrupted, then run again -----------------------------------------------------
 #: The smallest study whose tables are all defined: one seed of each lost leg and graded
-#: damage (the held-out legs 1, 5, 3), 5-MC intact walks, no adapt walk (30 cases).
+#: damage (the held-out legs 1, 5, 3), 5-MC intact walks on every ground, no adapt walk.
 TINY_STUDY = ["diagnosis-study", "--lost-seeds", "1", "--graded-seeds", "1"]
 TINY_STUDY += ["--intact-cycles", "5", "--adapt-seeds", "0"]
 
@@ -294,7 +294,8 @@ def test_sigterm_during_the_diagnosis_study_then_again_is_byte_identical(tmp_pat
     finally:
         end_command(proc)
     kept = len(list((out / "cases").glob("*.json")))
-    assert 3 <= kept < 30 and not (out / "tables.json").exists()
+    total = len(list((ref / "cases").glob("*.json")))
+    assert 3 <= kept < total and not (out / "tables.json").exists()
     again = run_cli(*TINY_STUDY, "--out", str(out))
     assert again.exit_code == 0, again.stderr
     assert again.stdout == r.stdout

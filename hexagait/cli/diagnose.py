@@ -52,8 +52,20 @@ def diagnose(log, as_json) -> None:
 
 @base.main.command("diagnosis-study")
 @base.output_option("Directory of the case records and the table (default runs/diagnosis-study).")
-@click.option("--lost-seeds", type=click.IntRange(1), default=5, show_default=True)
-@click.option("--graded-seeds", type=click.IntRange(0), default=2, show_default=True)
+@click.option(
+    "--lost-seeds",
+    type=click.IntRange(1),
+    default=5,
+    show_default=True,
+    help="Strike instants of each lost leg (legs 1, 5, 3).",
+)
+@click.option(
+    "--graded-seeds",
+    type=click.IntRange(0),
+    default=2,
+    show_default=True,
+    help="Strike instants of each graded damage (a shortened leg walks once).",
+)
 @click.option(
     "--intact-cycles",
     type=click.IntRange(5),
@@ -61,16 +73,44 @@ def diagnose(log, as_json) -> None:
     show_default=True,
     help="MCs of each intact reference-gait walk.",
 )
-@click.option("--adapt-seeds", type=click.IntRange(0), default=3, show_default=True)
+@click.option(
+    "--adapt-seeds",
+    type=click.IntRange(0),
+    default=3,
+    show_default=True,
+    help="Intact runs of adapt --detect per ground (flat, friction 0.6 and 1.5).",
+)
+@click.option(
+    "--delay-seeds",
+    type=click.IntRange(0),
+    default=0,
+    show_default=True,
+    help="The delay sweep: runs of the told method told 0, 0.5, 1, 2 and 5 MCs late, per "
+    "thesis scenario (legs 0, 4, 2 lost).",
+)
+@click.option(
+    "--e2e-seeds",
+    type=click.IntRange(0),
+    default=0,
+    show_default=True,
+    help="End to end on graded damage: runs of the rule method told (limp) and told nothing "
+    "(adapt --detect), per damage, with the same seeds.",
+)
+@base.executor_options
 @base.user_errors
-def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -> None:
+def diagnosis_study(
+    out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds, delay_seeds, e2e_seeds, pool
+) -> None:
     """The diagnoser on held-out legs 1, 5, 3 and on intact walking (docs/diagnosis.md).
 
     Lost legs and graded damages struck at seeded instants of a tripod walk, intact walking
-    of the reference gaits on every ground and of adapt --detect; finished cases are kept
-    (one JSON record each in OUT/cases/); writes OUT/diagnosis.md and OUT/tables.json.
+    of the reference gaits on every ground and of adapt --detect; with --delay-seeds the
+    told method told late, with --e2e-seeds the rule method told and told nothing on graded
+    damage. Finished cases are kept (one JSON record each in OUT/cases/, the same on any
+    executor); writes OUT/diagnosis.md and OUT/tables.json.
     """
     from hexagait.infra import logs
+    from hexagait.sim import Setup
     from hexagait.study import (
         TABLES_FORMAT,
         DiagnosisStudyConfig,
@@ -85,6 +125,8 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
         graded_seeds=graded_seeds,
         intact_cycles=intact_cycles,
         adapt_seeds=adapt_seeds,
+        delay_seeds=delay_seeds,
+        e2e_seeds=e2e_seeds,
     )
 
     # finished cases are kept: the same command continues an interrupted study
@@ -93,10 +135,12 @@ def diagnosis_study(out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds) -
         bar = drive.bar(len(config.cases()), "case", "diagnosis")
 
         def progress(name: str, record: dict) -> None:
-            bar.set_postfix_str(f"{name}: {record['diagnosed']}")
+            said = record.get("diagnosed") or f"r_GP {record.get('r_gp')}"  # delay: no diagnosis
+            bar.set_postfix_str(f"{name}: {said}")
             bar.update()
 
-        records = run_diagnosis_study(out, config, progress=progress)
+        executor = drive.start(pool, Setup())
+        records = run_diagnosis_study(out, config, progress=progress, executor=executor)
         t = tables(records)
         logs.write_sidecar(Path(out) / "tables.json", TABLES_FORMAT, **t)
         text = markdown(t)

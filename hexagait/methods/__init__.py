@@ -14,7 +14,7 @@ from hexagait.infra import lazy_names
 
 if TYPE_CHECKING:
     from hexagait.methods.adapt import AdaptParams, run_adapt, validate
-    from hexagait.methods.adapt_detect import run_detect
+    from hexagait.methods.adapt_detect import run_detect, run_told_late
     from hexagait.methods.miguel import MiguelParams, run_miguel
     from hexagait.methods.scoring import (
         reward_terms_json,
@@ -32,6 +32,7 @@ _OWNERS = {
     "rhythm_from_options": "hexagait.methods.scoring",
     "run_adapt": "hexagait.methods.adapt",
     "run_detect": "hexagait.methods.adapt_detect",
+    "run_told_late": "hexagait.methods.adapt_detect",
     "run_miguel": "hexagait.methods.miguel",
     "score_rhythm": "hexagait.methods.scoring",
     "score_rhythms": "hexagait.methods.scoring",
@@ -46,6 +47,7 @@ __all__ = [
     "rhythm_from_options",
     "run_adapt",
     "run_detect",
+    "run_told_late",
     "run_miguel",
     "score_rhythm",
     "score_rhythms",

@@ -12,6 +12,10 @@ The controller reads no sensor but the diagnosis, and the simulation is determin
 walk is computed in two passes that are one walk: the first walks on told nothing and finds
 d; the second is the rules told at d + 1, whose commands up to iteration d are the first
 pass's, so its sensing, and the diagnosis, up to d are too (``run_detect`` checks it).
+
+``run_told_late`` is the cost of latency alone: the told method told a fixed number of
+iterations after the strike (the body lifts a lost leg at the strike; the controller walks on
+until told), with no diagnoser in the loop.
 """
 
 from __future__ import annotations
@@ -134,5 +138,48 @@ def run_detect(
         "policy": "detect" if policy == LIMP else f"detect-{policy}",
         "damage_from_start": bool(damage is not None and damage.changes_geometry),
         "detect": detect,
+    }
+    return result, data
+
+
+def run_told_late(
+    condition: Condition,
+    seed: int,
+    delay: int,
+    setup: Setup | None = None,
+    params: adapt.AdaptParams | None = None,
+) -> tuple[RunResult, dict[str, Any]]:
+    """The told method told ``delay`` iterations late: ``condition``'s damage strikes at the
+    protocol's instant for ``seed`` (``run_adapt``'s), the controller walks on told nothing
+    and is told ``condition`` (its lost legs, its policy) from ``delay`` iterations after it.
+    ``delay`` 0 is ``run_adapt``'s walk."""
+    if delay < 0:
+        raise ValueError(f"delay: must be at least 0 iterations, got {delay}")
+    params = params or adapt.AdaptParams()
+    design = setup or Setup()
+    adapt.validate(condition, params)
+    at = adapt.amputation_iteration(np.random.default_rng(seed), params)
+    told_at = at + delay
+    if told_at >= params.max_cycles * ITERATIONS_PER_MC:
+        raise ValueError(f"delay: {delay} iterations tells the method after the run's end")
+    rhythm, trajectory = _pass(condition, told_at, design, params)
+    result = play_untold(trajectory, design, condition.damage, at)
+    result = RunResult(
+        result.trajectory,
+        result.recording,
+        result.terms,
+        result.weights,
+        result.r_gp,
+        adapt.log_columns(rhythm),
+    )
+    phase = (at % ITERATIONS_PER_MC) * (2 * np.pi / ITERATIONS_PER_MC)
+    data = {
+        **adapt.rhythm_summary(result, rhythm, seed, design, phase, at),
+        "damage": condition.spec,
+        "policy": condition.policy,
+        "strike_iteration": at,
+        "told_iteration": told_at,
+        "delay_iterations": delay,
+        "delay_mc": delay / ITERATIONS_PER_MC,
     }
     return result, data

@@ -12,6 +12,7 @@ The tables (``tables``) are computed from the records alone.
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import hashlib
 import zlib
 from collections.abc import Iterable
@@ -21,14 +22,23 @@ from typing import Any
 
 import numpy as np
 
-from hexagait.analysis import Interval, balanced_accuracy_ci, confusion, rate_ci, seeded
+from hexagait.analysis import (
+    Interval,
+    balanced_accuracy_ci,
+    compare,
+    confusion,
+    holm,
+    median_ci,
+    rate_ci,
+    seeded,
+)
 from hexagait.infra import logs
-from hexagait.methods import run_detect
+from hexagait.methods import run_adapt, run_detect, run_told_late
 from hexagait.methods.diagnosis import Diagnoser, diagnose, observations, untold_walk
 from hexagait.methods.diagnosis import signatures as sigs
 from hexagait.methods.diagnosis import templates as tpl
-from hexagait.model import ITERATIONS_PER_MC, REFERENCE_GAITS, TRIPOD, Damage
-from hexagait.sim import Setup, apply_sim_options, log_columns
+from hexagait.model import ITERATIONS_PER_MC, LIMP, REFERENCE_GAITS, TRIPOD, Condition, Damage
+from hexagait.sim import RunResult, Setup, apply_sim_options, log_columns
 
 #: The format of the study's sidecar, ``study.json`` (its configuration and identity).
 FORMAT = "hexagait-diagnosis-study/1"
@@ -57,7 +67,30 @@ GROUNDS = {
     "friction 1.5": ("ground_friction=1.5",),
     "heavy legs": ("model.femur_mass=0.12", "model.tibia_mass=0.06"),
     "rough 1 cm": ("terrain=rough:0.01",),
+    "uphill 5°": ("terrain=slope:5",),
+    "downhill 5°": ("terrain=slope:-5",),
+    "uphill 10°": ("terrain=slope:10",),
+    "downhill 10°": ("terrain=slope:-10",),
+    "steps 1.5 cm": ("terrain=steps:0.015@0.2",),
 }
+#: End to end on graded damage: the rule method told (limp) against told nothing, one damage
+#: of each kind at severity <= 0.5 on the held-out legs (weak at 0.35: a severity the
+#: signatures were not learned on).
+END_TO_END = (
+    "weak:1=0.5",
+    "slow:5=0.5",
+    "short:3=0.5",
+    "locked:1.cf=0.5",
+    "free:5.cf",
+    "weak:3=0.35",
+)
+#: The delay sweep: the told method told this many MCs after the strike.
+DELAYS_MC = (0.0, 0.5, 1.0, 2.0, 5.0)
+#: The delay sweep's scenarios: the thesis's three (legs 0, 4, 2 lost).
+DELAY_LEGS = (0, 4, 2)
+#: The delay sweep's transient: forward distance over this many MCs from the strike (it
+#: spans the longest delay and a settling MC).
+TRANSIENT_MCS = 6
 
 
 @dataclass(frozen=True)
@@ -84,6 +117,37 @@ class IntactCase:
 
 
 @dataclass(frozen=True)
+class DelayCase:
+    leg: int  # the lost leg
+    delay_mc: float  # the told method told this many MCs after the strike
+    seed: int  # the protocol's seed (the strike's instant)
+
+    @property
+    def name(self) -> str:
+        return f"delay-leg{self.leg}-{self.delay_mc:g}mc-seed{self.seed}"
+
+    @property
+    def delay(self) -> int:
+        """The delay in control iterations."""
+        return round(self.delay_mc * ITERATIONS_PER_MC)
+
+
+@dataclass(frozen=True)
+class EndToEndCase:
+    spec: str  # one injury, struck at the protocol's instant
+    seed: int  # the protocol's seed: the told and untold runs share it
+    told: bool  # told (adapt, limp) or told nothing (adapt --detect)
+
+    @property
+    def name(self) -> str:
+        tag = Damage.parse([self.spec]).file_tag
+        return f"e2e-{tag}-{'told' if self.told else 'detect'}-seed{self.seed}"
+
+
+Case = DamageCase | IntactCase | DelayCase | EndToEndCase
+
+
+@dataclass(frozen=True)
 class DiagnosisStudyConfig:
     legs: tuple[int, ...] = REPORT_LEGS
     lost_seeds: int = 5
@@ -91,9 +155,19 @@ class DiagnosisStudyConfig:
     graded: tuple[str, ...] = GRADED
     intact_cycles: int = 20
     adapt_seeds: int = 3
+    delay_seeds: int = 0
+    delays_mc: tuple[float, ...] = DELAYS_MC
+    e2e_seeds: int = 0
+    e2e: tuple[str, ...] = END_TO_END
+    grounds: tuple[str, ...] = tuple(GROUNDS)  # the intact walks' grounds (GROUNDS' names)
 
-    def cases(self) -> list[DamageCase | IntactCase]:
-        out: list[DamageCase | IntactCase] = []
+    def __post_init__(self) -> None:
+        unknown = [g for g in self.grounds if g not in GROUNDS]
+        if unknown:
+            raise ValueError(f"grounds: unknown {unknown}; valid: {', '.join(GROUNDS)}")
+
+    def cases(self) -> list[Case]:
+        out: list[Case] = []
         for leg in self.legs:
             out += [DamageCase(f"lost:{leg}", s) for s in range(self.lost_seeds)]
             for form in self.graded:
@@ -101,11 +175,18 @@ class DiagnosisStudyConfig:
                 # a shortened leg is there from the start: one walk, whatever the seed
                 seeds = 1 if Damage.parse([spec]).changes_geometry else self.graded_seeds
                 out += [DamageCase(spec, s) for s in range(min(seeds, self.graded_seeds))]
-        for ground in GROUNDS:
+        for ground in self.grounds:
             for gait in REFERENCE_GAITS:
                 out.append(IntactCase(gait, ground, 0, self.intact_cycles))
         for ground in ("flat", "friction 0.6", "friction 1.5"):
-            out += [IntactCase("adapt", ground, s, 0) for s in range(self.adapt_seeds)]
+            if ground in self.grounds:
+                out += [IntactCase("adapt", ground, s, 0) for s in range(self.adapt_seeds)]
+        for leg in DELAY_LEGS:
+            for delay in self.delays_mc:
+                out += [DelayCase(leg, delay, s) for s in range(self.delay_seeds)]
+        for spec in self.e2e:
+            for told in (True, False):
+                out += [EndToEndCase(spec, s, told) for s in range(self.e2e_seeds)]
         return out
 
 
@@ -136,8 +217,53 @@ def strike_at(case: DamageCase) -> int:
     return 2 * ITERATIONS_PER_MC + int(rng.integers(ITERATIONS_PER_MC))
 
 
-def run_case(case: DamageCase | IntactCase, diagnoser: Diagnoser) -> dict[str, Any]:
+def _forward(result: RunResult, start: int, mcs: int) -> float:
+    """Forward distance (m, along x) from iteration ``start`` over ``mcs`` MCs."""
+    pos = result.recording.position
+    stop = min(start + mcs * ITERATIONS_PER_MC, len(pos) - 1)
+    return float(pos[stop, 0] - pos[start, 0])
+
+
+def _run_record(result: RunResult, data: dict[str, Any]) -> dict[str, Any]:
+    """What a rule-method run's record keeps of its summary."""
+    return {
+        "r_gp": data["r_gp"],
+        "status": data["status"],
+        "cycles": data["cycles"],
+        "strike_iteration": data["amputation_iteration"],
+        "transient_distance_m": _forward(result, data["amputation_iteration"], TRANSIENT_MCS),
+    }
+
+
+def run_case(case: Case, diagnoser: Diagnoser) -> dict[str, Any]:
     """One case's record (without the identity)."""
+    if isinstance(case, DelayCase):
+        condition = Condition(Damage.parse([f"lost:{case.leg}"]))
+        result, data = run_told_late(condition, case.seed, case.delay)
+        return {
+            "case": asdict(case),
+            "type": "delay",
+            "leg": case.leg,
+            "delay_mc": case.delay_mc,
+            "told_iteration": data["told_iteration"],
+            **_run_record(result, data),
+        }
+    if isinstance(case, EndToEndCase):
+        damage = Damage.parse([case.spec])
+        if case.told:
+            result, data = run_adapt(Condition(damage, LIMP), case.seed)
+            diagnosed = None
+        else:
+            result, data = run_detect(damage, case.seed, diagnoser=diagnoser)
+            diagnosed = data["detect"]["diagnosed"]
+        return {
+            "case": asdict(case),
+            "type": "end_to_end",
+            "truth": case.spec,
+            "told": case.told,
+            "diagnosed": diagnosed,
+            **_run_record(result, data),
+        }
     if isinstance(case, DamageCase):
         damage = Damage.parse([case.spec])
         injury = damage.injuries[0]
@@ -191,40 +317,71 @@ def run_case(case: DamageCase | IntactCase, diagnoser: Diagnoser) -> dict[str, A
     }
 
 
+def _kept(path: Path, case: Case, ident: dict[str, Any]) -> dict[str, Any] | None:
+    """The record at ``path`` if this diagnoser made it for this very case (its cycles too)."""
+    if not path.is_file():
+        return None
+    try:
+        old = logs.read_json(path, "case record")
+    except ValueError:
+        return None
+    if isinstance(old, dict) and (old.get("identity"), old.get("case")) == (ident, asdict(case)):
+        return old
+    return None
+
+
+def case_record(case: Case, diagnoser: Diagnoser, ident: dict[str, Any]) -> dict[str, Any]:
+    """One case run, its record with the diagnoser's identity (an executor's task)."""
+    return {**run_case(case, diagnoser), "identity": ident}
+
+
 def run_diagnosis_study(
     out: Path,
     config: DiagnosisStudyConfig | None = None,
     diagnoser: Diagnoser | None = None,
     progress: Any = None,
+    executor: cf.Executor | None = None,
 ) -> list[dict[str, Any]]:
-    """Run (or resume) every case into ``out/cases/``; returns all records."""
+    """Run (or resume) every case into ``out/cases/``; returns all records in the cases'
+    order. The cases not kept run on ``executor`` (None: in this process), each record
+    written as it arrives: an interrupted study keeps every finished case, and a case's
+    record is the same on any executor and any number of workers."""
     config = config or DiagnosisStudyConfig()
     diagnoser = diagnoser or Diagnoser.shipped()
     ident = identity(diagnoser)
     cases_dir = logs.ensure_dir(Path(out) / "cases")
-    records = []
-    for case in config.cases():
-        path = cases_dir / f"{case.name}.json"
-        record = None
-        if path.is_file():
-            try:
-                old = logs.read_json(path, "case record")
-            except ValueError:
-                old = None
-            # kept only if made by this diagnoser for this very case (its cycles too)
-            if isinstance(old, dict) and (old.get("identity"), old.get("case")) == (
-                ident,
-                asdict(case),
-            ):
-                record = old
+    cases = config.cases()
+    done: dict[str, dict[str, Any]] = {}
+    pending = []
+    for case in cases:
+        record = _kept(cases_dir / f"{case.name}.json", case, ident)
         if record is None:
-            record = {**run_case(case, diagnoser), "identity": ident}
-            logs.write_json(path, record)
+            pending.append(case)
+            continue
+        done[case.name] = record
         if progress is not None:
             progress(case.name, record)
-        records.append(record)
+
+    def finished(case: Case, record: dict[str, Any]) -> None:
+        logs.write_json(cases_dir / f"{case.name}.json", record)
+        done[case.name] = record
+        if progress is not None:
+            progress(case.name, record)
+
+    if executor is None:
+        for case in pending:
+            finished(case, case_record(case, diagnoser, ident))
+    else:
+        futures = {executor.submit(case_record, c, diagnoser, ident): c for c in pending}
+        try:
+            for future in cf.as_completed(futures):
+                finished(futures[future], future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
     logs.write_sidecar(Path(out) / "study.json", FORMAT, config=asdict(config), identity=ident)
-    return records
+    return [done[case.name] for case in cases]
 
 
 def _label(leg: int | None, kind: str | None) -> str:
@@ -319,7 +476,90 @@ def tables(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
             balanced_accuracy_ci(leg_truth, leg_pred, seeded("diagnosis|leg"))
         ),
         "false_alarms": grounds,
+        "delay": delay_table([r for r in records if r["type"] == "delay"]),
+        "end_to_end": end_to_end_table([r for r in records if r["type"] == "end_to_end"]),
     }
+
+
+def _effect(comparison: Any, p_adjusted: float) -> dict[str, Any]:
+    """A comparison as plain data with its Holm-adjusted p and the verdict on 'x above y':
+    'above', 'below' or 'not settled' (p >= 0.05 after Holm, or nothing tested)."""
+    a = comparison.a12
+    settled = bool(np.isfinite(p_adjusted) and p_adjusted < 0.05 and a.point != 0.5)
+    return {
+        "a12": _interval(a),
+        "p": None if np.isnan(comparison.p) else float(comparison.p),
+        "p_holm": None if np.isnan(p_adjusted) else float(p_adjusted),
+        "verdict": ("above" if a.point > 0.5 else "below") if settled else "not settled",
+    }
+
+
+def delay_table(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The delay sweep: per lost leg and delay, r_GP (the final five MCs) and the transient's
+    forward distance, their medians with 95 % intervals, tip-overs, and each delay against
+    telling at once (A12 of late over at once, Mann-Whitney U, Holm over the sweep's
+    comparisons of each measure)."""
+    cells = sorted({(r["leg"], r["delay_mc"]) for r in records})
+    rows, tests = [], {"r_gp": [], "transient_distance_m": []}
+    for leg, delay in cells:
+        runs = [r for r in records if (r["leg"], r["delay_mc"]) == (leg, delay)]
+        at_once = [r for r in records if (r["leg"], r["delay_mc"]) == (leg, 0.0)]
+        row: dict[str, Any] = {"leg": leg, "delay_mc": delay, "n": len(runs)}
+        row["tipped"] = sum(r["status"] != "ok" for r in runs)
+        for key in tests:
+            label = f"diagnosis|delay|{key}|{leg}|{delay:g}"
+            values = [r[key] for r in runs]
+            row[key] = _interval(median_ci(values, seeded(label)))
+            if delay != 0.0 and at_once:
+                base = [r[key] for r in at_once]
+                tests[key].append((row, compare(values, base, seeded(label + "|vs0"))))
+        rows.append(row)
+    for key, made in tests.items():
+        adjusted = holm([c.p for _, c in made])
+        for (row, comparison), p_adj in zip(made, adjusted, strict=True):
+            row[f"{key}_vs_at_once"] = _effect(comparison, float(p_adj))
+    return rows
+
+
+def _named(truth: str, diagnosed: str | None) -> bool:
+    """The diagnosis names the true injury's leg and kind."""
+    if diagnosed is None or diagnosed == "intact":
+        return False
+    a, b = Damage.parse([truth]).injuries[0], Damage.parse([diagnosed]).injuries[0]
+    return (a.leg, a.kind) == (b.leg, b.kind)
+
+
+def end_to_end_table(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The rule method told (limp) against told nothing on each graded damage: medians of
+    r_GP with 95 % intervals, A12 of untold over told, Mann-Whitney U, Holm over the
+    damages; how often the diagnosis named the injury's leg and kind."""
+    rows, made = [], []
+    for spec in sorted({r["truth"] for r in records}):
+        told = [r for r in records if r["truth"] == spec and r["told"]]
+        untold = [r for r in records if r["truth"] == spec and not r["told"]]
+        label = f"diagnosis|e2e|{spec}"
+        row: dict[str, Any] = {
+            "damage": spec,
+            "n_told": len(told),
+            "n_untold": len(untold),
+            "told": _interval(median_ci([r["r_gp"] for r in told], seeded(label + "|told"))),
+            "untold": _interval(median_ci([r["r_gp"] for r in untold], seeded(label + "|untold"))),
+            "tipped_told": sum(r["status"] != "ok" for r in told),
+            "tipped_untold": sum(r["status"] != "ok" for r in untold),
+            "named": sum(_named(spec, r["diagnosed"]) for r in untold),
+        }
+        if told and untold:
+            made.append(
+                (
+                    row,
+                    compare([r["r_gp"] for r in untold], [r["r_gp"] for r in told], seeded(label)),
+                )
+            )
+        rows.append(row)
+    adjusted = holm([c.p for _, c in made])
+    for (row, comparison), p_adj in zip(made, adjusted, strict=True):
+        row["untold_vs_told"] = _effect(comparison, float(p_adj))
+    return rows
 
 
 def markdown(t: dict[str, Any]) -> str:
@@ -333,7 +573,7 @@ def markdown(t: dict[str, Any]) -> str:
     lines = [
         f"Lost leg: identified {ci(t['lost']['identified'])} of {t['lost']['n']} walks, "
         f"within 1 MC {ci(t['lost']['within_1mc'])}; latency median "
-        f"{t['lost']['latency_s']['median']:.3f} s, max {t['lost']['latency_s']['max']:.3f} s.",
+        f"{_s(t['lost']['latency_s']['median'])}, max {_s(t['lost']['latency_s']['max'])}.",
         "",
         f"Balanced accuracy of the kind (wrong leg and no alarm count as wrong): "
         f"{ci(t['balanced_accuracy_kind'])}; of the leg, graded damage only: "
@@ -359,4 +599,58 @@ def markdown(t: dict[str, Any]) -> str:
             f"| {ground} | {g['walks']} | {g['watched_s']:.0f} | {g['alarms']} | "
             f"{g['alarms_per_10min']:.2f} |"
         )
+    if t.get("delay"):
+        lines += [
+            "",
+            "| leg lost | told late (MC) | n | r_GP median [95 % CI] | A12 (late > at once) "
+            "[95 % CI] | Holm p | verdict | transient (m) | A12 | Holm p | verdict | tipped |",
+            "|---" * 13 + "|",
+        ]
+        for row in t["delay"]:
+            cells = [str(row["leg"]), f"{row['delay_mc']:g}", str(row["n"])]
+            for key in ("r_gp", "transient_distance_m"):
+                fmt = ".0f" if key == "r_gp" else ".3f"
+                d = row[key]
+                cells.append(
+                    "n/a"
+                    if d is None
+                    else f"{d['point']:{fmt}} [{d['low']:{fmt}}, {d['high']:{fmt}}]"
+                )
+                e = row.get(f"{key}_vs_at_once")
+                cells += (
+                    ["—", "—", "—"] if e is None else [ci(e["a12"]), _p(e["p_holm"]), e["verdict"]]
+                )
+            cells.append(str(row["tipped"]))
+            lines.append("| " + " | ".join(cells) + " |")
+    if t.get("end_to_end"):
+        lines += [
+            "",
+            "| damage | n | told: r_GP median [95 % CI] | told nothing | A12 (untold > told) "
+            "[95 % CI] | Holm p | verdict | named | tipped told / untold |",
+            "|---" * 9 + "|",
+        ]
+        for row in t["end_to_end"]:
+            e = row.get("untold_vs_told")
+            lines.append(
+                f"| {row['damage']} | {row['n_told']} | {_r(row['told'])} | {_r(row['untold'])} | "
+                + (
+                    " | ".join(["—"] * 3)
+                    if e is None
+                    else f"{ci(e['a12'])} | {_p(e['p_holm'])} | {e['verdict']}"
+                )
+                + f" | {row['named']}/{row['n_untold']} | "
+                + f"{row['tipped_told']} / {row['tipped_untold']} |"
+            )
     return "\n".join(lines) + "\n"
+
+
+def _s(seconds: float | None) -> str:
+    return "n/a" if seconds is None else f"{seconds:.3f} s"
+
+
+def _p(p: float | None) -> str:
+    return "—" if p is None else f"{p:.2g}"
+
+
+def _r(d: dict[str, float] | None) -> str:
+    return "n/a" if d is None else f"{d['point']:.0f} [{d['low']:.0f}, {d['high']:.0f}]"
