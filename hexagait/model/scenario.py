@@ -31,7 +31,7 @@ INTACT = "intact"
 #: the middle-left (4) or the hind-left leg (2); the right side mirrors them. The study's
 #: default and the order of its tables.
 THESIS_SCENARIOS: tuple[tuple[int, ...], ...] = ((0,), (4,), (2,))
-#: Mailer, Pitonakova & Hauert (GECCO 2021)'s failure classes on this robot, by name: one
+#: Mailer, Nitschke & Raw (GECCO 2021)'s failure classes on this robot, by name: one
 #: leg lost (S1) and two, counted around the body (0, 4, 2, 3, 5, 1), separated by two legs
 #: (S2), by one (S3) or adjacent (S4). The same front-left leg is lost in every class, so
 #: they differ only in the second leg. ``--legs S2`` names them; their order is the tables'.
