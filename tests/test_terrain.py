@@ -288,7 +288,25 @@ def test_bench_times_every_path_on_the_terrain_against_flat_ground():
     data = run_episode_throughput(Setup(sim=SimConfig(terrain="slope:5")), episodes=1, repeats=1)
     assert set(data["terrain_cost"]) == {name for name, _, _ in EPISODE_PATHS}
     assert all(v > 0 for v in data["terrain_cost"].values())
-    assert "terrain_cost" not in run_episode_throughput(Setup(), episodes=1, repeats=1)
+    assert set(data["terrain_contacts"]) == {"pybullet", "mujoco"}
+    for count in data["terrain_contacts"].values():  # on a plane, slope or flat: a foot each
+        assert 0 < count["flat"] <= 6 and 0 < count["terrain"] <= 6
+    plain = run_episode_throughput(Setup(), episodes=1, repeats=1)
+    assert "terrain_cost" not in plain and "terrain_contacts" not in plain
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_foot_touches_a_plane_in_one_point_and_rough_ground_in_more(engine):
+    """The cost of rough ground is its contacts (docs/terrain.md, Cost): on a plane each
+    foot touches in one point and the tripod stands on three feet or more; on the
+    heightfield a foot touches several of its triangles (MuJoCo: a contact per prism;
+    PyBullet: up to four points in each foot's manifold)."""
+    from hexagait.checks.throughput import contacts_per_step
+
+    flat = contacts_per_step(Setup(sim=SimConfig(engine=engine)), cycles=1)
+    rough = contacts_per_step(Setup(sim=SimConfig(engine=engine, terrain="rough:0.01")), cycles=1)
+    assert 3 <= flat <= 6
+    assert rough > flat
 
 
 def test_the_benchmarks_rough_split_is_a_split_of_its_own():

@@ -185,13 +185,32 @@ def _episodes(setup: Setup, episodes: int, threads: int) -> float:
     return elapsed
 
 
+def contacts_per_step(setup: Setup, cycles: int = 5) -> float:
+    """The robot's mean contact points with the ground (``Engine.contact_count``) at the end
+    of each control iteration of the intact tripod's walk of ``cycles`` MCs on ``setup``'s
+    engine and ground (its settle left out): at the default ``physics_dt`` one reading per
+    physics step. The walk is played one iteration at a time, the same physics as in one
+    call (tests/test_mujoco.py holds the two to each other)."""
+    sim = simulation(setup)
+    tr = fixed_rhythm(TRIPOD, cycles * ITERATIONS_PER_MC, np.zeros(6, bool), setup.mapping)
+    sim.reset(tr.targets[0], False)
+    counts = []
+    for row in tr.targets:
+        if sim.advance(row[None]) != "ok":
+            raise RuntimeError(f"benchmark walk failed: {sim.status}")
+        counts.append(sim.contact_count())
+    return float(np.mean(counts))
+
+
 def run_episode_throughput(
     setup: Setup | None = None, episodes: int = 16, repeats: int = 3, threads: int | None = None
 ) -> dict[str, Any]:
     """Episodes per second of every path (``EPISODE_PATHS``) with ``setup``'s settings on each
     engine; ``threads`` is "every core" (default: this process's cores). On a terrain other
     than flat, ``terrain_cost`` is each path's median ratio of its time on the terrain over
-    its time on flat ground, timed in the same repeats (and ``terrain_cost_range``)."""
+    its time on flat ground, timed in the same repeats (and ``terrain_cost_range``), and
+    ``terrain_contacts`` each engine's contacts per step on flat ground and on the terrain
+    (``contacts_per_step``, one untimed walk each after the timings)."""
     from hexagait.sim import default_threads
 
     setup = setup or Setup()
@@ -233,5 +252,15 @@ def run_episode_throughput(
             name: [float(r.min()), float(r.max())]
             for name in times
             for r in [np.array(times[name]) / np.array(flat_times[name])]
+        }
+        m = setup.morphology
+        out["terrain_contacts"] = {
+            engine: {
+                "flat": contacts_per_step(
+                    Setup(sim=replace(c, terrain="flat", terrain_seed=0), morphology=m)
+                ),
+                "terrain": contacts_per_step(Setup(sim=c, morphology=m)),
+            }
+            for engine, c in configs.items()
         }
     return out

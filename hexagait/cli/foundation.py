@@ -178,7 +178,7 @@ def throughput(
     The episodes are the intact tripod's 5 MCs with lean sensing, as the evolution scores
     them, with each engine's defaults and the --sim settings. With a --sim terrain other
     than flat, each path is also timed on flat ground in the same repeats, and its cost on
-    the terrain printed as the ratio."""
+    the terrain printed as the ratio, with each engine's contacts per physics step on both."""
     from hexagait.checks import run_episode_throughput, run_throughput
 
     loops = {}
@@ -209,6 +209,11 @@ def throughput(
                 cost = paths.get("terrain_cost", {}).get(name)
                 terrain = "" if cost is None else f"  {cost:6.3f} x flat ground"
                 click.echo(f"  {name:<20}{rate:9.1f} /s  {ratio:6.2f} x PyBullet{terrain}")
+            for engine, count in paths.get("terrain_contacts", {}).items():
+                click.echo(
+                    f"  contacts per step, {engine}: {count['flat']:.2f} on flat ground, "
+                    f"{count['terrain']:.2f} on the terrain"
+                )
         else:
             click.echo(f"episode paths skipped: {data['episode_paths_skipped']}")
         click.echo(f"engine         {data['engine']}  (loops timed by {data['clock']} clock)")

@@ -261,6 +261,13 @@ class Engine(ABC):
             f"the {self.entry.title} engine plays one episode at a time (not batched)"
         )
 
+    def contact_count(self) -> int:
+        """The robot's contact points with the ground now, as the engine's constraint solver
+        gets them (PyBullet: the points of the robot's persistent contact manifolds, up to
+        four per pair, those within the contact-breaking threshold included; MuJoCo:
+        ``MjData.ncon``). ``throughput`` averages it over a walk (docs/terrain.md, Cost)."""
+        raise NotImplementedError(f"the {self.entry.title} engine does not count its contacts")
+
     # -- the hooks ---------------------------------------------------------------------
     @abstractmethod
     def _open(self) -> None:

@@ -85,6 +85,9 @@ class MujocoSimulation(Engine):
     def _pose(self) -> tuple[list[float], list[float]]:
         return self.data.qpos[0:3].tolist(), self._orientation()
 
+    def contact_count(self) -> int:
+        return int(self.data.ncon)  # the robot's geoms collide with the ground only
+
     def _apply_damage(self, previous: Damage, damage: Damage) -> None:
         """The model's actuator and damping parameters from the damaged servos
         (``mjcf.native_servo``). A locked joint is held by a stiff actuator (mjcf.LOCK_STIFFNESS,

@@ -219,6 +219,9 @@ class PyBulletSimulation(Engine):
     def _pose(self) -> tuple[Any, Any]:
         return pybullet.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
 
+    def contact_count(self) -> int:
+        return len(pybullet.getContactPoints(bodyA=self.robot, physicsClientId=self.client))
+
     def _apply_damage(self, previous: Damage, damage: Damage) -> None:
         """A locked joint is held at its angle by a stiff constraint motor of LOCK_TORQUE
         (Bullet's position motor); a joint no longer locked gets its zero-force motor back."""
