@@ -26,6 +26,7 @@ if TYPE_CHECKING:
         split_setup,
     )
     from hexagait.benchmark.run import (
+        DIAGNOSES,
         REFERENCES,
         RUNNER_METHODS,
         SCORES,
@@ -42,6 +43,7 @@ if TYPE_CHECKING:
 #: Each public name and the module that owns it; a name loads on first use (PEP 562).
 _OWNERS = {
     "BenchmarkConfig": "hexagait.benchmark.protocol",
+    "DIAGNOSES": "hexagait.benchmark.run",
     "REFERENCES": "hexagait.benchmark.run",
     "RUNNER_METHODS": "hexagait.benchmark.run",
     "SCORES": "hexagait.benchmark.run",
@@ -64,6 +66,7 @@ _OWNERS = {
 
 __all__ = [
     "BenchmarkConfig",
+    "DIAGNOSES",
     "REFERENCES",
     "RUNNER_METHODS",
     "SCORES",

@@ -1,7 +1,8 @@
 """Agents of the benchmark's rhythm track (``hexagait.benchmark.run``): each is
 ``agent(env, seed)``, resets ``hexagait/HexapodRhythm-v0`` once and steps it until the episode
-is truncated (the trial budget). Reset's ``info["damage"]`` tells them the damage; they use
-only its lost legs (a lost leg's swing start is not searched), as the study's methods do.
+is truncated (the trial budget). Reset's ``info["damage"]`` tells them the damage (told
+nothing, ``--detect``: the diagnosis of the protocol's first trial); they use only its lost
+legs (a lost leg's swing start is not searched), as the study's methods do.
 
 * ``tripod``: no adaptation, one trial of the intact robot's tripod;
 * ``random_rhythms``: uniform random rhythms, the floor.
@@ -177,7 +178,8 @@ class IteAgent:
         _, info = env.reset(seed=seed)
         condition = told(info)
         unwrapped: Any = env.unwrapped
-        budget: Any = getattr(env, "budget", None) or unwrapped.max_trials
+        # the trials left (the protocol's diagnostic trial spent, told nothing), else the budget
+        budget: Any = getattr(env, "remaining", None) or unwrapped.max_trials
         amplitudes = bool(unwrapped.amplitudes)
         if self.bmap.genome != "rhythm" and not amplitudes:
             raise ValueError("a rhythm+amplitudes map needs HexapodRhythm-v0(amplitudes=True)")

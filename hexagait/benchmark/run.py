@@ -15,6 +15,16 @@ study's methods are told which legs are lost) and then steps until the episode i
 Reference rows: ``adapt`` and ``miguel`` run through the study's runners
 (``hexagait.study.tasks``: the same runs as ``hexagait experiment``), ``evolve``, ``ite`` and
 ``cmaes`` as agents on the rhythm track (``hexagait.benchmark.agents``).
+
+**Told nothing** (``detect``, ``hexagait benchmark --detect``): no method is told the damage.
+A runner's row runs its registry entry's untold method (``MethodEntry.untold``: ``adapt``'s
+row is the rule method told by its diagnosis, ``run_detect``; a row without one, such as
+``miguel``, which is told nothing anyway, runs as it is). An agent's first trial is the
+protocol's: the intact tripod walked by a controller told nothing on the damaged robot
+(``diagnosis.untold_walk``, its lost legs lifted by the body), counted as a trial of the
+budget and scored; the diagnoser reads that trial's sensing, and reset's ``info["damage"]``
+names the diagnosis (``intact`` without an alarm) in place of the damage. Each run records
+what was diagnosed (``RunScore.diagnosed``, ``diagnoses.csv``).
 """
 
 from __future__ import annotations
@@ -27,7 +37,7 @@ import itertools
 import math
 import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -47,8 +57,9 @@ from hexagait.benchmark.protocol import (
 )
 from hexagait.gym import HEXAPOD_ID, RHYTHM_ID
 from hexagait.infra import InlineExecutor, capacity, logs
-from hexagait.model import Damage
-from hexagait.sim import Setup, environment
+from hexagait.methods.diagnosis import Diagnoser, diagnose, observations, untold_walk
+from hexagait.model import TRIPOD, Damage
+from hexagait.sim import SCORE_CYCLES, RunResult, Setup, environment, log_columns
 from hexagait.study import METHODS, StudyConfig, Task, names, run_seed, run_task
 
 #: The environment of each track.
@@ -59,6 +70,8 @@ JOINT_CYCLES = 10
 #: (``study.methods.METHODS``).
 RUNNER_METHODS = names(lambda e: e.online)
 SCORE_COLUMNS = ("method", "damage", "run", "seed", "r_gp", "trials")
+#: ``diagnoses.csv`` (``--detect``): what each run's method was told by its diagnosis.
+DIAGNOSIS_COLUMNS = ("method", "damage", "run", "seed", "diagnosed")
 
 Agent = Callable[[gymnasium.Env, int], Any]
 
@@ -73,18 +86,46 @@ class RunScore:
     seed: int
     r_gp: float  # NaN: the run failed
     trials: int  # trials on the damaged robot (rhythm track), 0 for an online method
+    #: told nothing (``--detect``): the damage its diagnosis told the method ('intact': no
+    #: alarm); '' when the method was told the damage, or needs none
+    diagnosed: str = ""
+
+
+def first_alarm(episode: RunResult, setup: Setup) -> str:
+    """The damage the shipped diagnoser names at its first alarm over ``episode``'s sensing
+    (a fully sensed episode), 'intact' without an alarm."""
+    timeline = diagnose(observations(log_columns(episode, setup.sim.control_dt)), Diagnoser.shipped())
+    alarm = next((d for d in timeline if d.alarm), None)
+    return "intact" if alarm is None else alarm.spec
 
 
 class Protocol(gymnasium.Wrapper):
     """The benchmark's hold on an agent's environment: one reset with the run's seed and
-    damage, the trial budget, and a record of every step's reward and info."""
+    damage, the trial budget, and a record of every step's reward and info. ``detect``: the
+    agent is told nothing; reset walks the protocol's diagnostic trial first (see the
+    module's docstring) and its info names the diagnosis."""
 
-    def __init__(self, env: gymnasium.Env, damage: str, seed: int, budget: int | None) -> None:
+    def __init__(
+        self,
+        env: gymnasium.Env,
+        damage: str,
+        seed: int,
+        budget: int | None,
+        detect: bool = False,
+    ) -> None:
         super().__init__(env)
-        self.damage, self.seed, self.budget = damage, seed, budget
+        self.damage, self.seed, self.budget, self.detect = damage, seed, budget, detect
         self.rewards: list[float] = []
         self.infos: list[dict[str, Any]] = []
+        self.diagnosed = ""  # detect: what the diagnostic trial's diagnosis named
         self._reset = False
+        if detect and budget is not None and budget < 2:
+            raise ValueError("budget: told nothing, a run spends one trial on the diagnosis")
+
+    @property
+    def remaining(self) -> int | None:
+        """Trials left of the budget (None: no budget)."""
+        return None if self.budget is None else self.budget - len(self.rewards)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         if self._reset:
@@ -92,7 +133,30 @@ class Protocol(gymnasium.Wrapper):
         if options:
             raise ValueError("the benchmark sets the damage; reset takes no options here")
         self._reset = True
-        return self.env.reset(seed=self.seed, options={"damage": [self.damage]})
+        obs, info = self.env.reset(seed=self.seed, options={"damage": [self.damage]})
+        if not self.detect:
+            return obs, info
+        return obs, {**info, **self._diagnostic_trial()}
+
+    def _diagnostic_trial(self) -> dict[str, Any]:
+        """The intact tripod walked told nothing on the damaged robot (one trial), and what
+        its diagnosis names: reset's info in place of the damage."""
+        unwrapped: Any = self.env.unwrapped
+        setup: Setup = unwrapped.setup
+        damage = Damage.parse([self.damage])
+        episode = untold_walk(TRIPOD, damage, 0, SCORE_CYCLES, setup)
+        self.diagnosed = first_alarm(episode, setup)
+        r = episode.r_gp
+        self.rewards.append(float(getattr(unwrapped, "failure_reward", 0.0)) if r is None else r)
+        self.infos.append(
+            {
+                "r_gp": math.nan if r is None else float(r),
+                "speed": math.nan if episode.speed is None else episode.speed,
+                "status": episode.status,
+                "trial": 1,
+            }
+        )
+        return {"damage": self.diagnosed, "diagnostic_trials": 1}
 
     def step(self, action: Any) -> Any:
         if not self._reset:
@@ -147,23 +211,31 @@ def evaluate(
     seed: int = 0,
     env_kwargs: Mapping[str, Any] | None = None,
     progress: Callable[[], None] | None = None,
+    detect: bool = False,
 ) -> list[RunScore]:
-    """Run ``agent`` ``runs`` times on every damage; one ``RunScore`` per run."""
-    _check_track(track, runs, budget)
+    """Run ``agent`` ``runs`` times on every damage; one ``RunScore`` per run (``detect``:
+    told nothing, the protocol's diagnostic trial first)."""
+    _check_track(track, runs, budget, detect)
     out = []
     for damage in damages:
         for run in range(runs):
-            out.append(evaluate_run(agent, name, damage, run, track, budget, seed, env_kwargs))
+            out.append(
+                evaluate_run(agent, name, damage, run, track, budget, seed, env_kwargs, detect)
+            )
             if progress:
                 progress()
     return out
 
 
-def _check_track(track: str, runs: int, budget: int) -> None:
+def _check_track(track: str, runs: int, budget: int, detect: bool = False) -> None:
     if track not in TRACKS:
         raise ValueError(f"track must be one of {', '.join(TRACKS)}, got {track!r}")
     if runs < 1 or budget < 1:
         raise ValueError("runs and budget must be at least 1")
+    if detect and track != TRACK_NAMES[0]:
+        raise ValueError("detect: the agents are told nothing on the rhythm track only")
+    if detect and budget < 2:
+        raise ValueError("budget: told nothing, a run spends one trial on the diagnosis (>= 2)")
 
 
 def evaluate_run(
@@ -175,9 +247,11 @@ def evaluate_run(
     budget: int = BUDGET,
     seed: int = 0,
     env_kwargs: Mapping[str, Any] | None = None,
+    detect: bool = False,
 ) -> RunScore:
     """Run ``run`` of ``agent`` on ``damage``: its own environment, seeded by
-    ``run_seed_of``, so that it depends on nothing but its arguments."""
+    ``run_seed_of``, so that it depends on nothing but its arguments (``detect``: told
+    nothing, ``Protocol``'s diagnostic trial first)."""
     kwargs = dict(env_kwargs or {})
     if track == "rhythm":
         kwargs.setdefault("max_trials", budget)
@@ -189,10 +263,13 @@ def evaluate_run(
         damage,
         s,
         budget if track == "rhythm" else None,
+        detect,
     )
     try:
         agent(env, s)
-        return RunScore(name, damage, run, s, _score(env, track), len(env.rewards))
+        return RunScore(
+            name, damage, run, s, _score(env, track), len(env.rewards), env.diagnosed
+        )
     finally:
         env.close()
 
@@ -212,36 +289,44 @@ def reference_runs(
     seed: int = 0,
     setup: Setup | None = None,
     progress: Callable[[], None] | None = None,
+    detect: bool = False,
 ) -> list[RunScore]:
     """``adapt`` or ``miguel`` on every damage through the study's runner (``run_task``): a
     lost-leg damage is the study's amputation scenario, any other a damage point walked
-    under the keep policy. Seeds are the study's (``run_seed``)."""
+    under the keep policy. Seeds are the study's (``run_seed``). ``detect``: the row's untold
+    method (``MethodEntry.untold``), on the row's seeds."""
     if method not in RUNNER_METHODS:
         raise ValueError(f"method must be one of {', '.join(RUNNER_METHODS)}, got {method!r}")
     setup = setup or Setup()
     out = []
     for damage in damages:
         for run in range(runs):
-            out.append(reference_run(method, damage, run, seed, setup))
+            out.append(reference_run(method, damage, run, seed, setup, detect))
             if progress:
                 progress()
     return out
 
 
-def reference_run(method: str, damage: str, run: int, seed: int, setup: Setup) -> RunScore:
+def reference_run(
+    method: str, damage: str, run: int, seed: int, setup: Setup, detect: bool = False
+) -> RunScore:
     """Run ``run`` of ``adapt`` or ``miguel`` on ``damage`` (see ``reference_runs``)."""
     config = StudyConfig()
     params = {"adapt": config.adapt, "miguel_cycles": config.miguel_cycles, "miguel": config.miguel}
+    untold = METHODS[method].untold if detect else ""
+    kind = untold or method
     d = Damage.parse([damage])
     if all(i.kind == "lost" for i in d.injuries):
         s = run_seed(seed, method, d.lost, run)
-        task = Task(method, d.lost, run, s)
+        task = Task(kind, d.lost, run, s)
     else:
         s = run_seed(seed, method, (), run, d.site)
-        task = Task(method, (), run, s, damage=d, policy="keep")
-    row = run_task(setup, params, task).row or {}
+        task = Task(kind, (), run, s, damage=d, policy="keep")
+    out = run_task(setup, params, task)
+    row, summary = out.row or {}, out.summary or {}
     r = row.get("r_gp")
-    return RunScore(method, d.spec, run, s, math.nan if r is None else float(r), 0)
+    diagnosed = str(summary["detect"]["diagnosed"]) if untold else ""
+    return RunScore(method, d.spec, run, s, math.nan if r is None else float(r), 0, diagnosed)
 
 
 def write_scores(path: Path, scores: Sequence[RunScore]) -> Path:
@@ -253,6 +338,28 @@ def write_scores(path: Path, scores: Sequence[RunScore]) -> Path:
             r = "" if math.isnan(x.r_gp) else repr(x.r_gp)
             w.writerow([x.method, x.damage, x.run, x.seed, r, x.trials])
     return path
+
+
+def write_diagnoses(path: Path, scores: Sequence[RunScore]) -> Path:
+    """``diagnoses.csv`` (``--detect``): one row per run whose method was told by its
+    diagnosis (``DIAGNOSIS_COLUMNS``)."""
+    with logs.atomic_open(path) as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(DIAGNOSIS_COLUMNS)
+        for x in scores:
+            if x.diagnosed:
+                w.writerow([x.method, x.damage, x.run, x.seed, x.diagnosed])
+    return path
+
+
+def read_diagnoses(path: Path) -> dict[tuple[str, str, int], str]:
+    """A ``diagnoses.csv``: (method, damage, run) -> the diagnosed damage."""
+    with logs.csv_rows(path) as reader:
+        header = next(reader, None)
+        rows = list(reader)
+    if header != list(DIAGNOSIS_COLUMNS):
+        raise ValueError(f"{path}: not a benchmark diagnoses.csv (columns {header})")
+    return {(m, d, int(r)): g for m, d, r, _, g in rows}
 
 
 def read_scores(path: Path) -> list[RunScore]:
@@ -340,6 +447,7 @@ REFERENCES = (*RUNNER_METHODS, *AGENTS)
 SCORES = "scores.csv"
 TABLE = "table.md"
 SIDECAR = "benchmark.json"
+DIAGNOSES = "diagnoses.csv"
 
 
 def reference_agent(name: str, map_path: Path | None = None) -> Agent:
@@ -370,14 +478,21 @@ def described(agent: Agent | None) -> dict[str, Any]:
 
 
 def run_one(
-    setup: Setup, track: str, budget: int, seed: int, unit: tuple[str, Agent | None, str, int]
+    setup: Setup,
+    track: str,
+    budget: int,
+    seed: int,
+    unit: tuple[str, Agent | None, str, int],
+    detect: bool = False,
 ) -> RunScore:
     """One run of the benchmark, ``unit = (name, agent, damage, run)``: a reference row of
-    the study's runners (agent None) or an agent's run (top level: an executor pickles it)."""
+    the study's runners (agent None) or an agent's run (top level: an executor pickles it);
+    ``detect``: told nothing."""
     name, agent, damage, run = unit
     if agent is None:
-        return reference_run(name, damage, run, seed, setup)
-    return evaluate_run(agent, name, damage, run, track, budget, seed, {"setup": setup})
+        return reference_run(name, damage, run, seed, setup, detect)
+    kwargs = {"setup": setup}
+    return evaluate_run(agent, name, damage, run, track, budget, seed, kwargs, detect)
 
 
 def run_benchmark(
@@ -392,6 +507,7 @@ def run_benchmark(
     resume: bool = False,
     progress: Callable[[], None] | None = None,
     executor: cf.Executor | None = None,
+    detect: bool = False,
 ) -> list[RunScore]:
     """Every method on every damage, ``runs`` times; ``methods`` pairs a row's name with its
     agent (None: ``adapt`` or ``miguel``, run by the study's runner). Each run is one task
@@ -400,9 +516,13 @@ def run_benchmark(
     ``table.md`` at the end into ``out``; ``resume`` keeps the rows of an earlier
     ``scores.csv`` and runs only the missing (method, damage, run). The rows are in the
     order of ``methods``, ``damages`` and runs (an earlier file's first) whatever the order
-    in which the runs finish, so that the files do not depend on the executor."""
+    in which the runs finish, so that the files do not depend on the executor.
+
+    ``detect``: every method is told nothing (the module's docstring); ``diagnoses.csv``
+    records each run's diagnosis and benchmark.json's config says ``detect``. A resume keeps
+    to the earlier run's choice (refused otherwise)."""
     setup = setup or Setup()
-    _check_track(track, runs, budget)
+    _check_track(track, runs, budget, detect)
     for name, agent in methods:
         if agent is None and name not in RUNNER_METHODS:
             raise ValueError(f"method must be one of {', '.join(RUNNER_METHODS)}, got {name!r}")
@@ -410,6 +530,12 @@ def run_benchmark(
     if (out / SCORES).exists() and not resume:
         raise ValueError(f"{out / SCORES} exists: resume to continue it, or another out")
     kept = read_scores(out / SCORES) if resume and (out / SCORES).exists() else []
+    if kept and (out / DIAGNOSES).exists() != detect:
+        told = "told nothing (detect)" if not detect else "told the damage"
+        raise ValueError(f"{out}: its runs were {told}; resume them the same way")
+    if kept and detect:
+        diagnosed = read_diagnoses(out / DIAGNOSES)
+        kept = [replace(x, diagnosed=diagnosed.get((x.method, x.damage, x.run), "")) for x in kept]
     done = {(x.method, x.damage, x.run) for x in kept}
     units = [
         (name, agent, damage, run)
@@ -420,7 +546,7 @@ def run_benchmark(
     ]
     finished: list[RunScore | None] = [None] * len(units)
     ex = executor if executor is not None else InlineExecutor()
-    task = functools.partial(run_one, setup, track, budget, seed)
+    task = functools.partial(run_one, setup, track, budget, seed, detect=detect)
     # at most two runs per worker in flight: an inline executor runs one at a time, and a
     # failed run stops the submission of the rest
     window = 2 * capacity(ex)
@@ -435,7 +561,10 @@ def run_benchmark(
             ready, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             for future in ready:
                 finished[pending.pop(future)] = future.result()
-                write_scores(out / SCORES, [*kept, *(x for x in finished if x is not None)])
+                so_far = [*kept, *(x for x in finished if x is not None)]
+                write_scores(out / SCORES, so_far)
+                if detect:
+                    write_diagnoses(out / DIAGNOSES, so_far)
                 if progress:
                     progress()
     except BaseException:
@@ -453,6 +582,8 @@ def run_benchmark(
         "track": track,
         # agents that describe themselves (IT&E: its map), by row
         "agents": {name: d for name, agent in methods if (d := described(agent))},
+        # told nothing: only then, so a told run's record is as before
+        **({"detect": True} if detect else {}),
     }
     logs.write_sidecar(
         out / SIDECAR,

@@ -51,6 +51,13 @@ from hexagait.cli.options import config_from, config_options
     is_flag=True,
     help="Keep the runs of an earlier scores.csv in --out and run only the missing ones.",
 )
+@click.option(
+    "--detect",
+    is_flag=True,
+    help="Tell no method the damage: adapt's row is the rule method told by its diagnosis "
+    "(adapt --detect); an agent's first trial is the intact tripod walked untold, and reset's "
+    "info['damage'] is that trial's diagnosis (rhythm track; writes diagnoses.csv).",
+)
 @executor_options
 @json_option
 @sim_option
@@ -62,6 +69,7 @@ def benchmark(
     damages,
     out,
     resume,
+    detect,
     pool,
     as_json,
     sim,
@@ -73,6 +81,7 @@ def benchmark(
     Each run is one task of the executor (local processes, or a Dask cluster whose workers
     can import the agents' modules); the files do not depend on which."""
     from hexagait.benchmark import (
+        DIAGNOSES,
         REFERENCES,
         RUNNER_METHODS,
         SCORES,
@@ -122,6 +131,7 @@ def benchmark(
             resume,
             lambda: bar.update(),
             ex,
+            detect,
         )
     rows = summary_table(scores)
     data = {
@@ -131,10 +141,13 @@ def benchmark(
         "rows": rows,
         "scores": str(out / SCORES),
         "table": str(out / TABLE),
+        **({"diagnoses": str(out / DIAGNOSES)} if detect else {}),
     }
 
     def human() -> None:
         click.echo((out / TABLE).read_text(), nl=False)
         click.echo(f"scores    {out / SCORES}")
+        if detect:
+            click.echo(f"diagnoses {out / DIAGNOSES}")
 
     drive.finish(data, human)

@@ -17,6 +17,8 @@ evolution and IT&E's trials are.
 * **End**: never terminated (a failed trial is one bad sample); truncated after
   ``max_trials`` trials. ``damage_at`` counts trials: the first ``damage_at`` trials walk the
   intact robot.
+* ``last_episode``: the last trial's scored episode (fully sensed, ``sim.episode.RunResult``),
+  None before the first: what the robot sensed, for a diagnoser (the benchmark's ``--detect``).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from hexagait.gym.base import HexapodBase, count
 from hexagait.methods import reward_terms_json
 from hexagait.methods.ite import SCALE_MAX, SCALE_MIN, Gait, score_gait
 from hexagait.model import N_LEGS, SWING_MAX, SWING_MIN, Condition, Damage, GaitRhythm, P
-from hexagait.sim import TERM_NAMES
+from hexagait.sim import TERM_NAMES, RunResult
 
 SUMMARY_PARTS = ("r_gp", "speed", *(f"r_gp_{name}" for name in TERM_NAMES), "failed")
 #: Trials per episode by default: "a few dozen", the scale of IT&E's adaptations.
@@ -90,6 +92,7 @@ class HexapodRhythmEnv(HexapodBase):
         )
         self._trial = -1
         self._ground = self.setup  # the episode's ground (reset's terrain options)
+        self.last_episode: RunResult | None = None
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -99,6 +102,7 @@ class HexapodRhythmEnv(HexapodBase):
         self._damage, self._at = ep.damage, ep.at
         self._ground = self.episode_ground(options)
         self._trial = 0
+        self.last_episode = None
         return np.zeros(len(SUMMARY_PARTS)), {"trial": 0, "damage": ep.damage.spec}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -108,6 +112,7 @@ class HexapodRhythmEnv(HexapodBase):
         damage = self._damage if self._trial >= self._at else Damage()
         self.claim(self.world(damage, self._ground))  # the trial resets the engine instance
         result = score_gait(gait, Condition(damage), self._ground)
+        self.last_episode = result
         self._trial += 1
         r_gp = result.r_gp
         failed = r_gp is None

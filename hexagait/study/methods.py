@@ -72,6 +72,10 @@ class MethodEntry:
     #: the methods it combines (a hybrid: run one after the other), each compared with it at
     #: every budget of trials (``study.budgets``)
     combines: tuple[str, ...] = ()
+    #: the method that is this one told nothing (the damage diagnosed from the robot's own
+    #: sensing, ``methods.diagnosis``): ``hexagait benchmark --detect`` runs it in this one's
+    #: row; '' for none
+    untold: str = ""
 
     def __post_init__(self) -> None:
         if self.role and self.role not in ROLES:
@@ -152,6 +156,7 @@ METHODS: dict[str, MethodEntry] = {
             thesis=True,
             role=RULES,
             figures={PAIR_MAPS: 2, GAITS: 0, BEST_PER_GENERATION: 0, ADAPTATION: 0},
+            untold="adapt-detect",
         ),
         MethodEntry(
             "miguel",
@@ -200,6 +205,7 @@ METHODS: dict[str, MethodEntry] = {
             role=HYBRID,
             figures={TRIALS: 2},
             combines=("adapt", "ite"),
+            untold="hybrid-detect",
         ),
         MethodEntry(
             "adapt-detect",
@@ -210,6 +216,17 @@ METHODS: dict[str, MethodEntry] = {
             rank=2,  # beside the told rules in Table 1
             policies=RULE_POLICIES,  # what the rules do with a diagnosed damage
             seed_stream="adapt",  # run r strikes at the told method's run r's instant
+        ),
+        MethodEntry(
+            "hybrid-detect",
+            "rules + IT&E, told nothing",
+            "#bcbd22",
+            online=False,
+            runner=f"{_TASKS}:run_hybrid_untold",
+            rank=6,  # after the told hybrid in Table 1
+            needs_map=True,
+            seed_stream="adapt",  # run r strikes at the told rule method's run r's instant
+            combines=("adapt-detect", "ite"),
         ),
     )
 }

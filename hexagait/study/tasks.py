@@ -28,6 +28,7 @@ from hexagait.methods.ite import (
     run_hybrid,
     run_ite,
     score_gait,
+    walk_told,
 )
 from hexagait.methods.miguel import run_miguel
 from hexagait.model import LIMP, NO_DAMAGE, REFERENCE_GAITS, Condition, Damage, GaitRhythm, Scenario
@@ -171,16 +172,37 @@ def run_hybrid_task(setup: Setup, params: Mapping[str, Any], task: Task) -> Meth
     """The hybrid (``methods.ite.hybrid``): the rule method's run, then M-BOA told its gait.
     Its result is the best gait's episode, the rule gait's own (its adapt run, or its trial)
     when no trial beat it."""
-    evaluate, episodes = _trials(setup, params, task)
+    return _hybrid(setup, params, task, detect=False)
+
+
+def run_hybrid_untold(setup: Setup, params: Mapping[str, Any], task: Task) -> MethodResult:
+    """The hybrid told nothing (``methods.ite.hybrid``, ``detect``): the untold rule method's
+    run (``run_detect``, as ``run_rules_untold``), then M-BOA told the diagnosed condition, its
+    trials on the task's truly damaged robot. Its result as ``run_hybrid_task``'s."""
+    return _hybrid(setup, params, task, detect=True)
+
+
+def _hybrid(setup: Setup, params: Mapping[str, Any], task: Task, detect: bool) -> MethodResult:
+    bmap = task_map(params, task)[1]
+    episodes: dict[int, RunResult] = {}
+
+    def trials(told: Condition):
+        def evaluate(j: int) -> MapEvaluation:
+            episodes[j] = walk_told(bmap.gaits[j], task.condition, told, setup)
+            return measured(episodes[j], setup)
+
+        return evaluate
+
     ite, history, rules = run_hybrid(
-        task_map(params, task)[1],
+        bmap,
         task.condition,
         task.seed,
         setup,
         params["ite"],
         params["adapt"],
         params.get("hybrid_entry", DEFAULT_ENTRY),
-        evaluate=evaluate,
+        trials,
+        detect,
     )
     best = ite["best"]
     last = history[-1]["map_row"] if history else -1

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
         measured,
         score_gait,
     )
-    from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, ENTRIES, run_hybrid
+    from hexagait.methods.ite.hybrid import DEFAULT_ENTRY, ENTRIES, run_hybrid, walk_told
     from hexagait.methods.ite.map_file import MAP_CSV, BehaviourMap, read_map
     from hexagait.methods.ite.map_run import MapConfig, MapRun, run_map
     from hexagait.methods.ite.mboa import IteParams, IteState, TrialMetrics, ask, observe, tell
@@ -64,6 +64,7 @@ _OWNERS = {
     "run_priors": "hexagait.methods.ite.priors",
     "score_gait": "hexagait.methods.ite.genome",
     "tell": "hexagait.methods.ite.mboa",
+    "walk_told": "hexagait.methods.ite.hybrid",
     "write_ite": "hexagait.methods.ite.trial_file",
     "write_manifest": "hexagait.methods.ite.priors",
 }
@@ -101,6 +102,7 @@ __all__ = [
     "run_priors",
     "score_gait",
     "tell",
+    "walk_told",
     "write_ite",
     "write_manifest",
 ]

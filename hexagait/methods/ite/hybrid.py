@@ -19,6 +19,13 @@ Either way the observation is at a behaviour that is not one of the map's elites
 mean is that of the nearest elite (``mboa.prior_at``), and the hybrid's answer is the best of
 the rule gait and the trials. ``DEFAULT_ENTRY`` is the one the study runs (chosen by
 measurement, docs/ite.md).
+
+Told nothing (``detect``): the rule stage is ``adapt_detect.run_detect`` (the damage strikes
+untold, the diagnosis of the robot's own sensing tells the rules), and M-BOA is then told the
+*diagnosed* condition (``Condition(diagnosis, policy, DIAGNOSED)``; intact without an alarm):
+its trials lift the legs the diagnosis treats as lost, on the robot the true damage strikes
+(``walk_told``: a truly lost leg the diagnosis missed is lifted by the body, as in
+``diagnosis.episodes``).
 """
 
 from __future__ import annotations
@@ -27,12 +34,27 @@ from collections.abc import Callable
 from typing import Any
 
 from hexagait.methods.adapt import AdaptParams, run_adapt
-from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, score_gait
+from hexagait.methods.adapt_detect import run_detect
+from hexagait.methods.diagnosis.episodes import strike
+from hexagait.methods.ite.genome import Gait, MapEvaluation, measured, scaled, score_gait
 from hexagait.methods.ite.map_file import BehaviourMap
 from hexagait.methods.ite.mboa import IteParams
 from hexagait.methods.ite.mboa_run import Known, run_ite
-from hexagait.model import Condition, GaitRhythm
-from hexagait.sim import RunResult, Setup
+from hexagait.model import (
+    DIAGNOSED,
+    ITERATIONS_PER_MC,
+    LIMP,
+    Condition,
+    Damage,
+    GaitRhythm,
+    damage_vector,
+    fixed_rhythm,
+)
+from hexagait.sim import SCORE_CYCLES, RunResult, Setup, damaged_setup, play_batch, score
+
+#: The evaluator of M-BOA's trials given the condition it is told: ``trials(told)(j)`` walks
+#: map elite j on the damaged robot (``run_ite``'s ``evaluate``).
+Trials = Callable[[Condition], Callable[[int], Any]]
 
 ENTRIES = ("observation", "trial", "guide")
 DEFAULT_ENTRY = "guide"
@@ -45,6 +67,37 @@ def rule_gait(data: dict[str, Any]) -> Gait:
     return Gait(GaitRhythm(phases, float(data["swing"]), "rules"))
 
 
+def walk_told(
+    gait: Gait, truth: Condition, told: Condition, setup: Setup | None = None
+) -> RunResult:
+    """``gait`` walked for one 5-MC trial by a controller told ``told`` (the legs it treats
+    as lost lifted in its trajectory) on the robot ``truth`` damages from the start (its
+    joint damage and shortened legs acting; a leg truly lost that ``told`` does not lift is
+    lifted by the body whatever is commanded, ``diagnosis.episodes.strike``). When ``told``
+    treats the same legs as lost as ``truth`` it is ``score_gait(gait, truth, setup)``."""
+    setup = setup or Setup()
+    if told.told() == truth.told():
+        return score_gait(gait, truth, setup)
+    damage = truth.injury
+    walked = damaged_setup(setup, damage)
+    amp = damage_vector(told.told())
+    n = SCORE_CYCLES * ITERATIONS_PER_MC
+    trajectory = scaled(fixed_rhythm(gait.rhythm, n, amp, walked.mapping), gait, walked.mapping)
+    missed = [leg for leg in truth.damage.lost if not amp[leg]]
+    lost = Damage.parse([f"lost:{leg}" for leg in missed]) if missed else None
+    body = strike(trajectory, lost, 0, walked)
+    recording = play_batch([body], setup, [damage], full=True)[0]
+    return score(trajectory, recording, walked)
+
+
+def diagnosed_condition(diagnosed: str, policy: str) -> Condition:
+    """What M-BOA is told after the rule stage told nothing: the diagnosed damage (``run_detect``'s
+    ``detect.diagnosed``; 'intact' without an alarm) under ``policy`` (keep or drop), known as
+    ``DIAGNOSED``."""
+    damage = Damage() if diagnosed == "intact" else Damage.parse([diagnosed])
+    return Condition(damage, policy, DIAGNOSED)
+
+
 def run_hybrid(
     bmap: BehaviourMap,
     condition: Condition,
@@ -53,26 +106,46 @@ def run_hybrid(
     params: IteParams | None = None,
     adapt: AdaptParams | None = None,
     entry: str = DEFAULT_ENTRY,
-    evaluate: Callable[[int], Any] | None = None,
+    trials: Trials | None = None,
+    detect: bool = False,
 ) -> tuple[dict[str, Any], list[dict[str, Any]], RunResult]:
     """The rule method (seeded by ``seed``, as its own runs) under ``condition``, then M-BOA
     over ``bmap`` told its gait as ``entry``; returns (summary, history) as ``run_ite`` and the
-    rule gait's episode (the adapt run's, or its trial's). ``evaluate`` as ``run_ite``'s."""
+    rule gait's episode (the adapt run's, or its trial's). ``trials(told)`` is the evaluator
+    of M-BOA's trials given the condition it is told (default: ``walk_told`` of the elite on
+    the robot ``condition`` damages).
+
+    ``detect``: the method is told nothing. ``condition`` is then the truth the robot walks
+    under; the rule stage is ``run_detect`` (the rules treat a diagnosed damage short of a
+    loss as limp in an amputation scenario, else as ``condition.policy`` says, as the study's
+    untold rule method), and M-BOA is told ``diagnosed_condition`` under ``condition.policy``.
+    The summary adds ``detect``, ``run_detect``'s diagnosis."""
     if entry not in ENTRIES:
         raise ValueError(f"entry: must be one of {', '.join(ENTRIES)}, got {entry!r}")
     setup = setup or Setup()
-    episode, data = run_adapt(condition, seed, setup, adapt)
+    told, detected = condition, None
+    if detect:
+        rule_policy = LIMP if condition.is_amputation else condition.policy
+        episode, data = run_detect(condition.damage, seed, setup, adapt, None, rule_policy)
+        detected = data["detect"]
+        told = diagnosed_condition(detected["diagnosed"], condition.policy)
+    else:
+        episode, data = run_adapt(condition, seed, setup, adapt)
     gait = rule_gait(data)
     if entry == "trial":
-        episode = score_gait(gait, condition, setup)
+        episode = walk_told(gait, condition, told, setup)
     outcome: MapEvaluation = measured(episode, setup)
+
+    def elite(j: int) -> MapEvaluation:
+        return measured(walk_told(bmap.gaits[j], condition, told, setup), setup)
+
     summary, history = run_ite(
         bmap,
-        condition,
+        told,
         seed,
         setup,
         params,
-        evaluate,
+        trials(told) if trials is not None else elite,
         known=(Known(gait, outcome, trial=entry == "trial", stops=entry != "guide"),),
     )
     summary["rules"] = {
@@ -85,4 +158,6 @@ def run_hybrid(
         "adapt_cycles": data["cycles"],
         "settled": data["settled"],
     }
+    if detected is not None:
+        summary["detect"] = detected
     return summary, history, episode
