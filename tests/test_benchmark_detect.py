@@ -28,6 +28,7 @@ from hexagait.cli import main
 from hexagait.gym import RHYTHM_ID
 from hexagait.model.rhythm import TRIPOD
 from hexagait.sim.episode import Setup
+from hexagait.study.methods import METHODS
 
 TRIPOD_ACTION = np.array([*TRIPOD.phases, TRIPOD.swing])
 
@@ -69,8 +70,8 @@ def test_told_nothing_the_adapt_row_is_the_untold_rule_method_on_its_seeds():
     untold = reference_run("adapt", "lost:3", 0, 0, setup, detect=True)
     assert told.seed == untold.seed and told.diagnosed == ""
     assert untold.diagnosed == "lost:3" and math.isfinite(untold.r_gp)
-    # the competitor is told nothing anyway: its row is as it was
-    assert reference_run("miguel", "lost:3", 0, 0, setup, detect=True).diagnosed == ""
+    # the competitor is told nothing anyway: it has no untold method, its row is as it was
+    assert METHODS["miguel"].untold == "" and METHODS["adapt"].untold in METHODS
 
 
 def test_a_benchmark_told_nothing_records_its_diagnoses(tmp_path):

@@ -1,7 +1,7 @@
 """Agents of the benchmark's rhythm track (``hexagait.benchmark.run``): each is
 ``agent(env, seed)``, resets ``hexagait/HexapodRhythm-v0`` once and steps it until the episode
 is truncated (the trial budget). Reset's ``info["damage"]`` tells them the damage (told
-nothing, ``--detect``: the diagnosis of the protocol's first trial); they use only its lost
+nothing, ``detect``: the diagnosis of the protocol's first trial); they use only its lost
 legs (a lost leg's swing start is not searched), as the study's methods do.
 
 * ``tripod``: no adaptation, one trial of the intact robot's tripod;

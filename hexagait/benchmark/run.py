@@ -16,7 +16,7 @@ Reference rows: ``adapt`` and ``miguel`` run through the study's runners
 (``hexagait.study.tasks``: the same runs as ``hexagait experiment``), ``evolve``, ``ite`` and
 ``cmaes`` as agents on the rhythm track (``hexagait.benchmark.agents``).
 
-**Told nothing** (``detect``, ``hexagait benchmark --detect``): no method is told the damage.
+**Told nothing** (``detect``): no method is told the damage.
 A runner's row runs its registry entry's untold method (``MethodEntry.untold``: ``adapt``'s
 row is the rule method told by its diagnosis, ``run_detect``; a row without one, such as
 ``miguel``, which is told nothing anyway, runs as it is). An agent's first trial is the
@@ -341,7 +341,7 @@ def write_scores(path: Path, scores: Sequence[RunScore]) -> Path:
 
 
 def write_diagnoses(path: Path, scores: Sequence[RunScore]) -> Path:
-    """``diagnoses.csv`` (``--detect``): one row per run whose method was told by its
+    """``diagnoses.csv`` (``detect``): one row per run whose method was told by its
     diagnosis (``DIAGNOSIS_COLUMNS``)."""
     with logs.atomic_open(path) as f:
         w = csv.writer(f, lineterminator="\n")

@@ -18,7 +18,7 @@ evolution and IT&E's trials are.
   ``max_trials`` trials. ``damage_at`` counts trials: the first ``damage_at`` trials walk the
   intact robot.
 * ``last_episode``: the last trial's scored episode (fully sensed, ``sim.episode.RunResult``),
-  None before the first: what the robot sensed, for a diagnoser (the benchmark's ``--detect``).
+  None before the first: what the robot sensed, for a diagnoser (the benchmark told nothing).
 """
 
 from __future__ import annotations
