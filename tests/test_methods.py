@@ -138,3 +138,16 @@ def test_a_method_added_through_the_registry_alone_is_in_the_tasks_table_and_fig
     texts = [t.get_text() for legend in legends for t in legend.get_texts()]
     assert "toy tripod" in texts
     assert drawn_in(GAITS)[-1] == "toy" and "toy" not in drawn_in(TRIALS)
+
+
+def test_a_method_told_nothing_is_registered_on_its_told_methods_seeds():
+    """``untold`` names the method that is this one told nothing (``benchmark --detect`` runs
+    it in this one's row): registered, of the same kind and seed stream, told nothing itself."""
+    for e in METHODS.values():
+        if not e.untold:
+            continue
+        u = METHODS[e.untold]
+        assert u.stream == e.stream and u.online == e.online and u.needs_map == e.needs_map
+        assert u.untold == "" and u.name != e.name
+    assert METHODS["adapt"].untold == "adapt-detect"
+    assert METHODS["ite+rules"].untold == "hybrid-detect"
