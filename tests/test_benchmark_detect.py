@@ -96,7 +96,10 @@ def test_a_benchmark_told_nothing_records_its_diagnoses(tmp_path):
 
 
 def test_diagnoses_round_trip_and_only_diagnosed_runs_are_rows(tmp_path):
-    scores = [RunScore("a", "lost:1", 0, 1, 1.0, 2, "lost:1"), RunScore("b", "lost:1", 0, 1, 2.0, 0)]
+    scores = [
+        RunScore("a", "lost:1", 0, 1, 1.0, 2, "lost:1"),
+        RunScore("b", "lost:1", 0, 1, 2.0, 0),
+    ]
     back = read_diagnoses(write_diagnoses(tmp_path / DIAGNOSES, scores))
     assert back == {("a", "lost:1", 0): "lost:1"}
 

@@ -94,7 +94,9 @@ class RunScore:
 def first_alarm(episode: RunResult, setup: Setup) -> str:
     """The damage the shipped diagnoser names at its first alarm over ``episode``'s sensing
     (a fully sensed episode), 'intact' without an alarm."""
-    timeline = diagnose(observations(log_columns(episode, setup.sim.control_dt)), Diagnoser.shipped())
+    timeline = diagnose(
+        observations(log_columns(episode, setup.sim.control_dt)), Diagnoser.shipped()
+    )
     alarm = next((d for d in timeline if d.alarm), None)
     return "intact" if alarm is None else alarm.spec
 
@@ -267,9 +269,7 @@ def evaluate_run(
     )
     try:
         agent(env, s)
-        return RunScore(
-            name, damage, run, s, _score(env, track), len(env.rewards), env.diagnosed
-        )
+        return RunScore(name, damage, run, s, _score(env, track), len(env.rewards), env.diagnosed)
     finally:
         env.close()
 
