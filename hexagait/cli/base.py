@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
 from hexagait.cli.options import in_flags
 from hexagait.infra import logs
-from hexagait.model import POLICIES, RULE_POLICIES
+from hexagait.model import POLICIES, POSTURES, RULE_POLICIES
 from hexagait.sim import DEFAULT_ENGINE, ENGINES
 
 #: ``**SHOWN`` in a click option: its default shown in --help.
@@ -321,6 +321,17 @@ weights_option = click.option(
 )
 
 
+posture_option = click.option(
+    "--posture",
+    type=click.Choice(POSTURES),
+    default="none",
+    show_default=True,
+    help="The remaining legs' posture after a loss: 'none', the thesis's joint mapping, or "
+    "'recentre', every remaining stance foot moved so that their centroid sits under the "
+    "centre of mass (docs/damage.md; recorded in the sidecar as joint_mapping.posture).",
+)
+
+
 _sim = click.option(
     "--sim",
     "sim",
@@ -417,10 +428,11 @@ class RunTarget:
     as_json: bool = False
     weights: str = "calibrated"
     sim: tuple[str, ...] = ()
+    posture: str = "none"
 
     def setup(self, gui: bool = False) -> Setup:
         """The Setup the run simulates with (``setup_from``)."""
-        return setup_from(self.weights, self.sim, gui)
+        return setup_from(self.weights, self.sim, gui, self.posture)
 
     def out_or(self, default: Path) -> Path:
         """--out, or ``default`` when it was not given."""
@@ -428,16 +440,23 @@ class RunTarget:
 
 
 def run_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """--out, --json, --weights, --sim and --engine: what every command that simulates and
-    writes a run takes, in that order, given to the command as one ``target``, a ``RunTarget``."""
+    """--out, --json, --weights, --posture, --sim and --engine: what every command that
+    simulates and writes a run takes, in that order, given to the command as one ``target``, a
+    ``RunTarget``."""
 
     @functools.wraps(fn)
     def command(
-        *args: Any, out: Path | None, as_json: bool, weights: str, sim: tuple[str, ...], **kw: Any
+        *args: Any,
+        out: Path | None,
+        as_json: bool,
+        weights: str,
+        posture: str,
+        sim: tuple[str, ...],
+        **kw: Any,
     ) -> Any:
-        return fn(*args, target=RunTarget(out, as_json, weights, sim), **kw)
+        return fn(*args, target=RunTarget(out, as_json, weights, sim, posture), **kw)
 
-    return out_option(json_option(weights_option(sim_option(command))))
+    return out_option(json_option(weights_option(posture_option(sim_option(command)))))
 
 
 def search_option(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -516,12 +535,19 @@ def run_dir(command: str, condition: Any, seed: int, mode: str = "") -> Path:
     return Path("runs") / command / f"{tag}{mode}-seed{seed}"
 
 
-def setup_from(weights: str, sim: tuple[str, ...] = (), gui: bool = False) -> Setup:
-    """The Setup a command runs with: reward weights, ``--sim`` settings and ``--gui``."""
+def setup_from(
+    weights: str, sim: tuple[str, ...] = (), gui: bool = False, posture: str = "none"
+) -> Setup:
+    """The Setup a command runs with: reward weights, ``--sim`` settings, ``--gui`` and
+    ``--posture`` (the joint mapping's, ``model.posture``)."""
+    from hexagait.model import JointMapping
     from hexagait.sim import Setup, apply_sim_options, load_weights
 
     config, morphology = apply_sim_options(sim)
-    return Setup(sim=config, morphology=morphology, weights=load_weights(weights), gui=gui)
+    mapping = JointMapping(posture=posture)
+    return Setup(
+        sim=config, morphology=morphology, mapping=mapping, weights=load_weights(weights), gui=gui
+    )
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

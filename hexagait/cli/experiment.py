@@ -71,6 +71,7 @@ def _scenarios(text: str) -> tuple[tuple[int, ...], ...]:
 @base.output_option("Output directory (default: runs/study).")
 @base.json_option
 @base.weights_option
+@base.posture_option
 @base.sim_option
 @base.search_option
 @base.user_errors
@@ -84,6 +85,7 @@ def experiment(
     out,
     as_json,
     weights,
+    posture,
     sim,
     search,
     **settings,
@@ -132,7 +134,7 @@ def experiment(
         damage=tuple(damage),
         damage_evolution=config_from(DAMAGE_EVOLUTION, settings, _EVOLUTION, prefix="damage-"),
     )
-    setup = base.setup_from(weights, sim)
+    setup = base.setup_from(weights, sim, posture=posture)
     search_setup = base.search_setup_from(setup, search)
     out = out or Path("runs") / "study"
 

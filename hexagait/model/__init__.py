@@ -31,6 +31,7 @@ if TYPE_CHECKING:
         reference_leg,
     )
     from hexagait.model.limp import LIMP, RULE_POLICIES, leg_limps, posture_targets
+    from hexagait.model.posture import POSTURES, Posture, recentre, support, support_margin
     from hexagait.model.primitives import JointMapping, PrimitiveState, cf_swing, primitive_step
     from hexagait.model.rhythm import (
         DT,
@@ -124,6 +125,11 @@ _OWNERS = {
     "parse_ladder": "hexagait.model.damage",
     "parse_legs": "hexagait.model.legs",
     "posture_targets": "hexagait.model.limp",
+    "POSTURES": "hexagait.model.posture",
+    "Posture": "hexagait.model.posture",
+    "recentre": "hexagait.model.posture",
+    "support": "hexagait.model.posture",
+    "support_margin": "hexagait.model.posture",
     "primitive_step": "hexagait.model.primitives",
     "rbf_activations": "hexagait.model.rhythm",
     "reference_leg": "hexagait.model.legs",

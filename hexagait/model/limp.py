@@ -35,6 +35,7 @@ import numpy as np
 
 from hexagait.model.damage import POLICIES, Damage, Injury
 from hexagait.model.legs import N_LEGS
+from hexagait.model.posture import foot, two_link
 from hexagait.model.primitives import JointMapping
 from hexagait.model.rhythm import TRIPOD
 from hexagait.model.robot import Morphology
@@ -63,26 +64,6 @@ class LegLimp:
     def given_up(self) -> bool:
         """Coordinated and lifted as a lost leg: its partners cannot take what it fails to carry."""
         return (1.0 - self.capability) * self.share > GIVE_UP
-
-
-def foot(femur: float, tibia: float, cf: np.ndarray | float, ft: np.ndarray | float) -> np.ndarray:
-    """Foot tip (r outward, z up) in the leg's vertical plane, from the CF joint: (..., 2)."""
-    a = np.asarray(cf, dtype=float)
-    b = a + np.asarray(ft, dtype=float)
-    return np.stack(
-        [femur * np.cos(a) + tibia * np.cos(b), femur * np.sin(a) + tibia * np.sin(b)], -1
-    )
-
-
-def two_link(femur: float, tibia: float, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(cf, ft) that put the foot at ``target`` (..., 2) with the knee above the line from CF
-    to foot, as the intact leg's is (ft < 0); a target out of reach gets the stretched leg
-    pointed at it."""
-    r, z = target[..., 0], target[..., 1]
-    cos_ft = (r * r + z * z - femur * femur - tibia * tibia) / (2.0 * femur * tibia)
-    ft = -np.arccos(np.clip(cos_ft, -1.0, 1.0))
-    cf = np.arctan2(z, r) - np.arctan2(tibia * np.sin(ft), femur + tibia * np.cos(ft))
-    return cf, ft
 
 
 def ft_only(femur: float, cf: float, target: np.ndarray) -> np.ndarray:

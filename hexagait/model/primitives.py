@@ -16,11 +16,13 @@ The shapes follow the text of thesis 5.1, correcting typesetting slips of eqs. 2
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from hexagait.model.legs import N_LEGS, ROW, SIDE
+from hexagait.model.posture import NONE, POSTURES, offsets_for
+from hexagait.model.robot import Morphology
 from hexagait.model.rhythm import DT, RBF_WINDOW, P, leg_phase
 
 CHI = 2.08
@@ -162,9 +164,24 @@ class JointMapping:
     #: Pose of an amputated leg: BC at rest, femur raised high, tibia folded, clear of all.
     amputated_cf: float = 1.45
     amputated_ft: float = -1.0
+    #: The remaining legs' posture after a loss (``model.posture``): ``none``, the thesis's
+    #: mapping, or ``recentre``, their stance re-centred under the centre of mass.
+    posture: str = NONE
+    #: The robot the posture is solved for (``sim.episode.Setup`` binds its morphology; None:
+    #: the nominal design). Not a setting: left out of ``as_dict``.
+    design: Morphology | None = None
+
+    def __post_init__(self) -> None:
+        if self.posture not in POSTURES:
+            raise ValueError(
+                f"posture: must be one of {', '.join(POSTURES)}, got {self.posture!r}"
+            )
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The settings; ``posture`` only when it is not ``none`` (the thesis's mapping
+        records what it always recorded)."""
+        skip = ("design",) if self.posture != NONE else ("design", "posture")
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
     @property
     def bc_rest(self) -> np.ndarray:
@@ -205,6 +222,11 @@ class JointMapping:
         cf_q = self.cf_angle(cf)
         ft_q = np.full(np.shape(bc_q), self.ft_angle())
         amp = np.asarray(amputated, dtype=bool)
+        if self.posture != NONE:
+            design = self.design or Morphology()
+            shape = np.broadcast_shapes(np.shape(bc_q), amp.shape)
+            off = offsets_for(self.posture, np.broadcast_to(amp, shape), design, self)
+            bc_q, cf_q, ft_q = bc_q + off[..., 0], cf_q + off[..., 1], ft_q + off[..., 2]
         bc_q = np.where(amp, self.forward_sign * self.bc_rest, bc_q)
         cf_q = np.where(amp, self.amputated_cf, cf_q)
         ft_q = np.where(amp, self.amputated_ft, ft_q)

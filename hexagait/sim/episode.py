@@ -58,6 +58,12 @@ class Setup:
     #: watched, not what it is: left out of ``as_dict``, so sidecars and identities ignore it.
     gui: bool = False
 
+    def __post_init__(self) -> None:
+        # a posture is solved for the robot that walks (``model.posture``): bind it here,
+        # so that every ``replace`` of the morphology (a shortened leg) rebinds it
+        if self.mapping.posture != "none" and self.mapping.design != self.morphology:
+            object.__setattr__(self, "mapping", replace(self.mapping, design=self.morphology))
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "sim": self.sim.as_dict(),
