@@ -16,6 +16,7 @@ from hexagait.model.legs import N_LEGS
 from hexagait.model.posture import (
     MAX_BC_SHIFT,
     MIN_KNEE,
+    MIN_LOST,
     NONE,
     RECENTRE,
     centre_of_mass,
@@ -23,6 +24,7 @@ from hexagait.model.posture import (
     hull,
     leg_angles,
     recentre,
+    stance_loads,
     support,
     support_margin,
 )
@@ -47,6 +49,21 @@ def _walkable(size: int) -> list[tuple[int, ...]]:
 
 PAIRS = _walkable(2)
 LOSSES = _walkable(1) + PAIRS
+
+
+def test_stance_loads_balance_the_weight():
+    """The static loads carry the weight with no moment about the COM; a foot of a lifted
+    leg carries nothing."""
+    for lost in PAIRS:
+        posture = recentre(lost, M, J)
+        loads, torques = stance_loads(
+            lost, M, J, posture, lifted=(max(set(range(N_LEGS)) - set(lost)),)
+        )
+        q = leg_angles(lost, J, posture)
+        f, com = feet(M, q)[:, :2], centre_of_mass(M, q)
+        assert loads.sum() == pytest.approx(M.total_mass * 9.81)
+        assert np.allclose(loads @ (f - com), 0.0, atol=1e-9)
+        assert np.all(loads[list(lost)] == 0.0)
 
 
 def test_nine_pairs_are_walkable():
@@ -76,6 +93,8 @@ def test_recentred_support_holds_the_com_for_every_walkable_pair(lost):
 def test_recentre_moves_the_centroid_under_the_com_as_far_as_the_limits_let(lost):
     """Where no limit binds, the remaining feet's centroid ends under the COM (to a tenth of
     a millimetre); where one binds, it ends nearer than it started."""
+    if len(lost) < MIN_LOST:
+        return  # a single loss keeps its posture (test_nothing_lost_nothing_moved)
     posture = recentre(lost, M, J)
     before = support(lost, M, J)
     after = support(lost, M, J, posture)
@@ -134,6 +153,8 @@ def test_remaining_feet_stay_clear_of_each_other(lost):
 
 def test_nothing_lost_nothing_moved():
     assert recentre((), M, J).is_identity
+    assert all(recentre((leg,), M, J).is_identity for leg in range(N_LEGS))  # a single loss
+    assert not any(recentre(lost, M, J).is_identity for lost in ((0, 1), (2, 3), (0, 5)))
     bc, cf = np.random.default_rng(0).uniform(-1, 1, (2, 50, N_LEGS))
     amp = np.zeros((50, N_LEGS), bool)
     assert np.array_equal(
@@ -192,8 +213,8 @@ def test_cli_records_the_posture(tmp_path):
     out = tmp_path / "run"
     result = CliRunner().invoke(
         main,
-        ["score", "--gait", "wave", "--leg", "0", "--leg", "1", "--cycles", "5", "--posture", "recentre",
-         "--out", str(out), "--json"],
+        ["score", "--gait", "wave", "--leg", "0", "--leg", "1", "--cycles", "5",
+         "--posture", "recentre", "--out", str(out), "--json"],
     )  # fmt: skip
     assert result.exit_code in (0, 3), result.output
     sidecar = json.loads((out / "log.json").read_text())

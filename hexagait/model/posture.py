@@ -24,7 +24,9 @@ leg by leg with the joints it has:
 The COM counts the body and each link at its centre (as the URDF places their masses), the
 lost legs raised in their amputated pose; it moves with the posture, so the translation is
 solved again from the new COM a few times (``ITERATIONS``), a fixed point to well under a
-millimetre. The intact robot (nothing lost) keeps its posture exactly.
+millimetre. The intact robot and a single loss keep their posture exactly (``MIN_LOST``: the
+five feet left by one loss already hold the COM, and re-centring them cost the rules half
+their r_GP, docs/damage.md); so the posture is the four-legged robot's, after two losses.
 
 Pure functions of the lost legs, the ``Morphology`` and the joint mapping's angles; the
 mapping applies the result (``JointMapping.posture``, docs/deviations.md).
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -52,9 +55,13 @@ MAX_BC_SHIFT = 0.64
 MIN_KNEE = 0.2
 #: Rounds of the fixed point COM -> translation -> COM.
 ITERATIONS = 6
+#: The posture acts from this many lost legs: with one lost, the five remaining feet hold the
+#: COM by 102 mm at mid-stance and the rules walk 0.66-0.79 of the intact tripod's distance;
+#: re-centred, their r_GP fell by half on a front or middle loss (docs/damage.md).
+MIN_LOST = 2
 
 
-class Mapping(Protocol):
+class Mapping(Hashable, Protocol):
     """What the posture reads of ``JointMapping`` (which imports this module)."""
 
     def bc_angle(self, u: np.ndarray) -> np.ndarray: ...
@@ -232,13 +239,44 @@ def support(lost: tuple[int, ...], morphology: Morphology, mapping: Mapping,
     )
 
 
+def stance_loads(
+    lost: tuple[int, ...],
+    morphology: Morphology,
+    mapping: Mapping,
+    posture: Posture | None = None,
+    lifted: tuple[int, ...] = (),
+    gravity: float = 9.81,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The static vertical load (N) on each foot and the CF torque (N m) it asks of its servo
+    (load x the foot's horizontal distance from the CF axis), each (6,), at mid-stance with
+    the remaining legs but ``lifted`` on the ground: the forces and moments about the COM
+    balanced, the least-squares (minimum-norm) share among four or more feet. A negative
+    load is a foot that would have to pull: the robot tips about the others."""
+    q = leg_angles(lost, mapping, posture)
+    f = feet(morphology, q)
+    com = centre_of_mass(morphology, q)
+    ground = [leg for leg in range(N_LEGS) if leg not in lost and leg not in lifted]
+    a = np.vstack([np.ones(len(ground)), f[ground, 0] - com[0], f[ground, 1] - com[1]])
+    weight = morphology.total_mass * gravity
+    share = np.linalg.pinv(a) @ np.array([weight, 0.0, 0.0])
+    loads = np.zeros(N_LEGS)
+    loads[ground] = share
+    lever = np.array(
+        [
+            float(foot(morphology.femur, morphology.tibia_length(leg), q[leg, 1], q[leg, 2])[0])
+            for leg in range(N_LEGS)
+        ]
+    )
+    return loads, loads * lever
+
+
 @functools.cache
 def recentre(lost: tuple[int, ...], morphology: Morphology, mapping: Mapping) -> Posture:
     """**The** posture ``recentre`` for the ``lost`` legs: the offsets that move every
     remaining stance foot by the COM minus the remaining feet's centroid (module docstring);
-    nothing lost, nothing moved."""
+    fewer than ``MIN_LOST`` lost (the intact robot, a single loss), nothing moved."""
     lost = tuple(sorted(set(lost)))
-    if not lost:
+    if len(lost) < MIN_LOST:
         return Posture(lost)
     left = [leg for leg in range(N_LEGS) if leg not in lost]
     base = leg_angles(lost, mapping)
@@ -298,7 +336,9 @@ def offsets_for(
     rows, inverse = np.unique(flat, axis=0, return_inverse=True)
     table = np.stack(
         [
-            posture_of(name, tuple(int(j) for j in np.flatnonzero(r)), morphology, mapping).offsets()
+            posture_of(
+                name, tuple(int(j) for j in np.flatnonzero(r)), morphology, mapping
+            ).offsets()
             for r in rows
         ]
     )

@@ -22,8 +22,8 @@ import numpy as np
 
 from hexagait.model.legs import N_LEGS, ROW, SIDE
 from hexagait.model.posture import NONE, POSTURES, offsets_for
-from hexagait.model.robot import Morphology
 from hexagait.model.rhythm import DT, RBF_WINDOW, P, leg_phase
+from hexagait.model.robot import Morphology
 
 CHI = 2.08
 
@@ -173,9 +173,7 @@ class JointMapping:
 
     def __post_init__(self) -> None:
         if self.posture not in POSTURES:
-            raise ValueError(
-                f"posture: must be one of {', '.join(POSTURES)}, got {self.posture!r}"
-            )
+            raise ValueError(f"posture: must be one of {', '.join(POSTURES)}, got {self.posture!r}")
 
     def as_dict(self) -> dict:
         """The settings; ``posture`` only when it is not ``none`` (the thesis's mapping
