@@ -141,7 +141,7 @@ def test_gui_mode_asks_for_the_window_and_paces_to_real_time(monkeypatch):
     setup_from = base.setup_from
     seen = []
 
-    def record(weights, sim=(), gui=False):
+    def record(weights, sim=(), gui=False, posture="none"):
         seen.append(gui)
         raise ValueError("stop here")
 
