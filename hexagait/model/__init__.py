@@ -31,7 +31,14 @@ if TYPE_CHECKING:
         reference_leg,
     )
     from hexagait.model.limp import LIMP, RULE_POLICIES, leg_limps, posture_targets
-    from hexagait.model.posture import POSTURES, Posture, recentre, support, support_margin
+    from hexagait.model.posture import (
+        POSTURES,
+        Posture,
+        recentre,
+        stance_loads,
+        support,
+        support_margin,
+    )
     from hexagait.model.primitives import JointMapping, PrimitiveState, cf_swing, primitive_step
     from hexagait.model.rhythm import (
         DT,
@@ -128,6 +135,7 @@ _OWNERS = {
     "POSTURES": "hexagait.model.posture",
     "Posture": "hexagait.model.posture",
     "recentre": "hexagait.model.posture",
+    "stance_loads": "hexagait.model.posture",
     "support": "hexagait.model.posture",
     "support_margin": "hexagait.model.posture",
     "primitive_step": "hexagait.model.primitives",
@@ -210,6 +218,7 @@ __all__ = [
     "relations",
     "servo_arrays",
     "servo_torque",
+    "stance_loads",
     "support",
     "support_margin",
     "swing_from_phase",
