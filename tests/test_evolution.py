@@ -387,6 +387,8 @@ def test_an_existing_run_is_neither_overwritten_nor_resumed_with_other_settings(
     assert "seed" in line
     line = _one_error_line(cli(*args[:-2], "--out", str(out), "--resume", "--sigma", "1"))
     assert "evolution" in line
+    line = _one_error_line(cli(*args, "--resume", "--posture", "recentre"))
+    assert "setup.joint_mapping.posture" in line
     assert _files(out) == before
 
 

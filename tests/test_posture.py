@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from hexagait.cli import main
-from hexagait.model import Damage, JointMapping, Morphology, check_walkable
+from hexagait.model import ITERATIONS_PER_MC, Damage, JointMapping, Morphology, check_walkable
 from hexagait.model.legs import N_LEGS
 from hexagait.model.posture import (
     MAX_BC_SHIFT,
@@ -221,3 +221,15 @@ def test_cli_records_the_posture(tmp_path):
     assert sidecar["setup"]["joint_mapping"]["posture"] == RECENTRE
     bad = CliRunner().invoke(main, ["score", "--posture", "lean"])
     assert bad.exit_code == 2 and "--posture" in bad.output
+
+
+def test_the_rules_take_the_posture_at_the_loss_instant():
+    """The rule method's trajectory: the intact stance up to the loss, the posture from it."""
+    from hexagait.methods.adapt import AdaptParams, simulate_rhythm, trajectory_of
+
+    at = 2 * ITERATIONS_PER_MC + 100
+    rhythm = simulate_rhythm((0, 1), at, AdaptParams(max_cycles=12))
+    plain = trajectory_of(rhythm, J).targets
+    posed = trajectory_of(rhythm, JointMapping(posture=RECENTRE)).targets
+    assert np.array_equal(posed[:at], plain[:at])
+    assert np.all(np.any(posed[at:] != plain[at:], axis=1))
