@@ -4,7 +4,7 @@ The joint mapping (``model.primitives.JointMapping``) puts every leg's stance wh
 six-legged robot wants it: the feet's centroid sits under the centre of mass (COM), by the
 robot's symmetry. Lose legs and the remaining feet keep those places, so their centroid moves
 away from the COM, toward the legs that are left: losing both front legs leaves the COM on the
-line of the middle feet at mid-stance (support margin 0 mm, ``docs/damage.md``), and the
+line of the middle feet at mid-stance (support margin 1.4 mm, ``docs/damage.md``), and the
 robot pitches onto its nose whenever the middle feet sweep behind it.
 
 Posture ``recentre`` translates every remaining leg's stance foot by one horizontal vector,
@@ -24,7 +24,8 @@ leg by leg with the joints it has:
 The COM counts the body and each link at its centre (as the URDF places their masses), the
 lost legs raised in their amputated pose; it moves with the posture, so the translation is
 solved again from the new COM a few times (``ITERATIONS``), a fixed point to well under a
-millimetre. The intact robot and a single loss keep their posture exactly (``MIN_LOST``: the
+millimetre where no limit binds (with both front or both hind legs lost the BC limit leaves
+the centroid 7 mm from the COM). The intact robot and a single loss keep their posture exactly (``MIN_LOST``: the
 five feet left by one loss already hold the COM, and re-centring them cost the rules half
 their r_GP, docs/damage.md); so the posture is the four-legged robot's, after two losses.
 
