@@ -25,9 +25,10 @@ The COM counts the body and each link at its centre (as the URDF places their ma
 lost legs raised in their amputated pose; it moves with the posture, so the translation is
 solved again from the new COM a few times (``ITERATIONS``), a fixed point to well under a
 millimetre where no limit binds (with both front or both hind legs lost the BC limit leaves
-the centroid 7 mm from the COM). The intact robot and a single loss keep their posture exactly (``MIN_LOST``: the
-five feet left by one loss already hold the COM, and re-centring them cost the rules half
-their r_GP, docs/damage.md); so the posture is the four-legged robot's, after two losses.
+the centroid 7 mm from the COM). The intact robot and a single loss keep their posture
+exactly (``MIN_LOST``: the five feet left by one loss already hold the COM, and re-centring
+them cost the rules half their r_GP, docs/damage.md); so the posture is the four-legged
+robot's, after two losses.
 
 Pure functions of the lost legs, the ``Morphology`` and the joint mapping's angles; the
 mapping applies the result (``JointMapping.posture``, docs/deviations.md).
