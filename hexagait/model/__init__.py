@@ -31,6 +31,14 @@ if TYPE_CHECKING:
         reference_leg,
     )
     from hexagait.model.limp import LIMP, RULE_POLICIES, leg_limps, posture_targets
+    from hexagait.model.posture import (
+        POSTURES,
+        Posture,
+        recentre,
+        stance_loads,
+        support,
+        support_margin,
+    )
     from hexagait.model.primitives import JointMapping, PrimitiveState, cf_swing, primitive_step
     from hexagait.model.rhythm import (
         DT,
@@ -124,6 +132,12 @@ _OWNERS = {
     "parse_ladder": "hexagait.model.damage",
     "parse_legs": "hexagait.model.legs",
     "posture_targets": "hexagait.model.limp",
+    "POSTURES": "hexagait.model.posture",
+    "Posture": "hexagait.model.posture",
+    "recentre": "hexagait.model.posture",
+    "stance_loads": "hexagait.model.posture",
+    "support": "hexagait.model.posture",
+    "support_margin": "hexagait.model.posture",
     "primitive_step": "hexagait.model.primitives",
     "rbf_activations": "hexagait.model.rhythm",
     "reference_leg": "hexagait.model.legs",
@@ -157,6 +171,8 @@ __all__ = [
     "N_LEGS",
     "P",
     "POLICIES",
+    "POSTURES",
+    "Posture",
     "PrimitiveState",
     "RBF_GAMMA",
     "RBF_WINDOW",
@@ -197,10 +213,14 @@ __all__ = [
     "posture_targets",
     "primitive_step",
     "rbf_activations",
+    "recentre",
     "reference_leg",
     "relations",
     "servo_arrays",
     "servo_torque",
+    "stance_loads",
+    "support",
+    "support_margin",
     "swing_from_phase",
     "uniform_servos",
     "update_swing_indicator",
