@@ -500,7 +500,8 @@ def delay_table(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     telling at once (A12 of late over at once, Mann-Whitney U, Holm over the sweep's
     comparisons of each measure)."""
     cells = sorted({(r["leg"], r["delay_mc"]) for r in records})
-    rows, tests = [], {"r_gp": [], "transient_distance_m": []}
+    rows: list[dict[str, Any]] = []
+    tests: dict[str, list[tuple[dict[str, Any], Any]]] = {"r_gp": [], "transient_distance_m": []}
     for leg, delay in cells:
         runs = [r for r in records if (r["leg"], r["delay_mc"]) == (leg, delay)]
         at_once = [r for r in records if (r["leg"], r["delay_mc"]) == (leg, 0.0)]

@@ -5,8 +5,10 @@ step phase (``templates``): z = (x − mean) / max(spread, floor). A leg's anoma
 weighted sum of its clipped z² over its own channels (contact, CF torque, three joint
 angles). Three detectors run side by side: coarse (the angle floor ``floor_angle``), fine
 (``fine_floor_angle``, which sees a slow servo's lag and a weak one's sag) and contact (a foot
-the stance expects on the ground and that is not). Each averages its anomaly over the last
-MC; a leg's evidence is that mean less the larger of the legs' median and its mirror leg's,
+the stance expects on the ground and that is not). Each averages its anomaly over its
+window (coarse: the last MC, so a lost leg is named fast; fine and contact: longer, so that
+one step onto a bump or a stair edge weighs less than a damage that is there at every step);
+a leg's evidence is that mean less the larger of the legs' median and its mirror leg's,
 divided by the ground's noise floor 1 + gain × the median (what every leg shows at once is
 the ground's, not one leg's). A one-sided CUSUM per leg and detector accumulates the
 evidence less a drift, S ← max(0, S + e − drift); a leg's level is the largest of its three,
@@ -62,6 +64,9 @@ SPREAD_FEATURES = ("spread_bc", "spread_cf", "spread_ft")
 DETECTORS = 3
 #: The smallest spread told apart (rad).
 SPREAD_FLOOR = 1e-3
+#: The longest window a detector may average over (MCs): the ring of past anomalies holds it.
+RING_MCS = 3.0
+RING = int(RING_MCS * ITERATIONS_PER_MC)
 
 
 @dataclass(frozen=True)
@@ -82,7 +87,7 @@ class DiagnoserParams:
     fine_floor_angle: float = param(
         0.015, "Smallest spread of a joint angle in the fine evidence (rad).", low=1e-6
     )
-    fine_drift: float = param(0.8, "CUSUM drift of the fine evidence.", low=0)
+    fine_drift: float = param(1.2, "CUSUM drift of the fine evidence.", low=0)
     fine_noise_gain: float = param(
         2.0, "Fine evidence is divided by 1 + this x the legs' median fine anomaly.", low=0
     )
@@ -92,6 +97,18 @@ class DiagnoserParams:
         low=0,
     )
     contact_drift: float = param(5.5, "CUSUM drift of the contact evidence.", low=0)
+    contact_noise_gain: float = param(
+        1.0, "Contact evidence is divided by 1 + this x the legs' median contact anomaly.", low=0
+    )
+    fine_window: float = param(
+        1.5,
+        "MCs the fine anomaly is averaged over (the coarse one: one MC).",
+        low=0.1,
+        high=RING_MCS,
+    )
+    contact_window: float = param(
+        2.0, "MCs the contact anomaly is averaged over.", low=0.1, high=RING_MCS
+    )
     startup: float = param(
         1.0, "MCs from the start of a walk (from rest) whose evidence is not accumulated.", low=0
     )
@@ -109,6 +126,12 @@ class DiagnoserParams:
         t = self.floor_tilt
         a = self.floor_angle
         return np.array([self.floor_contact, self.floor_torque, a, a, a, t, t])
+
+    def windows(self) -> np.ndarray:
+        """(D,) the iterations each detector averages its anomaly over: coarse one MC (a lost
+        leg's latency), fine and contact their windows."""
+        mcs = (1.0, self.fine_window, self.contact_window)
+        return np.array([max(1, round(m * ITERATIONS_PER_MC)) for m in mcs])
 
     def fine_floors(self) -> np.ndarray:
         a = self.fine_floor_angle
@@ -160,8 +183,8 @@ class DiagnoserState:
     foot that the stance expects on the ground and is not)."""
 
     phase: PhaseState
-    window: np.ndarray  # (222, D, 6) the last MC's anomalies, a ring indexed by iteration mod 222
-    total: np.ndarray  # (D, 6) their sum
+    window: np.ndarray  # (RING, D, 6) past anomalies, a ring indexed by iteration mod RING
+    total: np.ndarray  # (D, 6) their sums over each detector's window
     cusum: np.ndarray  # (D, 6)
     signature: np.ndarray  # (6, 2, F) feature sums per part over the evidence window
     weight: np.ndarray  # (6, 2) iterations in those sums
@@ -174,7 +197,7 @@ class DiagnoserState:
         f = len(FEATURES)
         return cls(
             PhaseState.start(),
-            np.zeros((ITERATIONS_PER_MC, DETECTORS, N_LEGS)),
+            np.zeros((RING, DETECTORS, N_LEGS)),
             np.zeros((DETECTORS, N_LEGS)),
             np.zeros((DETECTORS, N_LEGS)),
             np.zeros((N_LEGS, 2, f)),
@@ -254,16 +277,18 @@ def step(
         a = np.stack([anomaly(params, z), anomaly(params, fine), params.contact_weight * missing])
     else:
         a = np.zeros((DETECTORS, N_LEGS))
-    slot = k % ITERATIONS_PER_MC
+    widths = params.windows()
     window = state.window.copy()
-    total = state.total + a - window[slot]
-    window[slot] = a
-    mean_a = total / ITERATIONS_PER_MC
+    # each detector's sum loses the anomaly that leaves its window (zeros before the start)
+    leaving = window[(k - widths) % RING, np.arange(DETECTORS)]
+    total = state.total + a - leaving
+    window[k % RING] = a
+    mean_a = total / widths[:, None]
     evidence = np.stack(
         [
             contrast(mean_a[0], params.noise_gain) - params.drift,
             contrast(mean_a[1], params.fine_noise_gain) - params.fine_drift,
-            contrast(mean_a[2]) - params.contact_drift,
+            contrast(mean_a[2], params.contact_noise_gain) - params.contact_drift,
         ]
     )
     cusum = np.maximum(0.0, state.cusum + evidence)

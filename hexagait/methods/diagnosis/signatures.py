@@ -62,6 +62,11 @@ TRAINING = (
 #: MCs of a training walk; the strike falls in MC 3 (index 2), at ONSETS instants.
 WALK_CYCLES = 5
 ONSETS = 2
+#: A training damage that raises no alarm gives its signature this many MCs after the strike
+#: (after the start-up MC for a shortened leg): the longest detector window
+#: (``DiagnoserParams.contact_window``), so that its evidence window is as long as an alarmed
+#: one's can be.
+SAMPLE_AFTER_MCS = 2
 RIDGE = 1.0
 N_F = len(dg.FEATURES)
 
@@ -179,7 +184,7 @@ def training_samples(
         taken = None
         for k, o in enumerate(obs):
             state, d = dg.step(params, templates, Unclassified(), state, o)
-            if d.alarm or k == max(at, start) + ITERATIONS_PER_MC:
+            if d.alarm or k == max(at, start) + SAMPLE_AFTER_MCS * ITERATIONS_PER_MC:
                 # the damaged leg's signature when the alarm is raised (on any leg)
                 taken = dg.signature_vector(state, leg)
                 break
