@@ -150,7 +150,7 @@ diagnosis-study: install
 
 _diagnosis-study:
 	$(BIN)/hexagait diagnosis-study --out runs/diagnosis-study --lost-seeds 10 --graded-seeds 10 \
-	  --adapt-seeds 5 --intact-cycles 200 --delay-seeds 20 --e2e-seeds 30
+	  --intact-cycles 200 --delay-seeds 20 --e2e-seeds 30
 
 # The diagnoser's shipped data (docs/diagnosis.md): the intact templates from the reference
 # gaits, then the kinds' signatures from damages on the tuning legs 0, 4, 2.

@@ -263,7 +263,7 @@ def test_graded_damage_of_half_severity_is_named_on_its_leg(diagnoser, spec, at)
 #: The smallest study whose tables are all defined: one seed of each lost leg and graded
 #: damage (the held-out legs 1, 5, 3), 5-MC intact walks on every ground, no adapt walk.
 TINY_STUDY = ["diagnosis-study", "--lost-seeds", "1", "--graded-seeds", "1"]
-TINY_STUDY += ["--intact-cycles", "5", "--adapt-seeds", "0"]
+TINY_STUDY += ["--intact-cycles", "5", "--no-adapt-walk"]
 
 
 def _study_files(out: Path) -> dict[str, bytes]:

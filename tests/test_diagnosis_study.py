@@ -71,7 +71,7 @@ def test_the_cases_of_a_study_are_the_same_records_on_two_workers_as_inline(tmp_
         lost_seeds=1,
         graded=(),
         graded_seeds=0,
-        adapt_seeds=0,
+        adapt_walk=False,
         delay_seeds=1,
         delays_mc=(0.0, 0.5),
         e2e_seeds=1,

@@ -67,6 +67,13 @@ def diagnose(log, as_json) -> None:
     help="Strike instants of each graded damage (a shortened leg walks once).",
 )
 @click.option(
+    "--damage-cycles",
+    type=click.IntRange(4),
+    default=8,
+    show_default=True,
+    help="MCs of each damage walk (the strike falls in MC 3).",
+)
+@click.option(
     "--intact-cycles",
     type=click.IntRange(5),
     default=20,
@@ -74,11 +81,12 @@ def diagnose(log, as_json) -> None:
     help="MCs of each intact reference-gait walk.",
 )
 @click.option(
-    "--adapt-seeds",
-    type=click.IntRange(0),
-    default=3,
+    "--adapt-walk/--no-adapt-walk",
+    default=True,
     show_default=True,
-    help="Intact runs of adapt --detect per ground (flat, friction 0.6 and 1.5).",
+    help="Also watch adapt --detect without a damage on flat ground and both frictions (one "
+    "walk each: without a damage the seed draws only a strike's instant, so every seed walks "
+    "the same).",
 )
 @click.option(
     "--delay-seeds",
@@ -99,7 +107,15 @@ def diagnose(log, as_json) -> None:
 @base.executor_options
 @base.user_errors
 def diagnosis_study(
-    out, lost_seeds, graded_seeds, intact_cycles, adapt_seeds, delay_seeds, e2e_seeds, pool
+    out,
+    lost_seeds,
+    graded_seeds,
+    damage_cycles,
+    intact_cycles,
+    adapt_walk,
+    delay_seeds,
+    e2e_seeds,
+    pool,
 ) -> None:
     """The diagnoser on held-out legs 1, 5, 3 and on intact walking (docs/diagnosis.md).
 
@@ -124,7 +140,8 @@ def diagnosis_study(
         lost_seeds=lost_seeds,
         graded_seeds=graded_seeds,
         intact_cycles=intact_cycles,
-        adapt_seeds=adapt_seeds,
+        damage_cycles=damage_cycles,
+        adapt_walk=adapt_walk,
         delay_seeds=delay_seeds,
         e2e_seeds=e2e_seeds,
     )

@@ -72,6 +72,11 @@ GROUNDS = {
     "uphill 10°": ("terrain=slope:10",),
     "downhill 10°": ("terrain=slope:-10",),
     "steps 1.5 cm": ("terrain=steps:0.015@0.2",),
+    # the reference gaits tip over on the staircase after some 10 steps: other spacings of
+    # the same riser add distinct walks on steps
+    "steps 1.5 cm @ 0.15 m": ("terrain=steps:0.015@0.15",),
+    "steps 1.5 cm @ 0.3 m": ("terrain=steps:0.015@0.3",),
+    "steps 1.5 cm @ 0.4 m": ("terrain=steps:0.015@0.4",),
 }
 #: End to end on graded damage: the rule method told (limp) against told nothing, one damage
 #: of each kind at severity <= 0.5 on the held-out legs (weak at 0.35: a severity the
@@ -154,7 +159,8 @@ class DiagnosisStudyConfig:
     graded_seeds: int = 2
     graded: tuple[str, ...] = GRADED
     intact_cycles: int = 20
-    adapt_seeds: int = 3
+    adapt_walk: bool = True  # adapt --detect without a damage: one walk (seeds walk the same)
+    damage_cycles: int = 8  # MCs of a damage walk: the strike in MC 3, then 5 MCs to name it
     delay_seeds: int = 0
     delays_mc: tuple[float, ...] = DELAYS_MC
     e2e_seeds: int = 0
@@ -169,18 +175,19 @@ class DiagnosisStudyConfig:
     def cases(self) -> list[Case]:
         out: list[Case] = []
         for leg in self.legs:
-            out += [DamageCase(f"lost:{leg}", s) for s in range(self.lost_seeds)]
+            n = self.damage_cycles
+            out += [DamageCase(f"lost:{leg}", s, n) for s in range(self.lost_seeds)]
             for form in self.graded:
                 spec = form.replace("{J}", str(leg))
                 # a shortened leg is there from the start: one walk, whatever the seed
                 seeds = 1 if Damage.parse([spec]).changes_geometry else self.graded_seeds
-                out += [DamageCase(spec, s) for s in range(min(seeds, self.graded_seeds))]
+                out += [DamageCase(spec, s, n) for s in range(min(seeds, self.graded_seeds))]
         for ground in self.grounds:
             for gait in REFERENCE_GAITS:
                 out.append(IntactCase(gait, ground, 0, self.intact_cycles))
         for ground in ("flat", "friction 0.6", "friction 1.5"):
-            if ground in self.grounds:
-                out += [IntactCase("adapt", ground, s, 0) for s in range(self.adapt_seeds)]
+            if ground in self.grounds and self.adapt_walk:
+                out.append(IntactCase("adapt", ground, 0, 0))
         for leg in DELAY_LEGS:
             for delay in self.delays_mc:
                 out += [DelayCase(leg, delay, s) for s in range(self.delay_seeds)]
