@@ -46,7 +46,7 @@ FORMAT = "hexagait-diagnosis-study/1"
 TABLES_FORMAT = "hexagait-diagnosis-tables/1"
 #: The legs the study reports on (the mirror legs of the tuning legs 0, 4, 2).
 REPORT_LEGS = (1, 5, 3)
-#: Graded damages at severity 0.5 (a locked CF joint at 0.5 rad), ``{J}`` the leg, and at
+#: Graded damages at severity 0.5 (a locked CF joint at 0.5 rad), ``{J}`` the leg, at
 #: severities the signatures were not learned on (``signatures.TRAINING``: weak and slow
 #: 0.3/0.5/0.7, short 0.4/0.6/0.8, CF locked at 0.0 and 0.6).
 GRADED = (
@@ -59,6 +59,13 @@ GRADED = (
     "slow:{J}=0.45",
     "short:{J}=0.3",
     "locked:{J}.cf=-0.3",
+    # a third severity of each kind (learned ones), and the free BC and FT joints
+    "weak:{J}=0.3",
+    "slow:{J}=0.3",
+    "short:{J}=0.4",
+    "locked:{J}.cf=0.0",
+    "free:{J}.bc",
+    "free:{J}.ft",
 )
 #: The grounds of intact walking: name -> ``--sim`` settings.
 GROUNDS = {
