@@ -156,3 +156,16 @@ def test_case_names_say_what_they_are():
     assert DelayCase(4, 0.5, 2).name == "delay-leg4-0.5mc-seed2"
     assert DelayCase(4, 0.5, 2).delay == round(0.5 * ITERATIONS_PER_MC)
     assert EndToEndCase("weak:1=0.5", 3, False).name.endswith("-detect-seed3")
+
+
+def test_each_detector_averages_over_its_own_window_which_the_ring_must_hold():
+    """Coarse one MC (a lost leg's latency), fine 1.5 and contact 2 MCs (a stray step on a
+    bump or riser weighs less); a window longer than the ring of past anomalies is refused
+    naming the parameter."""
+    from hexagait.methods.diagnosis.diagnoser import RING, DiagnoserParams
+
+    windows = DiagnoserParams().windows()
+    assert windows.tolist() == [ITERATIONS_PER_MC, 333, 2 * ITERATIONS_PER_MC]
+    assert windows.max() <= RING
+    with pytest.raises(ValueError, match="fine_window"):
+        DiagnoserParams(fine_window=3.5)
