@@ -20,7 +20,14 @@ if TYPE_CHECKING:
         write_sidecar,
         write_text,
     )
-    from hexagait.infra.parallel import InlineExecutor, Tls, capacity, make_executor, map_batches
+    from hexagait.infra.parallel import (
+        InlineExecutor,
+        Tls,
+        capacity,
+        make_executor,
+        map_batches,
+        run_each,
+    )
     from hexagait.infra.params import Param, check_ranges, described, is_integer, param
     from hexagait.infra.resume import (
         STATUS_CODES,
@@ -58,6 +65,7 @@ _OWNERS = {
     "locked": "hexagait.infra.lock",
     "make_executor": "hexagait.infra.parallel",
     "map_batches": "hexagait.infra.parallel",
+    "run_each": "hexagait.infra.parallel",
     "measure": "hexagait.infra.times",
     "param": "hexagait.infra.params",
     "read_checkpoint": "hexagait.infra.resume",
@@ -99,6 +107,7 @@ __all__ = [
     "locked",
     "make_executor",
     "map_batches",
+    "run_each",
     "measure",
     "param",
     "read_checkpoint",

@@ -305,6 +305,25 @@ def even_batches(items: Sequence[T], count: int) -> Iterator[list[T]]:
         start = stop
 
 
+def run_each(
+    executor: cf.Executor,
+    fn: Callable[[T], R],
+    items: Sequence[T],
+    on_done: Callable[[T, R], None],
+) -> None:
+    """``fn(item)`` for every item, one task each; ``on_done(item, result)`` is called in the
+    calling thread as each task completes, in the order they complete. The first task (or
+    ``on_done``) that raises cancels the rest and its exception propagates."""
+    futures = {executor.submit(fn, item): item for item in items}
+    try:
+        for future in cf.as_completed(futures):
+            on_done(futures[future], future.result())
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise
+
+
 def map_batches(
     executor: cf.Executor,
     fn: Callable[[list[T]], Sequence[R]],
@@ -323,21 +342,15 @@ def map_batches(
         chunks = list(even_batches(items, auto_batch_count(len(items), capacity(executor))))
     else:
         chunks = list(batches(items, batch_size))
-    futures = {executor.submit(fn, chunk): i for i, chunk in enumerate(chunks)}
+    index = {id(chunk): i for i, chunk in enumerate(chunks)}
     results: list[Sequence[R] | None] = [None] * len(chunks)
-    try:
-        for future in cf.as_completed(futures):
-            i = futures[future]
-            out = future.result()
-            if len(out) != len(chunks[i]):
-                raise RuntimeError(
-                    f"task returned {len(out)} results for a batch of {len(chunks[i])}"
-                )
-            results[i] = out
-            if on_batch is not None:
-                on_batch(len(out))
-    except BaseException:
-        for future in futures:
-            future.cancel()
-        raise
+
+    def done(chunk: list[T], out: Sequence[R]) -> None:
+        if len(out) != len(chunk):
+            raise RuntimeError(f"task returned {len(out)} results for a batch of {len(chunk)}")
+        results[index[id(chunk)]] = out
+        if on_batch is not None:
+            on_batch(len(out))
+
+    run_each(executor, fn, chunks, done)
     return [r for chunk in results for r in chunk]  # type: ignore[union-attr]

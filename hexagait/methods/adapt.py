@@ -250,7 +250,7 @@ class RhythmRun:
 
     @property
     def amputation_phase(self) -> float:
-        return (self.amputation_iteration % ITERATIONS_PER_MC) * DT
+        return strike_phase(self.amputation_iteration)
 
     @property
     def adaptation_cycles(self) -> int:
@@ -259,6 +259,11 @@ class RhythmRun:
 
     def final_rhythm(self) -> tuple[np.ndarray, float]:
         return self.phases[-1].copy(), float(self.swing[-1])
+
+
+def strike_phase(at: int) -> float:
+    """The MC phase (rad) at which iteration ``at`` falls."""
+    return (at % ITERATIONS_PER_MC) * DT
 
 
 def amputation_iteration(rng: np.random.Generator, params: AdaptParams) -> int:

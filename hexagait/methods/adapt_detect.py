@@ -115,9 +115,7 @@ def run_detect(
         if again is None or again.iteration != alarm.iteration or again.spec != alarm.spec:
             raise RuntimeError("detect: the told walk's diagnosis differs before it was told")
     extra = {**adapt.log_columns(rhythm), **diagnosis_columns(timeline)}
-    result = RunResult(
-        result.trajectory, result.recording, result.terms, result.weights, result.r_gp, extra
-    )
+    result = replace(result, extra_columns=extra)
     latency = None if alarm is None else alarm.iteration - strike_at + 1
     detect = {
         "diagnosis": alarm.as_dict() if alarm is not None else None,
@@ -131,7 +129,7 @@ def run_detect(
         "latency_s": None if latency is None else latency * dt,
         "diagnoser": diagnoser.params.as_dict(),
     }
-    phase = (at % ITERATIONS_PER_MC) * (2 * np.pi / ITERATIONS_PER_MC)
+    phase = adapt.strike_phase(at)
     data = {
         **adapt.rhythm_summary(result, rhythm, seed, design, phase, at),
         "damage": (damage or Damage()).spec,
@@ -164,15 +162,8 @@ def run_told_late(
         raise ValueError(f"delay: {delay} iterations tells the method after the run's end")
     rhythm, trajectory = _pass(condition, told_at, design, params)
     result = play_untold(trajectory, design, condition.damage, at)
-    result = RunResult(
-        result.trajectory,
-        result.recording,
-        result.terms,
-        result.weights,
-        result.r_gp,
-        adapt.log_columns(rhythm),
-    )
-    phase = (at % ITERATIONS_PER_MC) * (2 * np.pi / ITERATIONS_PER_MC)
+    result = replace(result, extra_columns=adapt.log_columns(rhythm))
+    phase = adapt.strike_phase(at)
     data = {
         **adapt.rhythm_summary(result, rhythm, seed, design, phase, at),
         "damage": condition.spec,

@@ -13,6 +13,7 @@ The tables (``tables``) are computed from the records alone.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import hashlib
 import zlib
 from collections.abc import Iterable
@@ -32,7 +33,7 @@ from hexagait.analysis import (
     rate_ci,
     seeded,
 )
-from hexagait.infra import logs
+from hexagait.infra import logs, run_each
 from hexagait.methods import run_adapt, run_detect, run_told_late
 from hexagait.methods.diagnosis import Diagnoser, diagnose, observations, untold_walk
 from hexagait.methods.diagnosis import signatures as sigs
@@ -382,18 +383,12 @@ def run_diagnosis_study(
         if progress is not None:
             progress(case.name, record)
 
+    task = functools.partial(case_record, diagnoser=diagnoser, ident=ident)
     if executor is None:
         for case in pending:
-            finished(case, case_record(case, diagnoser, ident))
+            finished(case, task(case))
     else:
-        futures = {executor.submit(case_record, c, diagnoser, ident): c for c in pending}
-        try:
-            for future in cf.as_completed(futures):
-                finished(futures[future], future.result())
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+        run_each(executor, task, pending, finished)
     logs.write_sidecar(Path(out) / "study.json", FORMAT, config=asdict(config), identity=ident)
     return [done[case.name] for case in cases]
 

@@ -28,7 +28,14 @@ from typing import Any
 import numpy as np
 
 from hexagait.analysis import statistics
-from hexagait.infra import locked, logs, refuse_other_settings, refuse_overwrite, run_identity
+from hexagait.infra import (
+    locked,
+    logs,
+    refuse_other_settings,
+    refuse_overwrite,
+    run_each,
+    run_identity,
+)
 from hexagait.methods.evolution import FORMAT as EVOLUTION_FORMAT
 from hexagait.methods.evolution import run_evolution
 from hexagait.methods.ite import MAP_CSV, BehaviourMap, read_map
@@ -257,16 +264,13 @@ def _run_all(
     """Run the tasks and save each batch as it completes; the first failure cancels the rest."""
     fn = partial(run_tasks, study.setup, study.params)
     chunks = [tasks[i : i + per_batch] for i in range(0, len(tasks), per_batch)]
-    futures = [executor.submit(fn, chunk) for chunk in chunks]
-    try:
-        for future in cf.as_completed(futures):
-            for out in future.result():
-                study.save(out)
-                on_done(out.task)
-    except BaseException:
-        for future in futures:
-            future.cancel()
-        raise
+
+    def saved(_chunk: list[Task], outs: list[TaskOutput]) -> None:
+        for out in outs:
+            study.save(out)
+            on_done(out.task)
+
+    run_each(executor, fn, chunks, saved)
 
 
 class _Counter:
